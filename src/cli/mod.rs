@@ -1,0 +1,20 @@
+//! The command line: clap structs per subcommand, turned into library plans.
+//! No logic lives here beyond argument checking.
+
+use clap::{Parser, Subcommand};
+
+/// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
+#[derive(Debug, Parser)]
+#[command(name = "cgrail", version, about, long_about = None)]
+pub struct Cli {
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Print the default config as TOML (a starting point for --config files).
+    Config,
+}

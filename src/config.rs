@@ -1,0 +1,71 @@
+//! Every parameter of a run, with documented defaults and validation.
+//!
+//! [`Config`] gathers the world's parameters ([`crate::sim::WorldConfig`])
+//! and the agent's ([`crate::agent::AgentConfig`]); defaults are the paper's
+//! appendix values where the paper gives one, and cgrail's documented choice
+//! where it does not. A config file is TOML with the same shape; fields left
+//! out keep their defaults.
+
+use serde::{Deserialize, Serialize};
+use std::path::Path;
+
+use crate::error::{Error, Result};
+
+/// All parameters of an experiment except the system, the seed and the
+/// number of trials (which a recording stores beside it).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, Default)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// The simulated world: arms, objects, sensors, camera.
+    pub world: crate::sim::WorldConfig,
+    /// The learning agent.
+    pub agent: crate::agent::AgentConfig,
+}
+
+impl Config {
+    /// Check every field; the error names the first bad field and its range.
+    pub fn validate(&self) -> Result<()> {
+        self.world.validate()?;
+        self.agent.validate()?;
+        Ok(())
+    }
+
+    /// Parse a TOML config and validate it.
+    pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
+        let cfg: Config = toml::from_str(text).map_err(|e| Error::ConfigFile {
+            path: path.to_path_buf(),
+            message: e.to_string().trim_end().replace('\n', " "),
+        })?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Read, parse and validate a TOML config file.
+    pub fn from_toml_file(path: &Path) -> Result<Self> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        Self::from_toml_str(&text, path)
+    }
+
+    /// The config as TOML text (what `record` attaches to a recording).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a Config always serialises to TOML")
+    }
+}
+
+/// Fail with [`Error::Config`] unless `lo <= value <= hi`.
+pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::config(field, value, format!("{lo}..={hi}")))
+    }
+}
+
+/// Fail with [`Error::Config`] unless `lo <= value <= hi` (integers).
+pub fn check_range_u(field: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
+    if value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(Error::config(field, value, format!("{lo}..={hi}")))
+    }
+}

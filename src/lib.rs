@@ -1,0 +1,21 @@
+//! cgrail: the C-GRAIL experiment, reproducible to the bit.
+//!
+//! - [`sim`]: the seeded world (two arms, spheres, obstacles, touch, camera).
+//! - [`agent`]: the C-GRAIL architecture and its ablations.
+//! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
+//! - [`record`]: MCAP recordings of those records.
+//! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
+//!
+//! The library never parses command lines and never prints; the `cgrail`
+//! binary does both.
+
+pub mod agent;
+pub mod config;
+pub mod error;
+pub mod experiment;
+pub mod record;
+pub mod rng;
+pub mod sim;
+
+pub use config::Config;
+pub use error::{Error, Result};

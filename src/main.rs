@@ -1,0 +1,34 @@
+//! The `cgrail` binary: parse arguments, call the library, map errors to exit
+//! codes (0 same/verified, 1 different/diverged, 2 error).
+
+mod cli;
+
+use clap::Parser;
+use std::process::ExitCode;
+
+fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
+    match cli.command {
+        cli::Command::Config => {
+            print!("{}", cgrail::Config::default().to_toml());
+            Ok(ExitCode::SUCCESS)
+        }
+    }
+}
+
+fn main() -> ExitCode {
+    let cli = match cli::Cli::try_parse() {
+        Ok(c) => c,
+        Err(e) => {
+            let code = if e.use_stderr() { 2 } else { 0 };
+            let _ = e.print();
+            return ExitCode::from(code);
+        }
+    };
+    match run(cli) {
+        Ok(code) => code,
+        Err(e) => {
+            eprintln!("cgrail: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

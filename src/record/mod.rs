@@ -1,0 +1,3 @@
+//! Recordings: the versioned record schema, the MCAP writer and reader, checkpoints.
+//!
+//! (Skeleton: see issue "record, replay, diff, summarize".)

@@ -1,0 +1,3 @@
+//! cgrail's one integration-test binary. Each module is one area.
+
+mod util;
