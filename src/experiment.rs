@@ -9,13 +9,14 @@ use serde::{Deserialize, Serialize};
 use crate::agent::System;
 
 /// What ended a trial.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Outcome {
     /// The scoop's sensor touched sphere `sphere` (0 left, 1 centre, 2 right).
     Sphere(u8),
     /// The scoop's sensor touched obstacle `obstacle` (0..9, see `sim`).
     Obstacle(u8),
     /// The step limit was reached without touching anything.
+    #[default]
     Timeout,
 }
 
@@ -42,7 +43,7 @@ pub struct Transfer {
 }
 
 /// Every decision of one trial of Algorithm 1.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 pub struct TrialRecord {
     /// Trial index, from 0.
     pub trial: u64,

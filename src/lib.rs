@@ -3,6 +3,7 @@
 //! - [`sim`]: the seeded world (two arms, spheres, obstacles, touch, camera).
 //! - [`agent`]: the C-GRAIL architecture and its ablations.
 //! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
+//! - [`metrics`]: the performance metric of Section IV-B.
 //! - [`record`]: MCAP recordings of those records.
 //! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
 //!
@@ -13,6 +14,7 @@ pub mod agent;
 pub mod config;
 pub mod error;
 pub mod experiment;
+pub mod metrics;
 pub mod record;
 pub mod rng;
 pub mod sim;
