@@ -15,6 +15,7 @@ pub mod config;
 pub mod error;
 pub mod experiment;
 pub mod metrics;
+pub mod plot;
 pub mod record;
 pub mod rng;
 pub mod sim;

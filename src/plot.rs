@@ -1,0 +1,334 @@
+//! Plots of learning curves as SVG (the paper's Fig. 3 and Fig. 5/7/9).
+//!
+//! Pure functions from curves and trial records to SVG text; callers write
+//! the file. Drawn with `plotters`' SVG backend without a font backend, so
+//! text is emitted as SVG `<text>` and rendered by the viewer.
+
+use plotters::prelude::*;
+
+use crate::experiment::TrialRecord;
+use crate::metrics::{CurvePoint, Performance, SPHERES};
+
+/// Colours of the three goals (left, centre, right sphere).
+const GOAL_COLOURS: [RGBColor; SPHERES] = [
+    RGBColor(31, 119, 180),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+];
+
+/// Names of the three goals by target sphere.
+pub const GOAL_NAMES: [&str; SPHERES] = [
+    "goal 1 (left sphere)",
+    "goal 2 (centre sphere)",
+    "goal 3 (right sphere)",
+];
+
+/// Mean, min and max over seeds of one goal's curve, point by point.
+/// Curves are aligned by index and cut to the shortest.
+pub fn spread(seeds: &[Vec<CurvePoint>], sphere: usize) -> Vec<(u64, f64, f64, f64)> {
+    let n = seeds.iter().map(Vec::len).min().unwrap_or(0);
+    (0..n)
+        .map(|i| {
+            let vals: Vec<f64> = seeds.iter().map(|c| c[i].perf[sphere]).collect();
+            let mean = vals.iter().sum::<f64>() / vals.len() as f64;
+            let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (seeds[0][i].trials, mean, lo, hi)
+        })
+        .collect()
+}
+
+fn plot_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> crate::Error {
+    crate::Error::Invalid(format!("plot: {e}"))
+}
+
+/// Fig. 3: one panel per system, each goal's performance over trials, the
+/// mean over seeds as a line and the min..max over seeds shaded.
+///
+/// `panels` is `(title, curves of each seed)`.
+pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::Result<String> {
+    let mut svg = String::new();
+    {
+        let cols = if panels.len() > 1 { 2 } else { 1 };
+        let rows = panels.len().div_ceil(cols).max(1);
+        let root = SVGBackend::with_string(&mut svg, (560 * cols as u32, 380 * rows as u32))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let areas = root.split_evenly((rows, cols));
+        for (area, (title, seeds)) in areas.iter().zip(panels) {
+            let max_t = seeds
+                .iter()
+                .filter_map(|c| c.last())
+                .map(|p| p.trials)
+                .max()
+                .unwrap_or(1)
+                .max(1);
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{title} ({} seeds)", seeds.len()),
+                    ("sans-serif", 20),
+                )
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(50)
+                .build_cartesian_2d(0u64..max_t, 0.0f64..1.02)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .x_desc("trials")
+                .y_desc("performance")
+                .x_labels(6)
+                .y_labels(6)
+                .draw()
+                .map_err(plot_err)?;
+            for s in 0..SPHERES {
+                let band = spread(seeds, s);
+                if band.is_empty() {
+                    continue;
+                }
+                let colour = GOAL_COLOURS[s];
+                let mut poly: Vec<(u64, f64)> = band.iter().map(|&(t, _, _, hi)| (t, hi)).collect();
+                poly.extend(band.iter().rev().map(|&(t, _, lo, _)| (t, lo)));
+                chart
+                    .draw_series(std::iter::once(Polygon::new(
+                        poly,
+                        colour.mix(0.15).filled(),
+                    )))
+                    .map_err(plot_err)?;
+                chart
+                    .draw_series(LineSeries::new(
+                        band.iter().map(|&(t, m, _, _)| (t, m)),
+                        colour.stroke_width(2),
+                    ))
+                    .map_err(plot_err)?
+                    .label(GOAL_NAMES[s])
+                    .legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                    });
+            }
+            chart
+                .configure_series_labels()
+                .position(SeriesLabelPosition::LowerRight)
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .draw()
+                .map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+/// Fig. 5/7/9 for the goal of target `sphere` in one run: performance in each
+/// of the target's 8 local contexts (the three obstacles next to it), the
+/// trials where a relevant feature was added for this goal (red dashes),
+/// transfers (green: teacher drove; purple: parameters copied), and the
+/// intrinsic-motivation signal Delta C of the trials at this goal (orange).
+pub fn goal_detail_svg(
+    records: &[TrialRecord],
+    sphere: usize,
+    every: u64,
+) -> crate::Result<String> {
+    let every = every.max(1);
+    let mut perf = Performance::new();
+    let mut goal_of_sphere: Option<u8> = None;
+    let mut lines: Vec<Vec<(u64, f64)>> = vec![Vec::new(); 8];
+    let mut im: Vec<(u64, f64)> = Vec::new();
+    let mut rcf_marks: Vec<u64> = Vec::new();
+    let mut partial: Vec<u64> = Vec::new();
+    let mut copied: Vec<u64> = Vec::new();
+    for (i, rec) in records.iter().enumerate() {
+        perf.observe(rec);
+        for &(g, s) in &rec.discovered_goals {
+            if s as usize == sphere {
+                goal_of_sphere = Some(g);
+            }
+        }
+        let t = i as u64 + 1;
+        if let Some(g) = goal_of_sphere {
+            if rec.goal == Some(g) {
+                im.push((t, rec.delta_c));
+                if let Some(tr) = &rec.transfer {
+                    if tr.copied {
+                        copied.push(t)
+                    } else {
+                        partial.push(t)
+                    }
+                }
+            }
+            if rec.rcf_added.iter().any(|&(rg, bits)| rg == g && bits != 0) {
+                rcf_marks.push(t);
+            }
+        }
+        if t % every == 0 || i + 1 == records.len() {
+            for (c, v) in perf.per_context(sphere).into_iter().enumerate() {
+                if let Some(v) = v {
+                    lines[c].push((t, v));
+                }
+            }
+        }
+    }
+    let max_t = records.len().max(1) as u64;
+    let mut svg = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg, (1000, 700)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        let (top, bottom) = root.split_vertically(470);
+        let mut chart = ChartBuilder::on(&top)
+            .caption(
+                format!("{}: performance per local context", GOAL_NAMES[sphere]),
+                ("sans-serif", 20),
+            )
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0u64..max_t, 0.0f64..1.02)
+            .map_err(plot_err)?;
+        chart
+            .configure_mesh()
+            .x_desc("trials")
+            .y_desc("performance")
+            .draw()
+            .map_err(plot_err)?;
+        let marks =
+            |chart: &mut ChartContext<_, _>, ts: &[u64], colour: RGBColor| -> crate::Result<()> {
+                chart
+                    .draw_series(ts.iter().map(|&t| {
+                        PathElement::new(vec![(t, 0.0), (t, 1.02)], colour.mix(0.5).stroke_width(1))
+                    }))
+                    .map_err(plot_err)?;
+                Ok(())
+            };
+        marks(&mut chart, &partial, RGBColor(120, 200, 120))?;
+        marks(&mut chart, &copied, RGBColor(148, 103, 189))?;
+        marks(&mut chart, &rcf_marks, RGBColor(220, 0, 0))?;
+        for (c, pts) in lines.iter().enumerate() {
+            if pts.is_empty() {
+                continue;
+            }
+            let colour = Palette99::pick(c).to_rgba();
+            chart
+                .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))
+                .map_err(plot_err)?
+                .label(format!(
+                    "obstacles L,M,R = {},{},{}",
+                    c & 1,
+                    (c >> 1) & 1,
+                    (c >> 2) & 1
+                ))
+                .legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                });
+        }
+        chart
+            .configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK.mix(0.3))
+            .draw()
+            .map_err(plot_err)?;
+
+        let (lo, hi) = im
+            .iter()
+            .fold((0.0f64, 0.0f64), |(lo, hi), &(_, v)| (lo.min(v), hi.max(v)));
+        let pad = ((hi - lo) * 0.05).max(1e-3);
+        let mut imc = ChartBuilder::on(&bottom)
+            .caption(
+                "intrinsic motivation (ΔC); red: new relevant feature, green: transfer, purple: copy",
+                ("sans-serif", 16),
+            )
+            .margin(12)
+            .x_label_area_size(35)
+            .y_label_area_size(50)
+            .build_cartesian_2d(0u64..max_t, (lo - pad)..(hi + pad))
+            .map_err(plot_err)?;
+        imc.configure_mesh()
+            .x_desc("trials")
+            .y_desc("ΔC")
+            .y_labels(5)
+            .draw()
+            .map_err(plot_err)?;
+        imc.draw_series(LineSeries::new(
+            im.iter().copied(),
+            RGBColor(255, 127, 14).stroke_width(1),
+        ))
+        .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::experiment::Transfer;
+    use crate::metrics::curve;
+
+    /// A synthetic run: goal 0 is the left sphere and gets better over time.
+    fn synthetic(seed: u64) -> Vec<TrialRecord> {
+        let mut s = crate::rng::Stream::new(seed, crate::rng::StreamId::Statistics);
+        (0..2000u64)
+            .map(|t| {
+                let p = t as f64 / 2000.0;
+                let context = (s.next_u64() & 0x1ff) as u16;
+                TrialRecord {
+                    trial: t,
+                    context,
+                    goal: (t > 0).then_some((t % 3) as u8),
+                    success: s.uniform() < p,
+                    delta_c: 0.1 * (1.0 - p),
+                    discovered_goals: if t == 0 {
+                        vec![(0, 0), (1, 1), (2, 2)]
+                    } else {
+                        vec![]
+                    },
+                    rcf_added: if t == 300 { vec![(0, 1)] } else { vec![] },
+                    transfer: (t % 400 == 3).then(|| Transfer {
+                        teacher: 1,
+                        teacher_context: 0,
+                        copied: t % 800 == 3,
+                    }),
+                    ..Default::default()
+                }
+            })
+            .collect()
+    }
+
+    #[test]
+    fn learning_curves_have_one_panel_per_system_and_a_legend() {
+        let seeds: Vec<Vec<CurvePoint>> = (0..3).map(|s| curve(&synthetic(s), 100)).collect();
+        let svg =
+            learning_curves_svg(&[("c-grail".into(), seeds.clone()), ("bandit".into(), seeds)])
+                .unwrap();
+        assert!(svg.starts_with("<svg"));
+        assert!(svg.contains("c-grail (3 seeds)") && svg.contains("bandit (3 seeds)"));
+        assert_eq!(svg.matches("goal 2 (centre sphere)").count(), 2);
+        // One mean line per goal per panel.
+        assert!(svg.matches("<polyline").count() >= 6);
+    }
+
+    #[test]
+    fn spread_is_mean_min_max_over_seeds() {
+        let a = vec![CurvePoint {
+            trials: 10,
+            perf: [0.2, 0.0, 0.0],
+        }];
+        let b = vec![CurvePoint {
+            trials: 10,
+            perf: [0.6, 0.0, 0.0],
+        }];
+        let s = spread(&[a, b], 0);
+        assert_eq!(s.len(), 1);
+        let (t, m, lo, hi) = s[0];
+        assert_eq!((t, lo, hi), (10, 0.2, 0.6));
+        assert!((m - 0.4).abs() < 1e-12);
+    }
+
+    #[test]
+    fn goal_detail_marks_features_and_transfers() {
+        let svg = goal_detail_svg(&synthetic(1), 0, 50).unwrap();
+        assert!(svg.contains("goal 1 (left sphere)"));
+        assert!(svg.contains("obstacles L,M,R = 0,0,0"));
+        assert!(svg.contains("intrinsic motivation"));
+    }
+}
