@@ -19,6 +19,7 @@ pub mod plot;
 pub mod record;
 pub mod rng;
 pub mod sim;
+pub mod sweep;
 
 pub use config::Config;
 pub use error::{Error, Result};
