@@ -1,29 +1,482 @@
 //! The world of Section IV-A: two 4-DoF arms, three target spheres, nine box
 //! obstacles, a touch sensor at each scoop and a fixed camera.
 //!
-//! (Skeleton: the world is being built; see issue "The seeded world".)
+//! - [`arm`]: forward kinematics of the iCub-like arms (DH chain).
+//! - [`scene`]: spheres, obstacles, contexts, the touch sensor.
+//! - [`camera`]: the 80x60 camera and the change detector.
+//!
+//! [`World`] ties them together for the trial loop: [`World::reset`] at the
+//! start of a trial with the context drawn by [`draw_context`], then one
+//! [`World::step`] per time step for the arm that moves. The agent only sees
+//! what [`StepResult`] and the joint angles tell it; positions are exposed
+//! ([`World::scoop_centre`]) for tests and plots only.
+//!
+//! # Design
+//!
+//! - The world holds no state that survives a trial beyond what
+//!   [`World::reset`] sets, so it is re-derived from the config and the
+//!   context every trial, and it is never checkpointed. It is small and
+//!   `Clone` (no heap data).
+//! - A step never allocates unless a sphere lights up (then the
+//!   [`ChangeMap`] holds its 75 words on the heap, once per trial at most).
+//! - Only the touch sensor collides; the arms' links pass through objects,
+//!   as in the paper.
 
+pub mod arm;
+pub mod camera;
+pub mod scene;
+
+use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::error::Result;
+use crate::config::{check_range, check_range_u};
+use crate::error::{Error, Result};
 
-/// World parameters (geometry, limits, sensors, camera).
+pub use arm::{ArmModel, ArmPose};
+pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
+pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present};
+
+/// Number of box obstacles (three per target).
+pub const N_OBSTACLES: usize = 9;
+/// Number of target spheres.
+pub const N_SPHERES: usize = 3;
+/// Number of contexts (obstacle presence vectors).
+pub const N_CONTEXTS: usize = 1 << N_OBSTACLES;
+
+/// One of the two arms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Arm {
+    /// The robot's left arm (at `y > 0`).
+    Left = 0,
+    /// The robot's right arm (at `y < 0`).
+    Right = 1,
+}
+
+impl Arm {
+    /// Both arms, in index order.
+    pub const ALL: [Arm; 2] = [Arm::Left, Arm::Right];
+
+    /// 0 for the left arm, 1 for the right.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
+
+/// World parameters: geometry, limits, sensors, camera. Lengths in metres,
+/// angles in degrees, in the world frame (`x` forward, `y` to the robot's
+/// left, `z` up, origin at the robot's waist; the shoulders are at
+/// `(0.011, ±0.110, 0.175)`).
+///
+/// # Why this geometry
+///
+/// The numbers were chosen (and are checked by `tests/world.rs`) so that
+///
+/// - each sphere is 15–22 cm (centre to centre) from the start scoop of at
+///   least one arm, the distance at which one actor-critic expert with
+///   0.5–1 degree steps learns a reach in a few thousand trials; the centre
+///   sphere is as far from both arms, and the far arm can still touch the
+///   left and right spheres;
+/// - the three obstacles of a target sit between the start posture and the
+///   sphere (middle) and on its flanks (left, right), so the straight reach
+///   that works without obstacles hits the middle one and the detours
+///   around it hit the side ones;
+/// - the obstacles are lower than the sphere's top, so a reach that comes
+///   over them from above touches the sphere in every context: every one of
+///   the 512 contexts is solvable (such a path is longer and narrower than
+///   the direct reach, which is why exploration finds the direct reach
+///   first and why obstacles make the task context dependent in practice).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorldConfig {
     /// Steps after which a trial ends without touch (default: `800`).
     pub max_steps: u32,
+    /// Largest change of any joint in one step, degrees; an action is a
+    /// per-joint delta clamped to `±max_delta_deg`. With ~35 cm of arm this
+    /// moves the scoop up to a few mm a step, so a 17 cm reach takes at
+    /// least ~60 steps (default: `0.75`).
+    pub max_delta_deg: f64,
+    /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
+    /// iCub's (default: `[-95.5, 0.0, -37.0, 5.5]`).
+    pub joint_min_deg: [f64; 4],
+    /// Upper joint limits, degrees; the iCub's (default: `[5.0, 160.8, 100.0, 106.0]`).
+    pub joint_max_deg: [f64; 4],
+    /// Posture of both arms at the start of every trial, degrees: forearms
+    /// forward, scoops low in front of the body, below and in front of the
+    /// spheres (default: `[-10.0, 12.0, 25.0, 55.0]`).
+    pub start_posture_deg: [f64; 4],
+    /// How far the scoop's centre (and the touch sensor) lies past the
+    /// wrist along the forearm, metres (default: `0.06`).
+    pub scoop_length: f64,
+    /// Radius of the touch sensor ball at the scoop's centre, metres (default: `0.01`).
+    pub sensor_radius: f64,
+    /// Radius of the three target spheres, metres (default: `0.03`).
+    pub sphere_radius: f64,
+    /// Centres of the left, centre and right target spheres, metres. The
+    /// far arm's reach across the body (shoulder roll >= 0) is what bounds
+    /// how far apart the side spheres can be
+    /// (default: `[[0.27, 0.1, 0.08], [0.31, 0.0, 0.09], [0.27, -0.1, 0.08]]`).
+    pub sphere_centres: [[f64; 3]; 3],
+    /// Offset of each target's obstacles from the sphere's centre, metres,
+    /// for k = 0 (left of it), 1 (middle, towards the robot), 2 (right of it)
+    /// (default: `[[-0.01, 0.06, -0.01], [-0.06, 0.0, -0.02], [-0.01, -0.06, -0.01]]`).
+    pub obstacle_offsets: [[f64; 3]; 3],
+    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2
+    /// (default: `[[0.025, 0.008, 0.025], [0.008, 0.03, 0.025], [0.025, 0.008, 0.025]]`).
+    pub obstacle_half_extents: [[f64; 3]; 3],
+    /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
+    pub camera_position: [f64; 3],
+    /// The point the camera looks at (default: `[0.28, 0.0, 0.06]`).
+    pub camera_target: [f64; 3],
+    /// Vertical field of view of the camera, degrees (default: `50.0`).
+    pub camera_fov_deg: f64,
+    /// Radii with which the camera sees the upper arm, the forearm and the
+    /// scoop (capsules), metres. Only the sensor collides; these only
+    /// decide which pixels are arm-coloured (default: `[0.02, 0.017, 0.015]`).
+    pub arm_radius: [f64; 3],
 }
 
 impl Default for WorldConfig {
     fn default() -> Self {
-        WorldConfig { max_steps: 800 }
+        WorldConfig {
+            max_steps: 800,
+            max_delta_deg: 0.75,
+            joint_min_deg: [-95.5, 0.0, -37.0, 5.5],
+            joint_max_deg: [5.0, 160.8, 100.0, 106.0],
+            start_posture_deg: [-10.0, 12.0, 25.0, 55.0],
+            scoop_length: 0.06,
+            sensor_radius: 0.01,
+            sphere_radius: 0.03,
+            sphere_centres: [[0.27, 0.1, 0.08], [0.31, 0.0, 0.09], [0.27, -0.1, 0.08]],
+            obstacle_offsets: [
+                [-0.01, 0.06, -0.01],
+                [-0.06, 0.0, -0.02],
+                [-0.01, -0.06, -0.01],
+            ],
+            obstacle_half_extents: [
+                [0.025, 0.008, 0.025],
+                [0.008, 0.03, 0.025],
+                [0.025, 0.008, 0.025],
+            ],
+            camera_position: [0.0, 0.0, 0.42],
+            camera_target: [0.28, 0.0, 0.06],
+            camera_fov_deg: 50.0,
+            arm_radius: [0.02, 0.017, 0.015],
+        }
     }
 }
 
 impl WorldConfig {
-    /// Check every field.
+    /// Check every field; the error names the first bad field and its range.
     pub fn validate(&self) -> Result<()> {
-        crate::config::check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)
+        check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)?;
+        check_range("world.max_delta_deg", self.max_delta_deg, 1e-6, 45.0)?;
+        for j in 0..4 {
+            check_range(
+                &format!("world.joint_min_deg[{j}]"),
+                self.joint_min_deg[j],
+                -180.0,
+                180.0,
+            )?;
+            check_range(
+                &format!("world.joint_max_deg[{j}]"),
+                self.joint_max_deg[j],
+                self.joint_min_deg[j],
+                180.0,
+            )?;
+            check_range(
+                &format!("world.start_posture_deg[{j}]"),
+                self.start_posture_deg[j],
+                self.joint_min_deg[j],
+                self.joint_max_deg[j],
+            )?;
+        }
+        check_range("world.scoop_length", self.scoop_length, 0.0, 0.3)?;
+        check_range("world.sensor_radius", self.sensor_radius, 1e-4, 0.1)?;
+        check_range("world.sphere_radius", self.sphere_radius, 1e-3, 0.2)?;
+        for (name, arr) in [
+            ("sphere_centres", &self.sphere_centres),
+            ("obstacle_offsets", &self.obstacle_offsets),
+        ] {
+            for (i, v) in arr.iter().enumerate() {
+                for (a, x) in v.iter().enumerate() {
+                    check_range(&format!("world.{name}[{i}][{a}]"), *x, -2.0, 2.0)?;
+                }
+            }
+        }
+        for (i, v) in self.obstacle_half_extents.iter().enumerate() {
+            for (a, x) in v.iter().enumerate() {
+                check_range(
+                    &format!("world.obstacle_half_extents[{i}][{a}]"),
+                    *x,
+                    1e-3,
+                    0.5,
+                )?;
+            }
+        }
+        for a in 0..3 {
+            check_range(
+                &format!("world.camera_position[{a}]"),
+                self.camera_position[a],
+                -5.0,
+                5.0,
+            )?;
+            check_range(
+                &format!("world.camera_target[{a}]"),
+                self.camera_target[a],
+                -5.0,
+                5.0,
+            )?;
+            check_range(
+                &format!("world.arm_radius[{a}]"),
+                self.arm_radius[a],
+                0.0,
+                0.1,
+            )?;
+        }
+        check_range("world.camera_fov_deg", self.camera_fov_deg, 1.0, 150.0)?;
+        let view = nalgebra::Vector3::from(self.camera_target)
+            - nalgebra::Vector3::from(self.camera_position);
+        let horizontal = (view.x * view.x + view.y * view.y).sqrt();
+        if horizontal < 1e-3 {
+            return Err(Error::config(
+                "world.camera_target",
+                format!("{:?}", self.camera_target),
+                "a point not straight above or below world.camera_position",
+            ));
+        }
+        // Objects must not overlap: a sphere inside a box would make touch ambiguous.
+        let scene = Scene::new(self);
+        for (i, o) in scene.obstacles.iter().enumerate() {
+            for (s, c) in scene.spheres.iter().enumerate() {
+                let rel = c - o.centre;
+                let outside = rel.abs() - o.half;
+                let gap = outside.map(|v| v.max(0.0)).norm();
+                if gap <= self.sphere_radius {
+                    return Err(Error::config(
+                        &format!("world.obstacle_offsets[{}]", i % 3),
+                        format!("{:?}", self.obstacle_offsets[i % 3]),
+                        format!("offsets that keep obstacle {i} clear of sphere {s}"),
+                    ));
+                }
+            }
+        }
+        // The start posture must not touch anything, or every trial ends at once.
+        for arm in Arm::ALL {
+            let model = ArmModel::new(arm, self.scoop_length);
+            let q = self.start_posture_deg.map(f64::to_radians);
+            let p = model.pose(&q).scoop;
+            if let Some(t) = scene.touch(&p, (N_CONTEXTS - 1) as u16) {
+                return Err(Error::config(
+                    "world.start_posture_deg",
+                    format!("{:?}", self.start_posture_deg),
+                    format!("a posture whose {arm:?} scoop touches nothing (it touches {t:?})"),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// What one step did.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StepResult {
+    /// The present object the moving arm's sensor touches after the step.
+    pub touch: Option<Touch>,
+    /// The camera's change map between the frames before and after the step,
+    /// if any pixel changed (a sphere lit up).
+    pub change: Option<ChangeMap>,
+}
+
+/// The simulated world of one trial: both arms, the objects, the context.
+#[derive(Clone, Debug)]
+pub struct World {
+    arms: [ArmModel; 2],
+    scene: Scene,
+    camera: Camera,
+    limits: [(f64, f64); 4],
+    max_delta: [f64; 4],
+    start: [f64; 4],
+    q: [[f64; 4]; 2],
+    poses: [ArmPose; 2],
+    lit: [bool; N_SPHERES],
+    context: u16,
+}
+
+impl World {
+    /// The world of `cfg` (validated here), reset to the empty context.
+    pub fn new(cfg: &WorldConfig) -> Result<World> {
+        cfg.validate()?;
+        let arms = Arm::ALL.map(|a| ArmModel::new(a, cfg.scoop_length));
+        let scene = Scene::new(cfg);
+        let camera = Camera::new(cfg, &scene);
+        let limits = std::array::from_fn(|j| {
+            (
+                cfg.joint_min_deg[j].to_radians(),
+                cfg.joint_max_deg[j].to_radians(),
+            )
+        });
+        let start = cfg.start_posture_deg.map(f64::to_radians);
+        let poses = [arms[0].pose(&start), arms[1].pose(&start)];
+        let mut w = World {
+            arms,
+            scene,
+            camera,
+            limits,
+            max_delta: [cfg.max_delta_deg.to_radians(); 4],
+            start,
+            q: [start; 2],
+            poses,
+            lit: [false; N_SPHERES],
+            context: 0,
+        };
+        w.reset(0);
+        Ok(w)
+    }
+
+    /// Start a trial in `context` (its low 9 bits): both arms to the start
+    /// posture, spheres unlit.
+    pub fn reset(&mut self, context: u16) {
+        self.context = context & (N_CONTEXTS as u16 - 1);
+        self.q = [self.start; 2];
+        self.poses = [
+            self.arms[0].pose(&self.start),
+            self.arms[1].pose(&self.start),
+        ];
+        self.lit = [false; N_SPHERES];
+    }
+
+    /// The current context (9 bits, bit `i` = obstacle `i` present).
+    pub fn context(&self) -> u16 {
+        self.context
+    }
+
+    /// Joint angles of `arm`, radians (shoulder pitch, roll, yaw, elbow).
+    pub fn joints(&self, arm: Arm) -> [f64; 4] {
+        self.q[arm.index()]
+    }
+
+    /// Joint limits, radians, the same for both arms.
+    pub fn joint_limits(&self) -> [(f64, f64); 4] {
+        self.limits
+    }
+
+    /// The start posture, radians.
+    pub fn start_posture(&self) -> [f64; 4] {
+        self.start
+    }
+
+    /// Largest `|delta|` per joint per step, radians.
+    pub fn max_delta(&self) -> [f64; 4] {
+        self.max_delta
+    }
+
+    /// Which spheres are lit.
+    pub fn lit(&self) -> [bool; N_SPHERES] {
+        self.lit
+    }
+
+    /// The scene (object geometry), for tests, plots and tools.
+    pub fn scene(&self) -> &Scene {
+        &self.scene
+    }
+
+    /// The camera, for tests, plots and tools.
+    pub fn camera(&self) -> &Camera {
+        &self.camera
+    }
+
+    /// The kinematic model of `arm`.
+    pub fn arm_model(&self, arm: Arm) -> &ArmModel {
+        &self.arms[arm.index()]
+    }
+
+    /// The current pose of `arm` (world positions; for tests and plots).
+    pub fn pose(&self, arm: Arm) -> ArmPose {
+        self.poses[arm.index()]
+    }
+
+    /// The centre of `arm`'s scoop (the touch sensor), world frame.
+    pub fn scoop_centre(&self, arm: Arm) -> Point3<f64> {
+        self.poses[arm.index()].scoop
+    }
+
+    /// Put `arm` at joint angles `q` (clamped to the limits) without a
+    /// step: no touch test, no lighting. For tests and tools.
+    pub fn set_joints(&mut self, arm: Arm, q: [f64; 4]) {
+        let a = arm.index();
+        self.q[a] = std::array::from_fn(|j| q[j].clamp(self.limits[j].0, self.limits[j].1));
+        self.poses[a] = self.arms[a].pose(&self.q[a]);
+    }
+
+    /// What the sensor of a scoop at `p` would touch in the current context.
+    pub fn touch_at(&self, p: &Point3<f64>) -> Option<Touch> {
+        self.scene.touch(p, self.context)
+    }
+
+    /// Apply a joint delta to `arm` (each component clamped to
+    /// `±max_delta`, then the angles to the limits), run the kinematics,
+    /// test the arm's touch sensor against every present object, light a
+    /// touched sphere, and report. `change` is `Some` exactly when the
+    /// camera's change detector sees a change between the frames before and
+    /// after this step, i.e. when a sphere lit up; the frames are only
+    /// rendered then (arm pixels never count as change).
+    pub fn step(&mut self, arm: Arm, delta: [f64; 4]) -> StepResult {
+        let a = arm.index();
+        let before = self.poses;
+        let lit_before = self.lit;
+        for j in 0..4 {
+            let d = if delta[j].is_nan() {
+                0.0
+            } else {
+                delta[j].clamp(-self.max_delta[j], self.max_delta[j])
+            };
+            self.q[a][j] = (self.q[a][j] + d).clamp(self.limits[j].0, self.limits[j].1);
+        }
+        self.poses[a] = self.arms[a].pose(&self.q[a]);
+        let touch = self.scene.touch(&self.poses[a].scoop, self.context);
+        let mut change = None;
+        if let Some(Touch::Sphere(i)) = touch {
+            if !self.lit[i as usize] {
+                self.lit[i as usize] = true;
+                let mut prev = Frame::new();
+                let mut next = Frame::new();
+                self.camera
+                    .render(&self.scene, self.context, &lit_before, &before, &mut prev);
+                self.camera
+                    .render(&self.scene, self.context, &self.lit, &self.poses, &mut next);
+                change = ChangeMap::between(&prev, &next);
+            }
+        }
+        StepResult { touch, change }
+    }
+
+    /// Render the current camera image into `frame`.
+    pub fn render(&self, frame: &mut Frame) {
+        self.camera
+            .render(&self.scene, self.context, &self.lit, &self.poses, frame);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_world_builds_and_a_step_is_clamped() {
+        let mut w = World::new(&WorldConfig::default()).unwrap();
+        let q0 = w.joints(Arm::Left);
+        let r = w.step(Arm::Left, [1.0, -1.0, 0.0, 0.0]);
+        let q1 = w.joints(Arm::Left);
+        let md = w.max_delta()[0];
+        assert!((q1[0] - q0[0] - md).abs() < 1e-15, "{q0:?} -> {q1:?}");
+        assert!((q1[1] - q0[1] + md).abs() < 1e-15, "{q0:?} -> {q1:?}");
+        assert_eq!(
+            r,
+            StepResult {
+                touch: None,
+                change: None
+            }
+        );
+        assert_eq!(w.joints(Arm::Right), w.start_posture());
     }
 }

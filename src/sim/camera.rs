@@ -1,0 +1,404 @@
+//! The fixed camera: an 80x60 image of colour classes, and the change
+//! detector of the paper's Appendix ("Visual Input and Change Recognition").
+//!
+//! A [`Frame`] holds one colour class per pixel: background, arm (the
+//! paper's blue arms and scoops), each sphere unlit or lit, each obstacle.
+//! [`ChangeMap::between`] marks the pixels whose class differs between two
+//! frames, except pixels that are arm-coloured in either frame, and
+//! normalises the map to norm 1 (every active pixel has value `1/sqrt(n)`).
+//!
+//! # Design
+//!
+//! - The image is ray cast: one ray per pixel centre from a pinhole camera
+//!   at [`WorldConfig::camera_position`](super::WorldConfig::camera_position)
+//!   looking at `camera_target`, against parry3d-f64 shapes (balls, cuboids,
+//!   and capsules for the arm links). Each object only casts rays inside the
+//!   screen rectangle that bounds the projection of its bounding box, so a
+//!   frame costs a few thousand ray casts rather than 4,800 x 18.
+//! - Depth ties go to the object drawn first (spheres, obstacles, then the
+//!   arms), so a frame is a pure function of the world's state.
+//! - Arm pixels are excluded from change detection, so the arms' motion
+//!   never makes a change by itself; only a sphere lighting up does. The
+//!   world therefore renders the two frames around a step only when a
+//!   sphere lit up in it (see [`World::step`](super::World::step)); a test
+//!   checks this equals rendering every step.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+use parry3d_f64::query::{Ray, RayCast};
+use parry3d_f64::shape::{Ball, Capsule, Cuboid};
+use serde::{Deserialize, Serialize};
+
+use super::{N_OBSTACLES, N_SPHERES, WorldConfig, arm::ArmPose, scene::Scene};
+
+/// Image width in pixels.
+pub const WIDTH: usize = 80;
+/// Image height in pixels.
+pub const HEIGHT: usize = 60;
+/// Pixels in a frame.
+pub const PIXELS: usize = WIDTH * HEIGHT;
+const WORDS: usize = PIXELS.div_ceil(64);
+
+/// The colour class of one pixel.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum PixelClass {
+    /// Nothing (the far background).
+    Background,
+    /// Any arm or scoop (the paper's blue).
+    Arm,
+    /// Target sphere `i`, not yet touched in this trial.
+    Sphere(u8),
+    /// Target sphere `i`, lit by a touch.
+    LitSphere(u8),
+    /// Obstacle `i`.
+    Obstacle(u8),
+}
+
+const CODE_BACKGROUND: u8 = 0;
+const CODE_ARM: u8 = 1;
+const CODE_SPHERE: u8 = 2;
+const CODE_LIT: u8 = CODE_SPHERE + N_SPHERES as u8;
+const CODE_OBSTACLE: u8 = CODE_LIT + N_SPHERES as u8;
+
+impl PixelClass {
+    fn code(self) -> u8 {
+        match self {
+            PixelClass::Background => CODE_BACKGROUND,
+            PixelClass::Arm => CODE_ARM,
+            PixelClass::Sphere(i) => CODE_SPHERE + i,
+            PixelClass::LitSphere(i) => CODE_LIT + i,
+            PixelClass::Obstacle(i) => CODE_OBSTACLE + i,
+        }
+    }
+
+    fn from_code(c: u8) -> Self {
+        match c {
+            CODE_BACKGROUND => PixelClass::Background,
+            CODE_ARM => PixelClass::Arm,
+            c if c < CODE_LIT => PixelClass::Sphere(c - CODE_SPHERE),
+            c if c < CODE_OBSTACLE => PixelClass::LitSphere(c - CODE_LIT),
+            c => PixelClass::Obstacle(c - CODE_OBSTACLE),
+        }
+    }
+}
+
+/// One 80x60 camera image: a colour class per pixel, row-major from the
+/// top-left corner.
+#[derive(Clone, PartialEq, Eq)]
+pub struct Frame {
+    px: [u8; PIXELS],
+}
+
+impl Default for Frame {
+    fn default() -> Self {
+        Frame {
+            px: [CODE_BACKGROUND; PIXELS],
+        }
+    }
+}
+
+impl std::fmt::Debug for Frame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let arm = self.px.iter().filter(|&&c| c == CODE_ARM).count();
+        let bg = self.px.iter().filter(|&&c| c == CODE_BACKGROUND).count();
+        write!(
+            f,
+            "Frame {{ background: {bg}, arm: {arm}, other: {} }}",
+            PIXELS - arm - bg
+        )
+    }
+}
+
+impl Frame {
+    /// An all-background frame.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The class of pixel (`x`, `y`), `x < 80` from the left, `y < 60` from the top.
+    pub fn get(&self, x: usize, y: usize) -> PixelClass {
+        PixelClass::from_code(self.px[y * WIDTH + x])
+    }
+
+    /// The class of pixel number `i` (row-major).
+    pub fn at(&self, i: usize) -> PixelClass {
+        PixelClass::from_code(self.px[i])
+    }
+
+    fn is_arm(&self, i: usize) -> bool {
+        self.px[i] == CODE_ARM
+    }
+}
+
+/// Binary change map (80x60), normalised to norm 1: each active pixel has
+/// value `1/sqrt(n)` for `n` active pixels. Never empty.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ChangeMap {
+    /// 4,800 bits, pixel `i` in bit `i % 64` of word `i / 64` (75 words).
+    words: Vec<u64>,
+    count: u32,
+}
+
+impl ChangeMap {
+    /// The change map between two consecutive frames, or `None` if no
+    /// pixel changed. Pixels arm-coloured in either frame never count.
+    pub fn between(prev: &Frame, next: &Frame) -> Option<ChangeMap> {
+        let mut words = [0u64; WORDS];
+        let mut count = 0u32;
+        for i in 0..PIXELS {
+            if prev.px[i] != next.px[i] && !prev.is_arm(i) && !next.is_arm(i) {
+                words[i / 64] |= 1 << (i % 64);
+                count += 1;
+            }
+        }
+        (count > 0).then(|| ChangeMap {
+            words: words.to_vec(),
+            count,
+        })
+    }
+
+    /// A map with exactly the given pixels active (row-major indices below
+    /// 4,800), or `None` if there are none. For tests and for tools that
+    /// build maps by hand.
+    pub fn from_pixels(pixels: impl IntoIterator<Item = usize>) -> Option<ChangeMap> {
+        let mut words = vec![0u64; WORDS];
+        for i in pixels {
+            if i < PIXELS {
+                words[i / 64] |= 1 << (i % 64);
+            }
+        }
+        let count: u32 = words.iter().map(|w| w.count_ones()).sum();
+        (count > 0).then_some(ChangeMap { words, count })
+    }
+
+    /// Number of active pixels (at least 1).
+    pub fn count(&self) -> u32 {
+        self.count
+    }
+
+    /// The value of each active pixel, `1/sqrt(count)`.
+    pub fn value(&self) -> f64 {
+        1.0 / libm::sqrt(self.count as f64)
+    }
+
+    /// Whether pixel `i` (row-major) is active.
+    pub fn is_active(&self, i: usize) -> bool {
+        i < PIXELS && (self.words[i / 64] >> (i % 64)) & 1 == 1
+    }
+
+    /// Whether pixel (`x`, `y`) is active.
+    pub fn is_active_xy(&self, x: usize, y: usize) -> bool {
+        x < WIDTH && y < HEIGHT && self.is_active(y * WIDTH + x)
+    }
+
+    /// The active pixels in row-major order.
+    pub fn active(&self) -> impl Iterator<Item = usize> + '_ {
+        (0..PIXELS).filter(|&i| self.is_active(i))
+    }
+
+    fn shared(&self, other: &ChangeMap) -> u32 {
+        self.words
+            .iter()
+            .zip(&other.words)
+            .map(|(a, b)| (a & b).count_ones())
+            .sum()
+    }
+
+    /// The inner product of the two normalised maps:
+    /// `shared / sqrt(count_a * count_b)`, 1 for equal maps, 0 for disjoint.
+    /// (The sum over pixels is an integer count, so it has no order.)
+    pub fn dot(&self, other: &ChangeMap) -> f64 {
+        self.shared(other) as f64 * (self.value() * other.value())
+    }
+
+    /// Whether the maps share at least one active pixel (goal matching).
+    pub fn overlaps(&self, other: &ChangeMap) -> bool {
+        self.words.iter().zip(&other.words).any(|(a, b)| a & b != 0)
+    }
+}
+
+/// A screen rectangle of pixels, inclusive.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Rect {
+    x0: usize,
+    x1: usize,
+    y0: usize,
+    y1: usize,
+}
+
+const FULL: Rect = Rect {
+    x0: 0,
+    x1: WIDTH - 1,
+    y0: 0,
+    y1: HEIGHT - 1,
+};
+
+/// The pinhole camera and the static objects' screen rectangles.
+#[derive(Clone, Debug)]
+pub struct Camera {
+    eye: Point3<f64>,
+    forward: Vector3<f64>,
+    right: Vector3<f64>,
+    up: Vector3<f64>,
+    tan_h: f64,
+    tan_v: f64,
+    sphere_rects: [Rect; N_SPHERES],
+    obstacle_rects: [Rect; N_OBSTACLES],
+    arm_radius: [f64; 3],
+}
+
+impl Camera {
+    /// The camera of `cfg`, with the screen rectangles of `scene`'s objects.
+    pub fn new(cfg: &WorldConfig, scene: &Scene) -> Self {
+        let p = |a: [f64; 3]| Point3::new(a[0], a[1], a[2]);
+        let eye = p(cfg.camera_position);
+        let forward = (p(cfg.camera_target) - eye).normalize();
+        let right = forward.cross(&Vector3::z()).normalize();
+        let up = right.cross(&forward);
+        let tan_v = libm::tan(cfg.camera_fov_deg.to_radians() / 2.0);
+        let tan_h = tan_v * WIDTH as f64 / HEIGHT as f64;
+        let mut cam = Camera {
+            eye,
+            forward,
+            right,
+            up,
+            tan_h,
+            tan_v,
+            sphere_rects: [FULL; N_SPHERES],
+            obstacle_rects: [FULL; N_OBSTACLES],
+            arm_radius: cfg.arm_radius,
+        };
+        let r = Vector3::repeat(scene.sphere_radius);
+        cam.sphere_rects = scene.spheres.map(|c| cam.rect(&(c - r), &(c + r)));
+        cam.obstacle_rects = scene
+            .obstacles
+            .map(|o| cam.rect(&(o.centre - o.half), &(o.centre + o.half)));
+        cam
+    }
+
+    /// Where `p` projects, in continuous pixel coordinates (pixel `i` spans
+    /// `[i, i + 1)`), or `None` if it is not in front of the camera.
+    pub fn project(&self, p: &Point3<f64>) -> Option<(f64, f64)> {
+        let v = p - self.eye;
+        let depth = v.dot(&self.forward);
+        if depth <= 1e-6 {
+            return None;
+        }
+        let sx = v.dot(&self.right) / depth / self.tan_h;
+        let sy = v.dot(&self.up) / depth / self.tan_v;
+        Some((
+            (sx + 1.0) * 0.5 * WIDTH as f64,
+            (1.0 - sy) * 0.5 * HEIGHT as f64,
+        ))
+    }
+
+    /// The screen rectangle bounding the projection of the axis-aligned box
+    /// `lo..hi` (the projection of a convex set lies in the hull of the
+    /// projected corners when all are in front); `None` if off screen.
+    fn rect(&self, lo: &Point3<f64>, hi: &Point3<f64>) -> Rect {
+        let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for c in 0..8 {
+            let corner = Point3::new(
+                if c & 1 == 0 { lo.x } else { hi.x },
+                if c & 2 == 0 { lo.y } else { hi.y },
+                if c & 4 == 0 { lo.z } else { hi.z },
+            );
+            let Some((x, y)) = self.project(&corner) else {
+                return FULL;
+            };
+            x0 = x0.min(x);
+            x1 = x1.max(x);
+            y0 = y0.min(y);
+            y1 = y1.max(y);
+        }
+        let clamp = |v: f64, n: usize| (v.floor().max(0.0) as usize).min(n - 1);
+        if x1 < 0.0 || y1 < 0.0 || x0 >= WIDTH as f64 || y0 >= HEIGHT as f64 {
+            // Off screen: an empty rectangle.
+            return Rect {
+                x0: 1,
+                x1: 0,
+                y0: 1,
+                y1: 0,
+            };
+        }
+        Rect {
+            x0: clamp(x0, WIDTH),
+            x1: clamp(x1, WIDTH),
+            y0: clamp(y0, HEIGHT),
+            y1: clamp(y1, HEIGHT),
+        }
+    }
+
+    fn ray(&self, x: usize, y: usize) -> Ray {
+        let sx = ((x as f64 + 0.5) / WIDTH as f64 * 2.0 - 1.0) * self.tan_h;
+        let sy = (1.0 - (y as f64 + 0.5) / HEIGHT as f64 * 2.0) * self.tan_v;
+        Ray::new(self.eye, self.forward + self.right * sx + self.up * sy)
+    }
+
+    /// Render the scene: spheres (lit or not), the obstacles present in
+    /// `context`, and both arms at `poses`.
+    pub fn render(
+        &self,
+        scene: &Scene,
+        context: u16,
+        lit: &[bool; N_SPHERES],
+        poses: &[ArmPose; 2],
+        frame: &mut Frame,
+    ) {
+        let mut depth = [f64::MAX; PIXELS];
+        frame.px = [CODE_BACKGROUND; PIXELS];
+        let mut draw = |rect: Rect, code: u8, cast: &dyn Fn(&Ray) -> Option<f64>| {
+            for y in rect.y0..=rect.y1 {
+                for x in rect.x0..=rect.x1 {
+                    if let Some(t) = cast(&self.ray(x, y)) {
+                        let i = y * WIDTH + x;
+                        if t < depth[i] {
+                            depth[i] = t;
+                            frame.px[i] = code;
+                        }
+                    }
+                }
+            }
+        };
+        let ball = Ball::new(scene.sphere_radius);
+        for (i, c) in scene.spheres.iter().enumerate() {
+            let code = if lit[i] {
+                PixelClass::LitSphere(i as u8)
+            } else {
+                PixelClass::Sphere(i as u8)
+            }
+            .code();
+            let iso = Isometry3::translation(c.x, c.y, c.z);
+            draw(self.sphere_rects[i], code, &|r| {
+                ball.cast_ray(&iso, r, f64::MAX, true)
+            });
+        }
+        for (i, o) in scene.obstacles.iter().enumerate() {
+            if !super::scene::obstacle_present(context, i) {
+                continue;
+            }
+            let cuboid = Cuboid::new(o.half);
+            let iso = Isometry3::translation(o.centre.x, o.centre.y, o.centre.z);
+            draw(
+                self.obstacle_rects[i],
+                PixelClass::Obstacle(i as u8).code(),
+                &|r| cuboid.cast_ray(&iso, r, f64::MAX, true),
+            );
+        }
+        for pose in poses {
+            let links = [
+                (pose.shoulder, pose.elbow, self.arm_radius[0]),
+                (pose.elbow, pose.wrist, self.arm_radius[1]),
+                (pose.wrist, pose.scoop, self.arm_radius[2]),
+            ];
+            for (a, b, radius) in links {
+                let capsule = Capsule::new(a, b, radius);
+                let rv = Vector3::repeat(radius);
+                let lo = a.inf(&b) - rv;
+                let hi = a.sup(&b) + rv;
+                draw(self.rect(&lo, &hi), CODE_ARM, &|r| {
+                    capsule.cast_local_ray(r, f64::MAX, true)
+                });
+            }
+        }
+    }
+}
