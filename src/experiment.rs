@@ -1,12 +1,40 @@
 //! The trial loop of Algorithm 1: world + agent -> one [`TrialRecord`] per
 //! trial, handed to a [`Sink`]. The loop never does I/O itself.
 //!
-//! (Skeleton: the record type is the contract between the trial loop and the
-//! record/replay/diff/summarize tools; the loop is being built.)
+//! One trial ([`run_trial`]): draw the context from the `Contexts` stream and
+//! reset the world; the agent matches contexts, creates new ones, selects a
+//! goal and an expert (or a teacher) (Algorithm 1 l. 10-22); then up to
+//! `world.max_steps` steps of act / world step / learn (l. 23-28), where a
+//! touch of any object ends the trial and an obstacle touch may add a
+//! relevant feature (l. 29-33); then the predictor, Delta C, Q, expert
+//! selector and noise decrease are updated and a new change becomes a goal
+//! (l. 35-37, III-B2). The record holds every decision.
+//!
+//! # Design
+//!
+//! - **Streams.** Contexts, noise, goal selection, expert selection and
+//!   transfer each draw from their own [`crate::rng`] stream, so the context
+//!   sequence of a seed is the same for all four systems.
+//! - **State digest.** Each record's `state_digest` is the first 8 bytes
+//!   (little-endian) of blake3 over: the previous digest, the trial index,
+//!   the context, what the trial changed in the agent
+//!   ([`crate::agent::Agent::hash_trial`]: the trained expert's weights and
+//!   noise level, the pursued goal-context's predictor, value and selector,
+//!   the goal's rcf, the number of goals and experts), and the positions of
+//!   every stream. Chained, so a divergence anywhere in the past shows in
+//!   every later digest, at the cost of hashing one expert per trial.
+//! - **Checkpoints** are the postcard encoding of the whole state: trial
+//!   index, digest, every stream position and the whole agent (the world is
+//!   reset at every trial and holds nothing between trials).
+//! - The loop is generic over [`Env`] so its mechanics can be tested on a
+//!   hand-built world; [`Experiment`] runs it on [`crate::sim::World`].
 
 use serde::{Deserialize, Serialize};
 
-use crate::agent::System;
+use crate::agent::expert::JOINTS;
+use crate::agent::goals::GoalImage;
+use crate::agent::{Agent, StepEvent, System};
+use crate::rng::{Stream, StreamId, StreamState};
 
 /// What ended a trial.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
@@ -85,6 +113,12 @@ pub struct TrialRecord {
     pub noise_sd: f64,
     /// Chained digest of the agent's learnable state after the trial.
     pub state_digest: u64,
+    /// Q(g | phi^g) of the pursued goal-context after its update (0 while exploring).
+    pub goal_value: f64,
+    /// Goal-contexts known after the trial, over all goals.
+    pub contexts_total: u32,
+    /// Experts allocated after the trial (two per goal-context).
+    pub experts_total: u32,
 }
 
 /// Where the trial loop sends its records.
@@ -113,38 +147,249 @@ pub struct RunSpec {
     pub config: crate::config::Config,
 }
 
-/// A running experiment: world, agent and random streams, one trial at a time.
-///
-/// PLACEHOLDER until the agent lands: it draws the context sequence from the
-/// `Contexts` stream (the real one) and reports every trial as a time-out.
-/// The API is the contract the record/replay tools use.
-#[derive(Debug, Clone)]
-pub struct Experiment {
-    spec: RunSpec,
-    state: PlaceholderState,
-    contexts: crate::rng::Stream,
+/// The world as the trial loop needs it. [`crate::sim::World`] is the real
+/// one; tests may build small ones.
+pub trait Env {
+    /// The change map type the camera produces.
+    type Map: GoalImage + Clone + Serialize + serde::de::DeserializeOwned;
+    /// Draw one trial's 9-bit context from the `Contexts` stream.
+    fn draw_context(&self, stream: &mut Stream) -> u16;
+    /// Start a trial in `context` (arms at their start posture).
+    fn reset(&mut self, context: u16);
+    /// The joint angles of `arm` (0 left, 1 right).
+    fn joints(&self, arm: u8) -> [f64; JOINTS];
+    /// Move `arm` by `delta`; what was touched (if anything) and the
+    /// camera's change map (if anything changed).
+    fn step(&mut self, arm: u8, delta: [f64; JOINTS]) -> (Option<Outcome>, Option<Self::Map>);
+    /// Joint limits (the same for both arms).
+    fn joint_limits(&self) -> [(f64, f64); JOINTS];
+    /// Largest joint change per step.
+    fn max_delta(&self) -> [f64; JOINTS];
+    /// The step limit of a trial.
+    fn max_steps(&self) -> u32;
 }
 
-#[derive(Debug, Clone, Serialize, Deserialize)]
-struct PlaceholderState {
+/// The named random streams of a run.
+#[derive(Debug, Clone)]
+pub struct Streams {
+    /// Context per trial.
+    pub contexts: Stream,
+    /// Exploration noise.
+    pub noise: Stream,
+    /// Goal selection.
+    pub goal: Stream,
+    /// Expert selection.
+    pub expert: Stream,
+    /// Transfer decisions.
+    pub transfer: Stream,
+}
+
+const STREAM_IDS: [StreamId; 5] = [
+    StreamId::Contexts,
+    StreamId::Noise,
+    StreamId::GoalSelection,
+    StreamId::ExpertSelection,
+    StreamId::Transfer,
+];
+
+impl Streams {
+    /// The streams of `seed` at their start.
+    pub fn new(seed: u64) -> Self {
+        let s = |id| Stream::new(seed, id);
+        Streams {
+            contexts: s(StreamId::Contexts),
+            noise: s(StreamId::Noise),
+            goal: s(StreamId::GoalSelection),
+            expert: s(StreamId::ExpertSelection),
+            transfer: s(StreamId::Transfer),
+        }
+    }
+
+    /// Every stream's position, in [`StreamId`] order.
+    pub fn state(&self) -> [StreamState; 5] {
+        [
+            self.contexts.state(),
+            self.noise.state(),
+            self.goal.state(),
+            self.expert.state(),
+            self.transfer.state(),
+        ]
+    }
+
+    /// The streams of `seed` at positions `st`.
+    pub fn restore(seed: u64, st: &[StreamState; 5]) -> Self {
+        let r = |i: usize| Stream::restore(seed, STREAM_IDS[i], st[i]);
+        Streams {
+            contexts: r(0),
+            noise: r(1),
+            goal: r(2),
+            expert: r(3),
+            transfer: r(4),
+        }
+    }
+}
+
+/// Run one trial of Algorithm 1 on `env`, advancing `digest`.
+pub fn run_trial<E: Env>(
+    trial: u64,
+    agent: &mut Agent<E::Map>,
+    env: &mut E,
+    streams: &mut Streams,
+    digest: &mut u64,
+) -> TrialRecord {
+    let context = env.draw_context(&mut streams.contexts);
+    env.reset(context);
+    let plan = agent.begin_trial(
+        context,
+        &mut streams.goal,
+        &mut streams.expert,
+        &mut streams.transfer,
+    );
+    let arm = plan.arm;
+    let mut ep = agent.start_episode(&plan, &env.joints(arm));
+    let max_steps = env.max_steps();
+    let mut outcome = Outcome::Timeout;
+    let mut change = None;
+    let mut success = false;
+    let mut rcf_added = Vec::new();
+    let mut steps = 0;
+    while steps < max_steps {
+        let delta = agent.act(&plan, &mut ep, &mut streams.noise);
+        let (touch, ch) = env.step(arm, delta);
+        steps += 1;
+        let event = if ch.as_ref().is_some_and(|m| agent.goal_matched(&plan, m)) {
+            StepEvent::Goal
+        } else {
+            match touch {
+                Some(Outcome::Obstacle(_)) => StepEvent::Obstacle,
+                Some(_) => StepEvent::OtherChange,
+                None if steps == max_steps => StepEvent::Timeout,
+                None => StepEvent::None,
+            }
+        };
+        agent.learn(&plan, &mut ep, &env.joints(arm), event);
+        if let Some(Outcome::Obstacle(k)) = touch
+            && let Some(bits) = agent.obstacle_failure(&plan, k)
+        {
+            rcf_added.push((plan.goal.unwrap_or(0), bits));
+        }
+        if ch.is_some() {
+            change = ch;
+        }
+        if let Some(t) = touch {
+            outcome = t;
+        }
+        if event != StepEvent::None {
+            success = event == StepEvent::Goal;
+            break;
+        }
+    }
+    let end = agent.finish_trial(&plan, ep, success, change.as_ref());
+
+    let mut h = blake3::Hasher::new();
+    h.update(&digest.to_le_bytes());
+    h.update(&trial.to_le_bytes());
+    h.update(&context.to_le_bytes());
+    agent.hash_trial(&plan, &mut h);
+    for st in streams.state() {
+        h.update(&st.word_pos.to_le_bytes());
+        h.update(&st.spare.unwrap_or(u64::MAX).to_le_bytes());
+        h.update(&[st.spare.is_some() as u8]);
+    }
+    *digest = u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().expect("8 bytes"));
+
+    let sphere = match outcome {
+        Outcome::Sphere(s) => s,
+        _ => u8::MAX,
+    };
+    TrialRecord {
+        trial,
+        context,
+        goal_contexts: plan.goal_contexts.clone(),
+        new_contexts: plan
+            .created
+            .iter()
+            .map(|c| NewContext {
+                goal: c.goal,
+                context: c.context,
+                experts: c.experts.to_vec(),
+            })
+            .collect(),
+        goal_probabilities: plan.goal_probabilities.clone(),
+        goal: plan.goal,
+        arm,
+        expert: plan.expert,
+        expert_probabilities: plan.expert_probabilities.clone(),
+        prior: plan.prior,
+        posterior: end.posterior,
+        delta_c: end.delta_c,
+        transfer: plan.teacher.map(|(teacher, teacher_context)| Transfer {
+            teacher,
+            teacher_context,
+            copied: end.copied,
+        }),
+        outcome,
+        success,
+        steps,
+        rcf_added,
+        discovered_goals: end.discovered.map(|g| vec![(g, sphere)]).unwrap_or_default(),
+        noise_sd: plan.noise_sd,
+        state_digest: *digest,
+        goal_value: end.value,
+        contexts_total: agent.context_count() as u32,
+        experts_total: agent.experts().len() as u32,
+    }
+}
+
+/// The serialised state of an [`Experiment`] (a checkpoint).
+#[derive(Debug, Serialize, Deserialize)]
+struct State<A> {
+    system: System,
+    seed: u64,
     next_trial: u64,
     digest: u64,
-    contexts: crate::rng::StreamState,
+    streams: [StreamState; 5],
+    agent: A,
+}
+
+/// A running experiment: world, agent and random streams, one trial at a time.
+pub struct Experiment {
+    spec: RunSpec,
+    world: SimEnv,
+    agent: Agent<crate::sim::ChangeMap>,
+    streams: Streams,
+    next_trial: u64,
+    digest: u64,
+}
+
+impl std::fmt::Debug for Experiment {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Experiment")
+            .field("system", &self.spec.system)
+            .field("seed", &self.spec.seed)
+            .field("next_trial", &self.next_trial)
+            .finish_non_exhaustive()
+    }
 }
 
 impl Experiment {
     /// A fresh experiment at trial 0. Validates the config.
     pub fn new(spec: &RunSpec) -> crate::Result<Self> {
         spec.config.validate()?;
-        let contexts = crate::rng::Stream::new(spec.seed, crate::rng::StreamId::Contexts);
+        let world = SimEnv::new(&spec.config.world)?;
+        let agent = Agent::new(
+            spec.system,
+            &spec.config.agent,
+            Env::joint_limits(&world),
+            Env::max_delta(&world),
+        );
         Ok(Experiment {
             spec: spec.clone(),
-            state: PlaceholderState {
-                next_trial: 0,
-                digest: 0,
-                contexts: contexts.state(),
-            },
-            contexts,
+            world,
+            agent,
+            streams: Streams::new(spec.seed),
+            next_trial: 0,
+            digest: 0,
         })
     }
 
@@ -155,60 +400,65 @@ impl Experiment {
 
     /// Index of the next trial to run (= trials done).
     pub fn next_trial_index(&self) -> u64 {
-        self.state.next_trial
+        self.next_trial
+    }
+
+    /// The agent (for inspection).
+    pub fn agent(&self) -> &Agent<crate::sim::ChangeMap> {
+        &self.agent
     }
 
     /// Run one trial and return its record.
     pub fn step_trial(&mut self) -> TrialRecord {
-        let context = (self.contexts.next_u64() & 0x1ff) as u16;
-        let trial = self.state.next_trial;
-        self.state.next_trial += 1;
-        let mut h = blake3::Hasher::new();
-        h.update(&self.state.digest.to_le_bytes());
-        h.update(&trial.to_le_bytes());
-        h.update(&context.to_le_bytes());
-        self.state.digest = u64::from_le_bytes(h.finalize().as_bytes()[..8].try_into().unwrap());
-        self.state.contexts = self.contexts.state();
-        TrialRecord {
-            trial,
-            context,
-            goal_contexts: vec![],
-            new_contexts: vec![],
-            goal_probabilities: vec![],
-            goal: None,
-            arm: 0,
-            expert: None,
-            expert_probabilities: vec![],
-            prior: 0.0,
-            posterior: 0.0,
-            delta_c: 0.0,
-            transfer: None,
-            outcome: Outcome::Timeout,
-            success: false,
-            steps: self.spec.config.world.max_steps,
-            rcf_added: vec![],
-            discovered_goals: vec![],
-            noise_sd: 0.0,
-            state_digest: self.state.digest,
-        }
+        let rec = run_trial(
+            self.next_trial,
+            &mut self.agent,
+            &mut self.world,
+            &mut self.streams,
+            &mut self.digest,
+        );
+        self.next_trial += 1;
+        rec
     }
 
     /// The whole state, postcard-encoded: restoring it continues bit-identically.
     pub fn checkpoint(&self) -> Vec<u8> {
-        postcard::to_stdvec(&self.state).expect("state serialises")
+        let st = State {
+            system: self.spec.system,
+            seed: self.spec.seed,
+            next_trial: self.next_trial,
+            digest: self.digest,
+            streams: self.streams.state(),
+            agent: &self.agent,
+        };
+        postcard::to_stdvec(&st).expect("state serialises")
     }
 
     /// An experiment restored from [`Experiment::checkpoint`] bytes of a run of `spec`.
     pub fn restore(spec: &RunSpec, checkpoint: &[u8]) -> crate::Result<Self> {
         spec.config.validate()?;
-        let state: PlaceholderState = postcard::from_bytes(checkpoint)
-            .map_err(|e| crate::Error::Invalid(format!("checkpoint does not decode: {e}")))?;
-        let contexts =
-            crate::rng::Stream::restore(spec.seed, crate::rng::StreamId::Contexts, state.contexts);
+        let st: State<Agent<crate::sim::ChangeMap>> = postcard::from_bytes(checkpoint)
+            .map_err(|e| {
+                crate::Error::Invalid(format!(
+                    "checkpoint does not decode ({e}): it is damaged or from another cgrail version"
+                ))
+            })?;
+        if st.system != spec.system || st.seed != spec.seed {
+            return Err(crate::Error::Invalid(format!(
+                "checkpoint is of system {} seed {}, but the run is system {} seed {}: use the checkpoint of the same run",
+                st.system, st.seed, spec.system, spec.seed
+            )));
+        }
+        let mut agent = st.agent;
+        agent.after_restore();
+        let world = SimEnv::new(&spec.config.world)?;
         Ok(Experiment {
             spec: spec.clone(),
-            state,
-            contexts,
+            world,
+            agent,
+            streams: Streams::restore(spec.seed, &st.streams),
+            next_trial: st.next_trial,
+            digest: st.digest,
         })
     }
 }
@@ -221,4 +471,61 @@ pub fn run(spec: &RunSpec, sink: &mut dyn Sink) -> crate::Result<()> {
         sink.trial(&rec)?;
     }
     Ok(())
+}
+
+fn arm_of(arm: u8) -> crate::sim::Arm {
+    if arm == 0 {
+        crate::sim::Arm::Left
+    } else {
+        crate::sim::Arm::Right
+    }
+}
+
+/// [`crate::sim::World`] with its trial length: the [`Env`] of an [`Experiment`].
+#[derive(Debug, Clone)]
+pub struct SimEnv {
+    /// The world.
+    pub world: crate::sim::World,
+    /// Steps per trial (`world.max_steps`).
+    pub max_steps: u32,
+}
+
+impl SimEnv {
+    /// The world of `cfg`.
+    pub fn new(cfg: &crate::sim::WorldConfig) -> crate::Result<Self> {
+        Ok(SimEnv {
+            world: crate::sim::World::new(cfg)?,
+            max_steps: cfg.max_steps,
+        })
+    }
+}
+
+impl Env for SimEnv {
+    type Map = crate::sim::ChangeMap;
+    fn draw_context(&self, stream: &mut Stream) -> u16 {
+        crate::sim::draw_context(stream)
+    }
+    fn reset(&mut self, context: u16) {
+        self.world.reset(context)
+    }
+    fn joints(&self, arm: u8) -> [f64; JOINTS] {
+        self.world.joints(arm_of(arm))
+    }
+    fn step(&mut self, arm: u8, delta: [f64; JOINTS]) -> (Option<Outcome>, Option<Self::Map>) {
+        let r = self.world.step(arm_of(arm), delta);
+        let touch = r.touch.map(|t| match t {
+            crate::sim::Touch::Sphere(i) => Outcome::Sphere(i),
+            crate::sim::Touch::Obstacle(i) => Outcome::Obstacle(i),
+        });
+        (touch, r.change)
+    }
+    fn joint_limits(&self) -> [(f64, f64); JOINTS] {
+        self.world.joint_limits()
+    }
+    fn max_delta(&self) -> [f64; JOINTS] {
+        self.world.max_delta()
+    }
+    fn max_steps(&self) -> u32 {
+        self.max_steps
+    }
 }
