@@ -332,7 +332,10 @@ pub fn run_trial<E: Env>(
         success,
         steps,
         rcf_added,
-        discovered_goals: end.discovered.map(|g| vec![(g, sphere)]).unwrap_or_default(),
+        discovered_goals: end
+            .discovered
+            .map(|g| vec![(g, sphere)])
+            .unwrap_or_default(),
         noise_sd: plan.noise_sd,
         state_digest: *digest,
         goal_value: end.value,
@@ -437,8 +440,8 @@ impl Experiment {
     /// An experiment restored from [`Experiment::checkpoint`] bytes of a run of `spec`.
     pub fn restore(spec: &RunSpec, checkpoint: &[u8]) -> crate::Result<Self> {
         spec.config.validate()?;
-        let st: State<Agent<crate::sim::ChangeMap>> = postcard::from_bytes(checkpoint)
-            .map_err(|e| {
+        let st: State<Agent<crate::sim::ChangeMap>> =
+            postcard::from_bytes(checkpoint).map_err(|e| {
                 crate::Error::Invalid(format!(
                     "checkpoint does not decode ({e}): it is damaged or from another cgrail version"
                 ))

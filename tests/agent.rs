@@ -26,9 +26,15 @@ fn same_seed_gives_bit_identical_records() {
     let b = records(&s);
     assert_eq!(a.len(), 150);
     // Compare the canonical encoding so that f64 fields compare by bits.
-    assert_eq!(postcard::to_stdvec(&a).unwrap(), postcard::to_stdvec(&b).unwrap());
+    assert_eq!(
+        postcard::to_stdvec(&a).unwrap(),
+        postcard::to_stdvec(&b).unwrap()
+    );
     let c = records(&spec(System::CGrail, 8, 150));
-    assert_ne!(a.last().unwrap().state_digest, c.last().unwrap().state_digest);
+    assert_ne!(
+        a.last().unwrap().state_digest,
+        c.last().unwrap().state_digest
+    );
 }
 
 #[test]
@@ -75,7 +81,10 @@ fn restore_refuses_another_runs_checkpoint_and_garbage() {
 #[test]
 fn systems_share_the_context_sequence_and_differ_in_contexts_kept() {
     let n = 400;
-    let runs: Vec<Vec<TrialRecord>> = System::ALL.iter().map(|&s| records(&spec(s, 11, n))).collect();
+    let runs: Vec<Vec<TrialRecord>> = System::ALL
+        .iter()
+        .map(|&s| records(&spec(s, 11, n)))
+        .collect();
     let ctx = |v: &Vec<TrialRecord>| v.iter().map(|r| r.context).collect::<Vec<_>>();
     for r in &runs[1..] {
         assert_eq!(ctx(r), ctx(&runs[0]), "paired contexts");
@@ -88,7 +97,10 @@ fn systems_share_the_context_sequence_and_differ_in_contexts_kept() {
             // One blank context per goal, forever.
             System::Bandit => {
                 assert_eq!(last.contexts_total as usize, goals);
-                assert!(recs.iter().all(|r| r.rcf_added.is_empty() && r.transfer.is_none()));
+                assert!(
+                    recs.iter()
+                        .all(|r| r.rcf_added.is_empty() && r.transfer.is_none())
+                );
                 assert!(last.goal_contexts.iter().all(|&c| c == 0));
             }
             // Every context is its own: goal context = full context.
@@ -114,7 +126,11 @@ fn records_are_consistent_with_the_rules() {
         // I-Phi covers exactly the goals known at the start of the trial.
         assert_eq!(r.goal_contexts.len(), known, "trial {}", r.trial);
         for (g, &phi) in r.goal_contexts.iter().enumerate() {
-            assert_eq!(phi & !r.context, 0, "phi^{g} must be a sub-mask of the context");
+            assert_eq!(
+                phi & !r.context,
+                0,
+                "phi^{g} must be a sub-mask of the context"
+            );
         }
         if known == 0 {
             assert!(r.goal.is_none() && r.expert.is_none() && !r.success);

@@ -96,13 +96,7 @@ fn mean_abs(h: &VecDeque<f64>, r: std::ops::Range<usize>) -> f64 {
 }
 
 /// The CB-IM Delta C of one trial.
-pub fn delta_c(
-    signal: ImSignal,
-    absolute: bool,
-    c: &Competence,
-    prior: f64,
-    pt: usize,
-) -> f64 {
+pub fn delta_c(signal: ImSignal, absolute: bool, c: &Competence, prior: f64, pt: usize) -> f64 {
     let d = match signal {
         ImSignal::Windowed => c.windowed_improvement(pt),
         ImSignal::PosteriorMinusPrior => c.chi - prior,
@@ -172,6 +166,9 @@ mod tests {
         c.history = VecDeque::from(vec![0.5, 0.25]);
         assert_eq!(delta_c(ImSignal::Windowed, false, &c, 0.5, 20), -0.25);
         assert_eq!(delta_c(ImSignal::Windowed, true, &c, 0.5, 20), 0.25);
-        assert_eq!(delta_c(ImSignal::PosteriorMinusPrior, false, &c, 0.5, 20), -0.25);
+        assert_eq!(
+            delta_c(ImSignal::PosteriorMinusPrior, false, &c, 0.5, 20),
+            -0.25
+        );
     }
 }

@@ -68,7 +68,11 @@ mod tests {
         assert_eq!(relevant_feature(true, 0, 4, 0.40, 0.4), None, "not above");
         assert_eq!(relevant_feature(true, 0, 4, 0.10, 0.4), None);
         assert_eq!(relevant_feature(false, 0, 4, 0.9, 0.4), None, "SCD off");
-        assert_eq!(relevant_feature(true, 1 << 4, 4, 0.9, 0.4), None, "already set");
+        assert_eq!(
+            relevant_feature(true, 1 << 4, 4, 0.9, 0.4),
+            None,
+            "already set"
+        );
         assert_eq!(relevant_feature(true, 1 << 4, 0, 0.9, 0.4), Some(1));
     }
 }

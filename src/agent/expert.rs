@@ -361,7 +361,11 @@ mod tests {
             s += (x[d] - c) * (x[d] - c) * r.inv_two_var[d];
         }
         let direct = libm::exp(-s);
-        assert!((y[i] - direct).abs() < 1e-14 * direct.max(1e-300), "{} vs {direct}", y[i]);
+        assert!(
+            (y[i] - direct).abs() < 1e-14 * direct.max(1e-300),
+            "{} vs {direct}",
+            y[i]
+        );
     }
 
     #[test]
@@ -430,6 +434,9 @@ mod tests {
         let c = n.apply(&[0.5; 4]);
         assert_eq!(c[3], 1.0);
         assert_eq!(c[2], 0.5);
-        assert_eq!(to_delta(&[1.0, 0.0, 0.5, 0.75], &[2.0; 4]), [2.0, -2.0, 0.0, 1.0]);
+        assert_eq!(
+            to_delta(&[1.0, 0.0, 0.5, 0.75], &[2.0; 4]),
+            [2.0, -2.0, 0.0, 1.0]
+        );
     }
 }

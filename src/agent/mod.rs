@@ -256,7 +256,12 @@ impl AgentConfig {
         check_range("agent.goal_value_ema", self.goal_value_ema, 0.0, 1.0)?;
         check_range_u("agent.im_window", self.im_window as u64, 1, 10_000)?;
         check_range("agent.competence_rate", self.competence_rate, 0.0, 1.0)?;
-        check_range("agent.competence_threshold", self.competence_threshold, 0.0, 1.0)?;
+        check_range(
+            "agent.competence_threshold",
+            self.competence_threshold,
+            0.0,
+            1.0,
+        )?;
         check_range("agent.expert_tau", self.expert_tau, 1e-6, 100.0)?;
         check_range("agent.expert_value_ema", self.expert_value_ema, 0.0, 1.0)?;
         check_range("agent.critic_lr", self.critic_lr, 0.0, 10.0)?;
@@ -265,13 +270,38 @@ impl AgentConfig {
         check_range("agent.reward_goal", self.reward_goal, -100.0, 100.0)?;
         check_range("agent.reward_obstacle", self.reward_obstacle, -100.0, 100.0)?;
         check_range("agent.reward_timeout", self.reward_timeout, -100.0, 100.0)?;
-        check_range("agent.reward_other_sphere", self.reward_other_sphere, -100.0, 100.0)?;
+        check_range(
+            "agent.reward_other_sphere",
+            self.reward_other_sphere,
+            -100.0,
+            100.0,
+        )?;
         check_range("agent.noise_sd", self.noise_sd, 0.0, 100.0)?;
         check_range("agent.noise_ema", self.noise_ema, 0.0, 1.0)?;
-        check_range("agent.noise_decrease_ema", self.noise_decrease_ema, 0.0, 1.0)?;
-        check_range("agent.learning_threshold", self.learning_threshold, 0.0, 1.0)?;
-        check_range("agent.transfer_threshold", self.transfer_threshold, 0.0, 1.0)?;
-        check_range("agent.transfer_probability", self.transfer_probability, 0.0, 1.0)?;
+        check_range(
+            "agent.noise_decrease_ema",
+            self.noise_decrease_ema,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "agent.learning_threshold",
+            self.learning_threshold,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "agent.transfer_threshold",
+            self.transfer_threshold,
+            0.0,
+            1.0,
+        )?;
+        check_range(
+            "agent.transfer_probability",
+            self.transfer_probability,
+            0.0,
+            1.0,
+        )?;
         Ok(())
     }
 }
@@ -521,19 +551,27 @@ impl<M: GoalImage + Clone> Agent<M> {
         let phi = goal_contexts[g];
         let entry = &self.goals[g].contexts[&phi];
         let prior = entry.competence.chi;
-        let expert_probabilities = expert_selector::probabilities(&entry.selector, self.cfg.expert_tau);
+        let expert_probabilities =
+            expert_selector::probabilities(&entry.selector, self.cfg.expert_tau);
 
         let mut teacher = None;
         if self.switches.transfer && prior < self.cfg.learning_threshold {
             let cands = transfer::candidates(
-                self.goals[g].contexts.iter().map(|(&c, e)| (c, e.competence.chi)),
+                self.goals[g]
+                    .contexts
+                    .iter()
+                    .map(|(&c, e)| (c, e.competence.chi)),
                 phi,
                 self.cfg.transfer_threshold,
             );
             if !cands.is_empty() && transfer_rng.uniform() < self.cfg.transfer_probability {
                 let c = cands[transfer_rng.below(cands.len() as u64) as usize];
                 let te = &self.goals[g].contexts[&c];
-                let arm = if te.selector[1] > te.selector[0] { 1 } else { 0 };
+                let arm = if te.selector[1] > te.selector[0] {
+                    1
+                } else {
+                    0
+                };
                 teacher = Some((te.experts[arm], c, arm as u8));
             }
         }
@@ -736,12 +774,21 @@ impl<M: GoalImage + Clone> Agent<M> {
                 .expect("the pursued context exists");
             entry.competence.update(success, cfg.competence_rate, pt);
             end.posterior = entry.competence.chi;
-            end.delta_c =
-                competence::delta_c(cfg.im_signal, cfg.im_absolute, &entry.competence, plan.prior, pt);
+            end.delta_c = competence::delta_c(
+                cfg.im_signal,
+                cfg.im_absolute,
+                &entry.competence,
+                plan.prior,
+                pt,
+            );
             competence::ema(&mut entry.value, end.delta_c, cfg.goal_value_ema);
             end.value = entry.value;
             let s = if success { 1.0 } else { 0.0 };
-            competence::ema(&mut entry.selector[plan.arm as usize], s, cfg.expert_value_ema);
+            competence::ema(
+                &mut entry.selector[plan.arm as usize],
+                s,
+                cfg.expert_value_ema,
+            );
             let mut learner = ep.learner.take().unwrap_or_default();
             if let (Some((t, _)), true) = (plan.teacher, success) {
                 transfer::copy(self.teacher(t), &mut learner);
@@ -801,26 +848,45 @@ mod tests {
         let s: Vec<Switches> = System::ALL.iter().map(|s| s.switches()).collect();
         assert_eq!(
             s[0],
-            Switches { initial_rcf: 0, smart_context_detector: false, transfer: false }
+            Switches {
+                initial_rcf: 0,
+                smart_context_detector: false,
+                transfer: false
+            }
         );
         assert_eq!(
             s[1],
-            Switches { initial_rcf: 0x1ff, smart_context_detector: false, transfer: true }
+            Switches {
+                initial_rcf: 0x1ff,
+                smart_context_detector: false,
+                transfer: true
+            }
         );
         assert_eq!(
             s[2],
-            Switches { initial_rcf: 0, smart_context_detector: true, transfer: false }
+            Switches {
+                initial_rcf: 0,
+                smart_context_detector: true,
+                transfer: false
+            }
         );
         assert_eq!(
             s[3],
-            Switches { initial_rcf: 0, smart_context_detector: true, transfer: true }
+            Switches {
+                initial_rcf: 0,
+                smart_context_detector: true,
+                transfer: true
+            }
         );
     }
 
     #[test]
     fn config_defaults_validate_and_bad_values_are_named() {
         AgentConfig::default().validate().unwrap();
-        let bad = AgentConfig { transfer_probability: 1.5, ..Default::default() };
+        let bad = AgentConfig {
+            transfer_probability: 1.5,
+            ..Default::default()
+        };
         let e = bad.validate().unwrap_err().to_string();
         assert!(e.contains("agent.transfer_probability"), "{e}");
     }

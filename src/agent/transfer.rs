@@ -109,7 +109,12 @@ mod tests {
             learner.learn(&y, gc, ga);
         }
         let l = learner.forward(&y);
-        assert!((l.value - t.value).abs() < 1e-3, "{} vs {}", l.value, t.value);
+        assert!(
+            (l.value - t.value).abs() < 1e-3,
+            "{} vs {}",
+            l.value,
+            t.value
+        );
         for j in 0..4 {
             assert!((l.action[j] - t.action[j]).abs() < 1e-2, "{j}");
         }
