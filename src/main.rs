@@ -12,6 +12,12 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
             print!("{}", cgrail::Config::default().to_toml());
             Ok(ExitCode::SUCCESS)
         }
+        cli::Command::Scene(args) => {
+            let plan = args.plan()?;
+            cgrail::sim::svg::write_scene(&plan)?;
+            eprintln!("wrote {}", plan.output.display());
+            Ok(ExitCode::SUCCESS)
+        }
     }
 }
 

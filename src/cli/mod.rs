@@ -1,6 +1,8 @@
 //! The command line: clap structs per subcommand, turned into library plans.
 //! No logic lives here beyond argument checking.
 
+pub mod scene;
+
 use clap::{Parser, Subcommand};
 
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
@@ -17,4 +19,6 @@ pub struct Cli {
 pub enum Command {
     /// Print the default config as TOML (a starting point for --config files).
     Config,
+    /// Draw the world (camera image, top and side views) in one context as SVG.
+    Scene(scene::SceneArgs),
 }

@@ -11,10 +11,15 @@
 //!
 //! - The image is ray cast: one ray per pixel centre from a pinhole camera
 //!   at [`WorldConfig::camera_position`](super::WorldConfig::camera_position)
-//!   looking at `camera_target`, against parry3d-f64 shapes (balls, cuboids,
-//!   and capsules for the arm links). Each object only casts rays inside the
-//!   screen rectangle that bounds the projection of its bounding box, so a
-//!   frame costs a few thousand ray casts rather than 4,800 x 18.
+//!   looking at `camera_target`, against balls (spheres), boxes (obstacles)
+//!   and capsules (arm links), with closed-form intersections (a few dozen
+//!   flops each; parry's generic capsule ray cast was ~20x slower). Each
+//!   object only casts rays inside the screen rectangle that bounds the
+//!   projection of its bounding box.
+//! - When a sphere lights up, only the sphere's screen rectangle can hold a
+//!   change (elsewhere both frames show the same static objects, and arm
+//!   pixels do not count), so [`World::step`](super::World::step) renders
+//!   just that rectangle of the two frames.
 //! - Depth ties go to the object drawn first (spheres, obstacles, then the
 //!   arms), so a frame is a pure function of the world's state.
 //! - Arm pixels are excluded from change detection, so the arms' motion
@@ -23,9 +28,7 @@
 //!   sphere lit up in it (see [`World::step`](super::World::step)); a test
 //!   checks this equals rendering every step.
 
-use nalgebra::{Isometry3, Point3, Vector3};
-use parry3d_f64::query::{Ray, RayCast};
-use parry3d_f64::shape::{Ball, Capsule, Cuboid};
+use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use super::{N_OBSTACLES, N_SPHERES, WorldConfig, arm::ArmPose, scene::Scene};
@@ -216,13 +219,24 @@ impl ChangeMap {
     }
 }
 
-/// A screen rectangle of pixels, inclusive.
+/// A screen rectangle of pixels, inclusive (empty when `x0 > x1` or `y0 > y1`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-struct Rect {
+pub(super) struct Rect {
     x0: usize,
     x1: usize,
     y0: usize,
     y1: usize,
+}
+
+impl Rect {
+    fn intersect(&self, other: &Rect) -> Rect {
+        Rect {
+            x0: self.x0.max(other.x0),
+            x1: self.x1.min(other.x1),
+            y0: self.y0.max(other.y0),
+            y1: self.y1.min(other.y1),
+        }
+    }
 }
 
 const FULL: Rect = Rect {
@@ -293,7 +307,8 @@ impl Camera {
 
     /// The screen rectangle bounding the projection of the axis-aligned box
     /// `lo..hi` (the projection of a convex set lies in the hull of the
-    /// projected corners when all are in front); `None` if off screen.
+    /// projected corners when all are in front); the whole screen if a
+    /// corner is behind the camera, empty if off screen.
     fn rect(&self, lo: &Point3<f64>, hi: &Point3<f64>) -> Rect {
         let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
         for c in 0..8 {
@@ -328,10 +343,16 @@ impl Camera {
         }
     }
 
-    fn ray(&self, x: usize, y: usize) -> Ray {
+    /// The unit direction of the ray through the centre of pixel (`x`, `y`).
+    fn ray_dir(&self, x: usize, y: usize) -> Vector3<f64> {
         let sx = ((x as f64 + 0.5) / WIDTH as f64 * 2.0 - 1.0) * self.tan_h;
         let sy = (1.0 - (y as f64 + 0.5) / HEIGHT as f64 * 2.0) * self.tan_v;
-        Ray::new(self.eye, self.forward + self.right * sx + self.up * sy)
+        (self.forward + self.right * sx + self.up * sy).normalize()
+    }
+
+    /// The screen rectangle in which sphere `i` can appear.
+    pub(super) fn sphere_rect(&self, i: usize) -> Rect {
+        self.sphere_rects[i]
     }
 
     /// Render the scene: spheres (lit or not), the obstacles present in
@@ -344,12 +365,32 @@ impl Camera {
         poses: &[ArmPose; 2],
         frame: &mut Frame,
     ) {
-        let mut depth = [f64::MAX; PIXELS];
-        frame.px = [CODE_BACKGROUND; PIXELS];
-        let mut draw = |rect: Rect, code: u8, cast: &dyn Fn(&Ray) -> Option<f64>| {
-            for y in rect.y0..=rect.y1 {
-                for x in rect.x0..=rect.x1 {
-                    if let Some(t) = cast(&self.ray(x, y)) {
+        self.render_region(scene, context, lit, poses, FULL, frame);
+    }
+
+    /// Render only the pixels inside `region` (the rest of `frame` is left
+    /// as it was).
+    pub(super) fn render_region(
+        &self,
+        scene: &Scene,
+        context: u16,
+        lit: &[bool; N_SPHERES],
+        poses: &[ArmPose; 2],
+        region: Rect,
+        frame: &mut Frame,
+    ) {
+        let mut depth = [f64::INFINITY; PIXELS];
+        for y in region.y0..=region.y1 {
+            for x in region.x0..=region.x1 {
+                frame.px[y * WIDTH + x] = CODE_BACKGROUND;
+            }
+        }
+        let eye = self.eye;
+        let mut draw = |rect: Rect, code: u8, cast: &dyn Fn(&Vector3<f64>) -> Option<f64>| {
+            let r = rect.intersect(&region);
+            for y in r.y0..=r.y1 {
+                for x in r.x0..=r.x1 {
+                    if let Some(t) = cast(&self.ray_dir(x, y)) {
                         let i = y * WIDTH + x;
                         if t < depth[i] {
                             depth[i] = t;
@@ -359,7 +400,6 @@ impl Camera {
                 }
             }
         };
-        let ball = Ball::new(scene.sphere_radius);
         for (i, c) in scene.spheres.iter().enumerate() {
             let code = if lit[i] {
                 PixelClass::LitSphere(i as u8)
@@ -367,21 +407,18 @@ impl Camera {
                 PixelClass::Sphere(i as u8)
             }
             .code();
-            let iso = Isometry3::translation(c.x, c.y, c.z);
-            draw(self.sphere_rects[i], code, &|r| {
-                ball.cast_ray(&iso, r, f64::MAX, true)
-            });
+            let r = scene.sphere_radius;
+            draw(self.sphere_rects[i], code, &|d| ray_ball(&eye, d, c, r));
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
             if !super::scene::obstacle_present(context, i) {
                 continue;
             }
-            let cuboid = Cuboid::new(o.half);
-            let iso = Isometry3::translation(o.centre.x, o.centre.y, o.centre.z);
+            let (lo, hi) = (o.centre - o.half, o.centre + o.half);
             draw(
                 self.obstacle_rects[i],
                 PixelClass::Obstacle(i as u8).code(),
-                &|r| cuboid.cast_ray(&iso, r, f64::MAX, true),
+                &|d| ray_box(&eye, d, &lo, &hi),
             );
         }
         for pose in poses {
@@ -391,14 +428,95 @@ impl Camera {
                 (pose.wrist, pose.scoop, self.arm_radius[2]),
             ];
             for (a, b, radius) in links {
-                let capsule = Capsule::new(a, b, radius);
                 let rv = Vector3::repeat(radius);
                 let lo = a.inf(&b) - rv;
                 let hi = a.sup(&b) + rv;
-                draw(self.rect(&lo, &hi), CODE_ARM, &|r| {
-                    capsule.cast_local_ray(r, f64::MAX, true)
+                draw(self.rect(&lo, &hi), CODE_ARM, &|d| {
+                    ray_capsule(&eye, d, &a, &b, radius)
                 });
             }
         }
     }
+}
+
+/// Distance along the unit ray `o + t d` to the ball (`c`, `r`), if hit in front.
+fn ray_ball(o: &Point3<f64>, d: &Vector3<f64>, c: &Point3<f64>, r: f64) -> Option<f64> {
+    let oc = o - c;
+    let b = d.dot(&oc);
+    let h = b * b - (oc.dot(&oc) - r * r);
+    if h < 0.0 {
+        return None;
+    }
+    let s = libm::sqrt(h);
+    let t = -b - s;
+    if t >= 0.0 {
+        Some(t)
+    } else if -b + s >= 0.0 {
+        Some(0.0)
+    } else {
+        None
+    }
+}
+
+/// Distance along the ray `o + t d` to the axis-aligned box `lo..hi` (slab test).
+fn ray_box(o: &Point3<f64>, d: &Vector3<f64>, lo: &Point3<f64>, hi: &Point3<f64>) -> Option<f64> {
+    let (mut t0, mut t1) = (0.0f64, f64::INFINITY);
+    for a in 0..3 {
+        if d[a] == 0.0 {
+            if o[a] < lo[a] || o[a] > hi[a] {
+                return None;
+            }
+            continue;
+        }
+        let inv = 1.0 / d[a];
+        let (mut near, mut far) = ((lo[a] - o[a]) * inv, (hi[a] - o[a]) * inv);
+        if near > far {
+            std::mem::swap(&mut near, &mut far);
+        }
+        t0 = t0.max(near);
+        t1 = t1.min(far);
+        if t0 > t1 {
+            return None;
+        }
+    }
+    Some(t0)
+}
+
+/// Distance along the unit ray `o + t d` to the capsule around segment
+/// `a`–`b` with radius `r`, if hit in front (closed form: the cylinder,
+/// then the end balls).
+fn ray_capsule(
+    o: &Point3<f64>,
+    d: &Vector3<f64>,
+    a: &Point3<f64>,
+    b: &Point3<f64>,
+    r: f64,
+) -> Option<f64> {
+    let ba = b - a;
+    let oa = o - a;
+    let baba = ba.dot(&ba);
+    let bard = ba.dot(d);
+    let baoa = ba.dot(&oa);
+    let k2 = baba - bard * bard;
+    let mut best: Option<f64> = None;
+    if k2 > 1e-12 * baba {
+        let k1 = baba * d.dot(&oa) - baoa * bard;
+        let k0 = baba * oa.dot(&oa) - baoa * baoa - r * r * baba;
+        let h = k1 * k1 - k2 * k0;
+        if h >= 0.0 {
+            let t = (-k1 - libm::sqrt(h)) / k2;
+            let y = baoa + t * bard;
+            if t >= 0.0 && y > 0.0 && y < baba {
+                best = Some(t);
+            }
+        }
+    }
+    for c in [a, b] {
+        if let Some(t) = ray_ball(o, d, c, r) {
+            if best.is_none_or(|bt| t < bt) {
+                best = Some(t);
+            }
+        }
+    }
+    best
 }

@@ -24,7 +24,9 @@
 
 pub mod arm;
 pub mod camera;
+pub mod plan;
 pub mod scene;
+pub mod svg;
 
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
@@ -34,7 +36,7 @@ use crate::error::{Error, Result};
 
 pub use arm::{ArmModel, ArmPose};
 pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
-pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present};
+pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present, parse_context};
 
 /// Number of box obstacles (three per target).
 pub const N_OBSTACLES: usize = 9;
@@ -69,40 +71,55 @@ impl Arm {
 ///
 /// # Why this geometry
 ///
-/// The numbers were chosen (and are checked by `tests/world.rs`) so that
+/// The defaults were chosen (and `tests/world.rs` checks them) so that:
 ///
-/// - each sphere is 15–22 cm (centre to centre) from the start scoop of at
-///   least one arm, the distance at which one actor-critic expert with
-///   0.5–1 degree steps learns a reach in a few thousand trials; the centre
-///   sphere is as far from both arms, and the far arm can still touch the
-///   left and right spheres;
-/// - the three obstacles of a target sit between the start posture and the
-///   sphere (middle) and on its flanks (left, right), so the straight reach
-///   that works without obstacles hits the middle one and the detours
-///   around it hit the side ones;
-/// - the obstacles are lower than the sphere's top, so a reach that comes
-///   over them from above touches the sphere in every context: every one of
-///   the 512 contexts is solvable (such a path is longer and narrower than
-///   the direct reach, which is why exploration finds the direct reach
-///   first and why obstacles make the task context dependent in practice).
+/// - **Reach is learnable.** At the start posture both scoops are low in
+///   front of the belly, 4.6 cm either side of the midline. The sphere on an
+///   arm's side is 17.2 cm from its scoop (centre to centre), the centre
+///   sphere 20.1 cm from both, the far sphere 22.0 cm: the 15–22 cm range at
+///   which one actor-critic expert with 0.5–1 degree steps learns a reach in
+///   a few thousand trials. The straight joint-space reach takes 23–28 full
+///   speed steps. The iCub's shoulder cannot adduct past the body (roll >=
+///   0), which is what keeps the side spheres within 10 cm of the midline:
+///   further out the far arm could not touch them.
+/// - **Obstacles block the reach that works without them.** Each target's
+///   middle obstacle is a horizontal plate under the front half of the
+///   sphere, across the direct reach that rises from the low start posture
+///   (it is "between the robot and the sphere" along that reach); the left
+///   and right obstacles are vertical plates beside the sphere that block
+///   the detours around the plate's edges. The straight reach of the arm on
+///   the sphere's side hits the middle plate, the other arm's hits a side
+///   plate, and detours hit the side plates and, as in the paper, plates of
+///   the neighbouring spheres.
+/// - **Every context is solvable.** The plates leave the sphere's top, front
+///   and back open, at least a sensor diameter from the sphere: the scoop can
+///   come round the middle plate and touch the sphere from the front or the
+///   back in every one of the 512 contexts. Since obstacles only ever remove
+///   free space, a reach that avoids all nine works everywhere; it is longer
+///   and narrower than the direct reach, which is why exploration finds the
+///   direct reach first and the task is context dependent in practice.
+/// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
+///   a plate's thickness plus the sensor's diameter (3 cm), so a touch is
+///   never skipped between two steps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct WorldConfig {
     /// Steps after which a trial ends without touch (default: `800`).
     pub max_steps: u32,
     /// Largest change of any joint in one step, degrees; an action is a
-    /// per-joint delta clamped to `±max_delta_deg`. With ~35 cm of arm this
-    /// moves the scoop up to a few mm a step, so a 17 cm reach takes at
-    /// least ~60 steps (default: `0.75`).
+    /// per-joint delta clamped to `±max_delta_deg`. At full speed the scoop
+    /// moves ~5 mm a step, so the direct reach takes 23–28 steps and a
+    /// detour 80–250 (default: `0.75`).
     pub max_delta_deg: f64,
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
     /// iCub's (default: `[-95.5, 0.0, -37.0, 5.5]`).
     pub joint_min_deg: [f64; 4],
     /// Upper joint limits, degrees; the iCub's (default: `[5.0, 160.8, 100.0, 106.0]`).
     pub joint_max_deg: [f64; 4],
-    /// Posture of both arms at the start of every trial, degrees: forearms
-    /// forward, scoops low in front of the body, below and in front of the
-    /// spheres (default: `[-10.0, 12.0, 25.0, 55.0]`).
+    /// Posture of both arms at the start of every trial, degrees: upper arms
+    /// down, forearms forward and inward, scoops low in front of the belly
+    /// at `(0.192, ±0.046, -0.093)`, below and in front of the spheres
+    /// (default: `[-10.0, 10.0, 40.0, 50.0]`).
     pub start_posture_deg: [f64; 4],
     /// How far the scoop's centre (and the touch sensor) lies past the
     /// wrist along the forearm, metres (default: `0.06`).
@@ -111,17 +128,19 @@ pub struct WorldConfig {
     pub sensor_radius: f64,
     /// Radius of the three target spheres, metres (default: `0.03`).
     pub sphere_radius: f64,
-    /// Centres of the left, centre and right target spheres, metres. The
-    /// far arm's reach across the body (shoulder roll >= 0) is what bounds
-    /// how far apart the side spheres can be
-    /// (default: `[[0.27, 0.1, 0.08], [0.31, 0.0, 0.09], [0.27, -0.1, 0.08]]`).
+    /// Centres of the left, centre and right target spheres, metres
+    /// (default: `[[0.25, 0.1, 0.06], [0.3, 0.0, 0.07], [0.25, -0.1, 0.06]]`).
     pub sphere_centres: [[f64; 3]; 3],
     /// Offset of each target's obstacles from the sphere's centre, metres,
-    /// for k = 0 (left of it), 1 (middle, towards the robot), 2 (right of it)
-    /// (default: `[[-0.01, 0.06, -0.01], [-0.06, 0.0, -0.02], [-0.01, -0.06, -0.01]]`).
+    /// for k = 0 (left of it), 1 (middle: under its front half, across the
+    /// direct reach), 2 (right of it)
+    /// (default: `[[-0.01, 0.06, -0.035], [-0.02, 0.0, -0.065], [-0.01, -0.06, -0.035]]`).
     pub obstacle_offsets: [[f64; 3]; 3],
-    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2
-    /// (default: `[[0.025, 0.008, 0.025], [0.008, 0.03, 0.025], [0.025, 0.008, 0.025]]`).
+    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2: side
+    /// plates 8 cm long, 1 cm thick and 8 cm tall (top 5 mm above the
+    /// sphere's centre); a middle plate 8 x 6 cm and 1.6 cm thick, 2.7 cm
+    /// below the sphere
+    /// (default: `[[0.04, 0.005, 0.04], [0.04, 0.03, 0.008], [0.04, 0.005, 0.04]]`).
     pub obstacle_half_extents: [[f64; 3]; 3],
     /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
     pub camera_position: [f64; 3],
@@ -142,20 +161,20 @@ impl Default for WorldConfig {
             max_delta_deg: 0.75,
             joint_min_deg: [-95.5, 0.0, -37.0, 5.5],
             joint_max_deg: [5.0, 160.8, 100.0, 106.0],
-            start_posture_deg: [-10.0, 12.0, 25.0, 55.0],
+            start_posture_deg: [-10.0, 10.0, 40.0, 50.0],
             scoop_length: 0.06,
             sensor_radius: 0.01,
             sphere_radius: 0.03,
-            sphere_centres: [[0.27, 0.1, 0.08], [0.31, 0.0, 0.09], [0.27, -0.1, 0.08]],
+            sphere_centres: [[0.25, 0.1, 0.06], [0.3, 0.0, 0.07], [0.25, -0.1, 0.06]],
             obstacle_offsets: [
-                [-0.01, 0.06, -0.01],
-                [-0.06, 0.0, -0.02],
-                [-0.01, -0.06, -0.01],
+                [-0.01, 0.06, -0.035],
+                [-0.02, 0.0, -0.065],
+                [-0.01, -0.06, -0.035],
             ],
             obstacle_half_extents: [
-                [0.025, 0.008, 0.025],
-                [0.008, 0.03, 0.025],
-                [0.025, 0.008, 0.025],
+                [0.04, 0.005, 0.04],
+                [0.04, 0.03, 0.008],
+                [0.04, 0.005, 0.04],
             ],
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
@@ -424,30 +443,55 @@ impl World {
         let a = arm.index();
         let before = self.poses;
         let lit_before = self.lit;
-        for j in 0..4 {
-            let d = if delta[j].is_nan() {
-                0.0
-            } else {
-                delta[j].clamp(-self.max_delta[j], self.max_delta[j])
-            };
-            self.q[a][j] = (self.q[a][j] + d).clamp(self.limits[j].0, self.limits[j].1);
-        }
+        self.q[a] = Self::advance(&self.q[a], &delta, &self.max_delta, &self.limits);
         self.poses[a] = self.arms[a].pose(&self.q[a]);
         let touch = self.scene.touch(&self.poses[a].scoop, self.context);
         let mut change = None;
         if let Some(Touch::Sphere(i)) = touch {
             if !self.lit[i as usize] {
                 self.lit[i as usize] = true;
+                // Only the lit sphere's rectangle can change (see `camera`).
+                let region = self.camera.sphere_rect(i as usize);
                 let mut prev = Frame::new();
                 let mut next = Frame::new();
-                self.camera
-                    .render(&self.scene, self.context, &lit_before, &before, &mut prev);
-                self.camera
-                    .render(&self.scene, self.context, &self.lit, &self.poses, &mut next);
+                self.camera.render_region(
+                    &self.scene,
+                    self.context,
+                    &lit_before,
+                    &before,
+                    region,
+                    &mut prev,
+                );
+                self.camera.render_region(
+                    &self.scene,
+                    self.context,
+                    &self.lit,
+                    &self.poses,
+                    region,
+                    &mut next,
+                );
                 change = ChangeMap::between(&prev, &next);
             }
         }
         StepResult { touch, change }
+    }
+
+    /// One step's joint update: each delta clamped to `±max_delta` (NaN
+    /// counts as 0), added, and the sum clamped to the limits.
+    pub fn advance(
+        q: &[f64; 4],
+        delta: &[f64; 4],
+        max_delta: &[f64; 4],
+        limits: &[(f64, f64); 4],
+    ) -> [f64; 4] {
+        std::array::from_fn(|j| {
+            let d = if delta[j].is_nan() {
+                0.0
+            } else {
+                delta[j].clamp(-max_delta[j], max_delta[j])
+            };
+            (q[j] + d).clamp(limits[j].0, limits[j].1)
+        })
     }
 
     /// Render the current camera image into `frame`.

@@ -23,7 +23,8 @@ use parry3d_f64::query::details::{
 use parry3d_f64::shape::{Ball, Cuboid};
 use serde::{Deserialize, Serialize};
 
-use super::{N_OBSTACLES, N_SPHERES, WorldConfig};
+use super::{N_CONTEXTS, N_OBSTACLES, N_SPHERES, WorldConfig};
+use crate::error::{Error, Result};
 use crate::rng::Stream;
 
 /// What the touch sensor touched.
@@ -51,6 +52,32 @@ pub const fn obstacle_present(context: u16, i: usize) -> bool {
 /// ([`crate::rng::StreamId::Contexts`]), one `u64` draw per trial.
 pub fn draw_context(stream: &mut Stream) -> u16 {
     (stream.next_u64() & 0x1ff) as u16
+}
+
+/// Parse a context given as `0b...` (binary), `0x...` (hex) or decimal;
+/// it must fit in 9 bits.
+pub fn parse_context(text: &str) -> Result<u16> {
+    let t = text.trim().replace('_', "");
+    let parsed = if let Some(b) = t.strip_prefix("0b").or_else(|| t.strip_prefix("0B")) {
+        u64::from_str_radix(b, 2)
+    } else if let Some(h) = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
+        u64::from_str_radix(h, 16)
+    } else {
+        t.parse::<u64>()
+    };
+    let value = parsed.map_err(|_| {
+        Error::Invalid(format!(
+            "context '{text}' is not a number: give the 9 obstacle bits as binary \
+             (0b101000011), hex (0x143) or decimal (323)"
+        ))
+    })?;
+    if value >= N_CONTEXTS as u64 {
+        return Err(Error::Invalid(format!(
+            "context '{text}' ({value}) is out of range: a context has 9 bits, \
+             one per obstacle, so it is 0..=511"
+        )));
+    }
+    Ok(value as u16)
 }
 
 /// One axis-aligned box obstacle.
