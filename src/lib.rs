@@ -12,13 +12,16 @@
 
 pub mod agent;
 pub mod config;
+pub mod diff;
 pub mod error;
 pub mod experiment;
 pub mod metrics;
 pub mod plot;
 pub mod record;
+pub mod replay;
 pub mod rng;
 pub mod sim;
+pub mod summary;
 pub mod sweep;
 
 pub use config::Config;

@@ -18,6 +18,8 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
             eprintln!("wrote {}", plan.output.display());
             Ok(ExitCode::SUCCESS)
         }
+        cli::Command::Record(args) => cli::record::run(args),
+        cli::Command::Replay(args) => cli::replay::run(args),
     }
 }
 

@@ -2,3 +2,7 @@
 
 mod agent;
 mod util;
+// `record`, `replay`, `diff`, `summarize` through the binary.
+mod cli;
+// The recording format through the library: cut and damaged files, resume.
+mod record;

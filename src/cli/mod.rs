@@ -5,6 +5,9 @@ pub mod scene;
 
 use clap::{Parser, Subcommand};
 
+pub mod record;
+pub mod replay;
+
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
 #[derive(Debug, Parser)]
 #[command(name = "cgrail", version, about, long_about = None)]
@@ -21,4 +24,8 @@ pub enum Command {
     Config,
     /// Draw the world (camera image, top and side views) in one context as SVG.
     Scene(scene::SceneArgs),
+    /// Run an experiment and record every trial's decisions to an MCAP file.
+    Record(record::RecordArgs),
+    /// Re-execute a recording and verify every trial (exit 0 match, 1 diverged, 2 error).
+    Replay(replay::ReplayArgs),
 }

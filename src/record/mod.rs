@@ -1,3 +1,49 @@
-//! Recordings: the versioned record schema, the MCAP writer and reader, checkpoints.
+//! Recordings: the versioned record schema, the MCAP writer and reader,
+//! checkpoints, and the `record` / `record --resume` runs.
 //!
-//! (Skeleton: see issue "record, replay, diff, summarize".)
+//! # The file
+//!
+//! A recording is an [MCAP](https://mcap.dev) file, a pure function of
+//! (cgrail version, config, system, seed, trials, checkpoint spacing): the
+//! same inputs give the same bytes, on any machine, except for the one
+//! provenance metadata record.
+//!
+//! | part | content |
+//! |---|---|
+//! | header | profile `cgrail`, library `cgrail <version>` |
+//! | metadata `cgrail` | `format_version`, `cgrail_version`, `system`, `seed`, `trials`, `checkpoint_every`, `config` (TOML) — compared by replay and diff |
+//! | metadata `cgrail.provenance` | `target` (architecture-OS) — shown, never compared |
+//! | attachment `config.toml` | the config again, for MCAP tools (`application/toml`) |
+//! | channel `/trial` | one message per trial: a postcard [`TrialRecord`](crate::experiment::TrialRecord), log time = publish time = trial index |
+//! | schema `cgrail.TrialRecord` | encoding `cgrail-postcard-layout+json`: format version and the record's serde layout ([`schema::trial_schema`]) |
+//! | attachments `checkpoint-NNNNNNNN` | the whole experiment state after NNNNNNNN trials: postcard, zstd-compressed (level 3), log time = trials done |
+//!
+//! Chunks are zstd-compressed (single-threaded, default level) and carry no
+//! message indexes (the chunk indexes in the summary give each chunk's trial
+//! range). A chunk is closed and flushed every [`writer::FLUSH_TRIALS`]
+//! trials or [`writer::FLUSH_STEPS`] simulated steps, whichever comes first,
+//! so a killed `record` loses about the last second of trials and every
+//! reader still reads the rest.
+//!
+//! Checkpoints are taken every `checkpoint_every` trials (default
+//! [`recorder::DEFAULT_CHECKPOINT_EVERY`]), never at the end of a complete
+//! run, and once more where an interrupted (Ctrl-C) run stopped. They make
+//! `replay --from T` start near `T` and let `record --resume` continue a cut
+//! recording. A file written by `record --resume` equals the uncut one.
+//!
+//! # Design
+//!
+//! Checkpoints are attachments rather than messages: they can be large
+//! (C-Transfer holds thousands of experts), MCAP tools list attachments by
+//! name, and the reader can skip them without decoding. They are compressed
+//! by cgrail because MCAP does not compress attachments.
+
+pub mod reader;
+pub mod recorder;
+pub mod schema;
+pub mod writer;
+
+pub use reader::{Checkpoint, Damage, Recording, read, read_bytes};
+pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
+pub use schema::{FORMAT_VERSION, RecordingHeader};
+pub use writer::{RecordingWriter, write_recording};

@@ -1,0 +1,193 @@
+//! `cgrail record`: arguments -> [`cgrail::record::RecordPlan`] /
+//! [`cgrail::record::ResumePlan`], progress bar, Ctrl-C.
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use cgrail::agent::System;
+use cgrail::experiment::RunSpec;
+use cgrail::record::{self, RecordPlan, RecordReport, ResumePlan};
+
+/// Run an experiment and record every trial's decisions to an MCAP file.
+///
+/// The file is a pure function of the cgrail version, config, system, seed
+/// and trial count: recording twice gives the same bytes. It is written to
+/// `FILE.tmp` and renamed when complete; a killed run leaves a `FILE.tmp`
+/// that `--resume` completes. Ctrl-C finishes the current trial and closes a
+/// valid, resumable file (exit code 130); a second Ctrl-C quits at once.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Examples:
+  cgrail record                                  # c-grail, seed 0, 50,000 trials -> c-grail-seed0.mcap
+  cgrail record --system bandit --seed 3 --trials 20000 -o runs/bandit-3.mcap
+  cgrail config > my.toml && cgrail record --config my.toml -o tweaked.mcap
+  cgrail record --resume c-grail-seed0.mcap.tmp  # finish a cut recording")]
+pub struct RecordArgs {
+    /// The system to run: bandit, c-transfer, smart-c-bandit or c-grail.
+    ///
+    /// Example: `--system smart-c-bandit`.
+    #[arg(long, value_name = "S", default_value = "c-grail", value_parser = parse_system)]
+    pub system: System,
+
+    /// The seed all random streams derive from.
+    ///
+    /// Runs of different systems with the same seed see the same context sequence.
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub seed: u64,
+
+    /// Number of trials [default: 50000; with --resume: what the file asked for].
+    ///
+    /// With --resume, a larger N extends the recording.
+    #[arg(long, value_name = "N")]
+    pub trials: Option<u64>,
+
+    /// A TOML config file; fields left out keep their defaults.
+    ///
+    /// `cgrail config` prints every field with its default: start from that.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Where to write the recording [default: {system}-seed{seed}.mcap].
+    #[arg(short, long, value_name = "FILE")]
+    pub output: Option<PathBuf>,
+
+    /// Replace an existing output file (and a left-over FILE.tmp).
+    #[arg(long)]
+    pub force: bool,
+
+    /// Trials between two whole-state checkpoints (0: none).
+    ///
+    /// Checkpoints make `replay --from` and `--resume` cheap; each costs file size.
+    #[arg(long, value_name = "N", default_value_t = record::recorder::DEFAULT_CHECKPOINT_EVERY)]
+    pub checkpoint_every: u64,
+
+    /// Continue a cut or interrupted recording (a FILE or FILE.tmp) from its
+    /// last checkpoint.
+    ///
+    /// The result equals an uncut run. It is written to -o, or to FILE
+    /// without `.tmp`. System, seed and config come from the file.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["system", "seed", "config", "checkpoint_every"])]
+    pub resume: Option<PathBuf>,
+}
+
+/// The default number of trials of a recording.
+pub const DEFAULT_TRIALS: u64 = 50_000;
+
+fn parse_system(s: &str) -> Result<System, String> {
+    s.parse().map_err(|e: cgrail::Error| e.to_string())
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Run `cgrail record`.
+pub fn run(args: RecordArgs) -> anyhow::Result<ExitCode> {
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+    let mut bar = Progress::new("recording");
+    let report = if let Some(input) = args.resume {
+        let plan = ResumePlan {
+            input,
+            output: args.output,
+            trials: args.trials,
+            force: args.force,
+        };
+        record::resume(&plan, &STOP, &mut |d, t| bar.update(d, t))?
+    } else {
+        let config = match &args.config {
+            Some(p) => cgrail::Config::from_toml_file(p)?,
+            None => cgrail::Config::default(),
+        };
+        let spec = RunSpec {
+            system: args.system,
+            seed: args.seed,
+            trials: args.trials.unwrap_or(DEFAULT_TRIALS),
+            config,
+        };
+        let plan = RecordPlan {
+            output: args
+                .output
+                .unwrap_or_else(|| record::recorder::default_output(&spec)),
+            spec,
+            force: args.force,
+            checkpoint_every: args.checkpoint_every,
+        };
+        record::record(&plan, &STOP, &mut |d, t| bar.update(d, t))?
+    };
+    bar.finish();
+    Ok(report_line(&report))
+}
+
+fn report_line(r: &RecordReport) -> ExitCode {
+    let size = format!("{:.1} kB", r.bytes as f64 / 1000.0);
+    let from = r
+        .resumed_from
+        .map(|t| format!(", resumed from trial {t}"))
+        .unwrap_or_default();
+    if r.interrupted {
+        eprintln!(
+            "cgrail: interrupted: wrote {} of {} trials to {} ({size}{from}); \
+             `cgrail record --resume {}` completes it",
+            r.trials,
+            r.requested,
+            r.output.display(),
+            r.output.display()
+        );
+        ExitCode::from(130)
+    } else {
+        eprintln!(
+            "cgrail: recorded {} trials to {} ({size}{from})",
+            r.trials,
+            r.output.display()
+        );
+        ExitCode::SUCCESS
+    }
+}
+
+/// A progress bar (trials/s, ETA) on a terminal; nothing otherwise.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    label: &'static str,
+}
+
+impl Progress {
+    /// A bar labelled `label`, shown only when stderr is a terminal.
+    pub fn new(label: &'static str) -> Self {
+        Progress { bar: None, label }
+    }
+
+    /// `done` of `total` trials.
+    pub fn update(&mut self, done: u64, total: u64) {
+        if !std::io::stderr().is_terminal() {
+            return;
+        }
+        let label = self.label;
+        let bar = self.bar.get_or_insert_with(|| {
+            let b = indicatif::ProgressBar::new(total);
+            b.set_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} {bar:30} {pos}/{len} trials  {per_sec}  ETA {eta}",
+                )
+                .expect("a valid template"),
+            );
+            b.set_message(label);
+            b.set_position(done);
+            b.reset_eta();
+            b
+        });
+        if done % 16 == 0 || done == total {
+            bar.set_position(done);
+        }
+    }
+
+    /// Remove the bar.
+    pub fn finish(&mut self) {
+        if let Some(b) = self.bar.take() {
+            b.finish_and_clear();
+        }
+    }
+}

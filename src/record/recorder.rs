@@ -1,0 +1,301 @@
+//! `record` and `record --resume`: run an experiment into a recording file,
+//! atomically, stoppable between trials.
+
+use std::fs::File;
+use std::io::BufWriter;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use super::reader;
+use super::schema::RecordingHeader;
+use super::writer::RecordingWriter;
+use crate::error::{Error, Result};
+use crate::experiment::{Experiment, RunSpec, TrialRecord};
+
+/// Default trials between two periodic checkpoints.
+pub const DEFAULT_CHECKPOINT_EVERY: u64 = 5_000;
+
+/// What `cgrail record` should do.
+#[derive(Debug, Clone)]
+pub struct RecordPlan {
+    /// The run.
+    pub spec: RunSpec,
+    /// Where the recording goes.
+    pub output: PathBuf,
+    /// Replace an existing file (and a left-over temporary file).
+    pub force: bool,
+    /// Trials between two periodic checkpoints (0: no periodic checkpoints).
+    pub checkpoint_every: u64,
+}
+
+/// What `cgrail record --resume` should do.
+#[derive(Debug, Clone)]
+pub struct ResumePlan {
+    /// The cut or interrupted recording (or its `.tmp` file).
+    pub input: PathBuf,
+    /// Where the completed recording goes (default: `input` without `.tmp`).
+    pub output: Option<PathBuf>,
+    /// Change the number of trials (default: what the recording asked for).
+    pub trials: Option<u64>,
+    /// Replace an existing output file other than `input`.
+    pub force: bool,
+}
+
+/// What a record run did.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordReport {
+    /// The file written.
+    pub output: PathBuf,
+    /// Trials in it.
+    pub trials: u64,
+    /// Trials requested.
+    pub requested: u64,
+    /// Stopped early by the stop flag (the file is valid and resumable).
+    pub interrupted: bool,
+    /// The trial count resumed from (checkpoint), for `--resume`.
+    pub resumed_from: Option<u64>,
+    /// Size of the file in bytes.
+    pub bytes: u64,
+}
+
+/// The default output name of a run: `{system}-seed{seed}.mcap`.
+pub fn default_output(spec: &RunSpec) -> PathBuf {
+    PathBuf::from(format!("{}-seed{}.mcap", spec.system, spec.seed))
+}
+
+/// The temporary file a recording is written to before it is renamed.
+pub fn temp_path(output: &Path) -> PathBuf {
+    let mut s = output.as_os_str().to_owned();
+    s.push(".tmp");
+    PathBuf::from(s)
+}
+
+/// Record `plan.spec` into `plan.output`. `stop` is polled between trials;
+/// `progress(done, total)` is called after every trial.
+pub fn record(
+    plan: &RecordPlan,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RecordReport> {
+    let exp = Experiment::new(&plan.spec)?;
+    let tmp = temp_path(&plan.output);
+    if !plan.force {
+        if plan.output.exists() {
+            return Err(Error::Invalid(format!(
+                "{} exists: pass --force to replace it, or choose another name with -o",
+                plan.output.display()
+            )));
+        }
+        if tmp.exists() {
+            return Err(Error::Invalid(format!(
+                "{} exists (a cut recording?): continue it with `cgrail record --resume {}`, \
+                 or pass --force to start over",
+                tmp.display(),
+                tmp.display()
+            )));
+        }
+    }
+    let header = RecordingHeader::new(&plan.spec, plan.checkpoint_every);
+    let mut w = create(&tmp, &header)?;
+    let interrupted = match drive(exp, &mut w, &header, &[], stop, progress) {
+        Ok(i) => i,
+        Err(e) => {
+            drop(w);
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    let trials = w.trials_written();
+    let bytes = close(w, &tmp, &plan.output)?;
+    Ok(RecordReport {
+        output: plan.output.clone(),
+        trials,
+        requested: plan.spec.trials,
+        interrupted,
+        resumed_from: None,
+        bytes,
+    })
+}
+
+/// Continue a cut or interrupted recording from its last checkpoint.
+///
+/// The result is the recording an uncut run would have written (same bytes,
+/// apart from provenance when resumed on another machine): the intact trials
+/// up to the checkpoint and the periodic checkpoints are copied, the rest is
+/// run again and checked against the trials the cut file still holds.
+pub fn resume(
+    plan: &ResumePlan,
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<RecordReport> {
+    let old = reader::read(&plan.input)?;
+    let mut header = old.header.clone();
+    header.provenance = RecordingHeader::new(&header.spec, header.checkpoint_every).provenance;
+    if let Some(t) = plan.trials {
+        header.spec.trials = t;
+    }
+    let n = old.trials();
+    if header.spec.trials < n {
+        return Err(Error::Invalid(format!(
+            "{} already holds {n} trials, more than the {} asked for",
+            plan.input.display(),
+            header.spec.trials
+        )));
+    }
+    if old.is_complete() && n == header.spec.trials {
+        return Err(Error::Invalid(format!(
+            "{} is complete ({n} trials): nothing to resume (pass --trials N to extend it)",
+            plan.input.display()
+        )));
+    }
+    let output = plan.output.clone().unwrap_or_else(|| {
+        let s = plan.input.to_string_lossy();
+        match s.strip_suffix(".tmp") {
+            Some(stem) => PathBuf::from(stem),
+            None => plan.input.clone(),
+        }
+    });
+    if !plan.force && output != plan.input && output.exists() {
+        return Err(Error::Invalid(format!(
+            "{} exists: pass --force to replace it, or choose another name with -o",
+            output.display()
+        )));
+    }
+    // Restore from the latest checkpoint; without one, start from trial 0.
+    let (exp, start) = match old.checkpoint_at_or_before(n) {
+        Some(c) => (
+            Experiment::restore(&header.spec, &c.state(&plan.input)?)?,
+            c.trials,
+        ),
+        None => (Experiment::new(&header.spec)?, 0),
+    };
+    if exp.next_trial_index() != start {
+        return Err(Error::Format {
+            path: plan.input.clone(),
+            message: format!(
+                "its checkpoint after {start} trials restores trial {}: damaged",
+                { exp.next_trial_index() }
+            ),
+        });
+    }
+    let mut tmp = temp_path(&output);
+    if tmp == plan.input {
+        tmp = PathBuf::from(format!("{}.resume.tmp", output.display()));
+    }
+    let mut w = create(&tmp, &header)?;
+    let result = (|| {
+        // Copy the trials before the checkpoint, with their periodic checkpoints.
+        for rec in &old.records[..start as usize] {
+            w.write_trial(rec)?;
+            let t = w.trials_written();
+            if is_periodic(&header, t) {
+                let c = old
+                    .checkpoints
+                    .iter()
+                    .find(|c| c.trials == t)
+                    .ok_or_else(|| Error::Format {
+                        path: plan.input.clone(),
+                        message: format!("its periodic checkpoint after {t} trials is missing"),
+                    })?;
+                w.write_compressed_checkpoint(t, &c.compressed)?;
+            }
+        }
+        drive(
+            exp,
+            &mut w,
+            &header,
+            &old.records[start as usize..],
+            stop,
+            progress,
+        )
+    })();
+    let interrupted = match result {
+        Ok(i) => i,
+        Err(e) => {
+            drop(w);
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    let trials = w.trials_written();
+    let bytes = close(w, &tmp, &output)?;
+    if plan.input != output && plan.input.extension().is_some_and(|e| e == "tmp") {
+        let _ = std::fs::remove_file(&plan.input);
+    }
+    Ok(RecordReport {
+        output,
+        trials,
+        requested: header.spec.trials,
+        interrupted,
+        resumed_from: Some(start),
+        bytes,
+    })
+}
+
+fn is_periodic(header: &RecordingHeader, trials: u64) -> bool {
+    header.checkpoint_every > 0
+        && trials % header.checkpoint_every == 0
+        && trials < header.spec.trials
+}
+
+type FileWriter = RecordingWriter<BufWriter<File>>;
+
+fn create(tmp: &Path, header: &RecordingHeader) -> Result<FileWriter> {
+    let file = File::create(tmp).map_err(|e| Error::io(tmp, e))?;
+    RecordingWriter::new(BufWriter::new(file), tmp, header)
+}
+
+/// Finish the file, make it durable, rename it into place; returns its size.
+fn close(w: FileWriter, tmp: &Path, output: &Path) -> Result<u64> {
+    let buf = w.finish()?;
+    let file = buf
+        .into_inner()
+        .map_err(|e| Error::io(tmp, e.into_error()))?;
+    file.sync_all().map_err(|e| Error::io(tmp, e))?;
+    let bytes = file.metadata().map_err(|e| Error::io(tmp, e))?.len();
+    drop(file);
+    std::fs::rename(tmp, output).map_err(|e| Error::io(output, e))?;
+    Ok(bytes)
+}
+
+/// Run `exp` to the end of the spec, writing every trial and checkpoint.
+/// Trials that `expected` still holds (from a cut file) must come out equal.
+/// Returns whether `stop` ended the run early.
+fn drive(
+    mut exp: Experiment,
+    w: &mut FileWriter,
+    header: &RecordingHeader,
+    expected: &[TrialRecord],
+    stop: &AtomicBool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<bool> {
+    let total = header.spec.trials;
+    let first = exp.next_trial_index();
+    while exp.next_trial_index() < total {
+        if stop.load(Ordering::Relaxed) {
+            let t = exp.next_trial_index();
+            // Let `--resume` continue from exactly here.
+            if !is_periodic(header, t) {
+                w.write_checkpoint(t, &exp.checkpoint())?;
+            }
+            return Ok(true);
+        }
+        let rec = exp.step_trial();
+        if let Some(old) = expected.get((rec.trial - first) as usize)
+            && let Some(d) = crate::diff::first_field_difference(old, &rec)
+        {
+            return Err(Error::Invalid(format!(
+                "the resumed run differs from the cut recording at trial {}, field `{}` \
+                 (recorded {}, now {}): this build does not reproduce it; record it again",
+                rec.trial, d.path, d.a, d.b
+            )));
+        }
+        w.write_trial(&rec)?;
+        let t = exp.next_trial_index();
+        if is_periodic(header, t) {
+            w.write_checkpoint(t, &exp.checkpoint())?;
+        }
+        progress(t, total);
+    }
+    Ok(false)
+}

@@ -1,0 +1,261 @@
+//! The versioned record schema: what a cgrail recording holds and how each
+//! part is encoded. [`crate::record`] describes the file as a whole.
+//!
+//! # Design
+//!
+//! The `/trial` messages are [`TrialRecord`]s in postcard (serde's compact,
+//! canonical binary encoding). The channel's schema record carries a JSON
+//! description of that layout, traced from the Rust type with
+//! `serde-reflection`, so the schema changes whenever the record type does.
+//! A reader accepts a file only when its format version is one it knows and
+//! its layout description equals the reader's own: a file written by a
+//! build whose record type differs is refused with a clear message instead
+//! of being decoded into garbage.
+
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
+use crate::agent::System;
+use crate::experiment::{Outcome, RunSpec, TrialRecord};
+
+/// The record format version this build writes and reads. Bump it whenever
+/// the layout of anything in the file changes ([`TrialRecord`], metadata
+/// keys, checkpoint framing).
+pub const FORMAT_VERSION: u32 = 1;
+
+/// The MCAP header profile of every cgrail recording.
+pub const PROFILE: &str = "cgrail";
+
+/// The name of the metadata record that replay and diff compare.
+pub const METADATA_NAME: &str = "cgrail";
+
+/// The name of the metadata record holding provenance (shown, never compared).
+pub const PROVENANCE_NAME: &str = "cgrail.provenance";
+
+/// The attachment holding the config as TOML.
+pub const CONFIG_ATTACHMENT: &str = "config.toml";
+
+/// The prefix of checkpoint attachment names; the suffix is the trial count.
+pub const CHECKPOINT_PREFIX: &str = "checkpoint-";
+
+/// The media type of checkpoint attachments.
+pub const CHECKPOINT_MEDIA_TYPE: &str = "application/x-cgrail-checkpoint+postcard+zstd";
+
+/// The topic of the per-trial decision records.
+pub const TRIAL_TOPIC: &str = "/trial";
+
+/// The schema name of the `/trial` channel.
+pub const TRIAL_SCHEMA_NAME: &str = "cgrail.TrialRecord";
+
+/// The schema encoding of the `/trial` channel: a JSON layout description.
+pub const TRIAL_SCHEMA_ENCODING: &str = "cgrail-postcard-layout+json";
+
+/// The message encoding of the `/trial` channel.
+pub const TRIAL_MESSAGE_ENCODING: &str = "postcard";
+
+/// The MCAP header's `library` field: fixed per cgrail version, never
+/// machine-dependent.
+pub fn library() -> String {
+    format!("cgrail {}", env!("CARGO_PKG_VERSION"))
+}
+
+/// The contents of the `/trial` schema record: format version, encoding and
+/// the serde layout of [`TrialRecord`] (JSON with sorted keys).
+pub fn trial_schema() -> Vec<u8> {
+    #[derive(Serialize)]
+    struct Description {
+        format_version: u32,
+        encoding: &'static str,
+        root: &'static str,
+        note: &'static str,
+        layout: serde_reflection::Registry,
+    }
+    let d = Description {
+        format_version: FORMAT_VERSION,
+        encoding: "postcard 1 (https://postcard.jamesmunns.com/wire-format): one TrialRecord per message",
+        root: "TrialRecord",
+        note: "layout traced by serde-reflection; structs list fields in wire order",
+        layout: trial_layout(),
+    };
+    serde_json::to_vec_pretty(&d).expect("the schema description serialises")
+}
+
+/// The serde layout of [`TrialRecord`].
+///
+/// Every enum reachable from [`TrialRecord`] must be traced here as well;
+/// the unit test `schema_traces` fails with the enum's name otherwise.
+fn trial_layout() -> serde_reflection::Registry {
+    use serde_reflection::{Tracer, TracerConfig};
+    let mut tracer = Tracer::new(TracerConfig::default());
+    let traced = tracer
+        .trace_simple_type::<TrialRecord>()
+        .and_then(|_| tracer.trace_simple_type::<Outcome>());
+    if let Err(e) = traced {
+        panic!("record schema: cannot trace TrialRecord: {e}");
+    }
+    match tracer.registry() {
+        Ok(r) => r,
+        Err(e) => panic!(
+            "record schema: {e}: trace every enum inside TrialRecord in src/record/schema.rs"
+        ),
+    }
+}
+
+/// What a recording says about itself: everything replay and diff compare
+/// (the run's spec, format and checkpoint spacing) and provenance they don't.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RecordingHeader {
+    /// Format version of the file.
+    pub format_version: u32,
+    /// The cgrail version that wrote it.
+    pub cgrail_version: String,
+    /// System, seed, number of trials requested, config.
+    pub spec: RunSpec,
+    /// Trials between two periodic checkpoints (0: none).
+    pub checkpoint_every: u64,
+    /// Where it was made (target architecture and OS); shown, never compared.
+    pub provenance: BTreeMap<String, String>,
+}
+
+impl RecordingHeader {
+    /// The header of a new recording of `spec` by this build.
+    pub fn new(spec: &RunSpec, checkpoint_every: u64) -> Self {
+        let mut provenance = BTreeMap::new();
+        provenance.insert(
+            "target".to_string(),
+            format!("{}-{}", std::env::consts::ARCH, std::env::consts::OS),
+        );
+        RecordingHeader {
+            format_version: FORMAT_VERSION,
+            cgrail_version: env!("CARGO_PKG_VERSION").to_string(),
+            spec: spec.clone(),
+            checkpoint_every,
+            provenance,
+        }
+    }
+
+    /// The `cgrail` metadata record's key/value pairs.
+    pub fn metadata(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        m.insert("format_version".into(), self.format_version.to_string());
+        m.insert("cgrail_version".into(), self.cgrail_version.clone());
+        m.insert("system".into(), self.spec.system.to_string());
+        m.insert("seed".into(), self.spec.seed.to_string());
+        m.insert("trials".into(), self.spec.trials.to_string());
+        m.insert("checkpoint_every".into(), self.checkpoint_every.to_string());
+        m.insert("config".into(), self.spec.config.to_toml());
+        m
+    }
+
+    /// Parse a `cgrail` metadata record (and, if present, provenance).
+    /// Errors are plain messages; the reader adds the file name.
+    pub fn from_metadata(
+        m: &BTreeMap<String, String>,
+        provenance: Option<&BTreeMap<String, String>>,
+    ) -> Result<Self, String> {
+        let get = |k: &str| {
+            m.get(k)
+                .ok_or_else(|| format!("the cgrail metadata record has no '{k}'"))
+        };
+        let format_version: u32 = get("format_version")?
+            .parse()
+            .map_err(|_| "the cgrail metadata has a malformed format_version".to_string())?;
+        if format_version > FORMAT_VERSION {
+            return Err(format!(
+                "recorded in format version {format_version}, but this cgrail ({}) reads up to \
+                 version {FORMAT_VERSION}: upgrade cgrail to read it",
+                env!("CARGO_PKG_VERSION")
+            ));
+        }
+        if format_version < FORMAT_VERSION {
+            return Err(format!(
+                "recorded in old format version {format_version} (this cgrail reads version \
+                 {FORMAT_VERSION}): read it with the cgrail version that wrote it ({}), or \
+                 record it again",
+                m.get("cgrail_version").map_or("unknown", |s| s.as_str())
+            ));
+        }
+        let num = |k: &str| -> Result<u64, String> {
+            get(k)?
+                .parse()
+                .map_err(|_| format!("the cgrail metadata has a malformed '{k}'"))
+        };
+        let system: System = get("system")?
+            .parse()
+            .map_err(|e: crate::Error| e.to_string())?;
+        let config = crate::config::Config::from_toml_str(
+            get("config")?,
+            std::path::Path::new("<recorded config>"),
+        )
+        .map_err(|e| format!("its config: {e}"))?;
+        Ok(RecordingHeader {
+            format_version,
+            cgrail_version: get("cgrail_version")?.clone(),
+            spec: RunSpec {
+                system,
+                seed: num("seed")?,
+                trials: num("trials")?,
+                config,
+            },
+            checkpoint_every: num("checkpoint_every")?,
+            provenance: provenance.cloned().unwrap_or_default(),
+        })
+    }
+}
+
+/// Encode one record for the `/trial` channel.
+pub fn encode_trial(record: &TrialRecord) -> Vec<u8> {
+    postcard::to_stdvec(record).expect("a TrialRecord always serialises")
+}
+
+/// Decode one `/trial` message.
+pub fn decode_trial(data: &[u8]) -> Result<TrialRecord, postcard::Error> {
+    postcard::from_bytes(data)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn schema_traces() {
+        let s = trial_schema();
+        let v: serde_json::Value = serde_json::from_slice(&s).unwrap();
+        assert_eq!(v["format_version"], FORMAT_VERSION);
+        assert!(v["layout"]["TrialRecord"]["STRUCT"].is_array());
+        assert!(v["layout"]["Outcome"]["ENUM"].is_object());
+    }
+
+    #[test]
+    fn schema_is_stable_across_calls() {
+        assert_eq!(trial_schema(), trial_schema());
+    }
+
+    #[test]
+    fn header_metadata_round_trips() {
+        let spec = RunSpec {
+            system: System::Bandit,
+            seed: 7,
+            trials: 123,
+            config: Default::default(),
+        };
+        let h = RecordingHeader::new(&spec, 50);
+        let back = RecordingHeader::from_metadata(&h.metadata(), Some(&h.provenance)).unwrap();
+        assert_eq!(back, h);
+    }
+
+    #[test]
+    fn newer_format_is_refused_with_a_hint() {
+        let spec = RunSpec {
+            system: System::CGrail,
+            seed: 0,
+            trials: 1,
+            config: Default::default(),
+        };
+        let mut m = RecordingHeader::new(&spec, 0).metadata();
+        m.insert("format_version".into(), (FORMAT_VERSION + 1).to_string());
+        let e = RecordingHeader::from_metadata(&m, None).unwrap_err();
+        assert!(e.contains("upgrade cgrail"), "{e}");
+    }
+}

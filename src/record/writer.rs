@@ -1,0 +1,226 @@
+//! The MCAP writer of a recording: header, metadata, config attachment,
+//! `/trial` messages flushed on a deterministic budget, checkpoints.
+
+use std::io::{Seek, Write};
+use std::path::{Path, PathBuf};
+
+use mcap::records::{MessageHeader, Metadata};
+
+use super::schema::{self, RecordingHeader};
+use crate::error::{Error, Result};
+use crate::experiment::{Sink, TrialRecord};
+
+/// A chunk is closed (and the file flushed) after this many trials...
+pub const FLUSH_TRIALS: u64 = 256;
+
+/// ...or as soon as the trials since the last flush took this many
+/// simulated steps, whichever comes first.
+///
+/// # Design
+///
+/// Where chunks end changes the file's bytes, so the flush budget is counted
+/// in trials and simulated steps (both part of the recorded run), never in
+/// wall time. Wall time per trial grows with its steps, so a step budget
+/// bounds the trials a killed `record` loses to about one second of work.
+pub const FLUSH_STEPS: u64 = 16_384;
+
+/// zstd level of checkpoint attachments (MCAP does not compress attachments).
+pub const CHECKPOINT_ZSTD_LEVEL: i32 = 3;
+
+/// Writes one recording to `W`.
+pub struct RecordingWriter<W: Write + Seek> {
+    mcap: mcap::Writer<W>,
+    path: PathBuf,
+    channel: u16,
+    next_trial: u64,
+    pending_trials: u64,
+    pending_steps: u64,
+}
+
+/// The options every cgrail recording is written with (see [`crate::record`]).
+pub fn write_options() -> mcap::WriteOptions {
+    mcap::WriteOptions::new()
+        .profile(schema::PROFILE)
+        .library(schema::library())
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(0)
+        .compression_threads(0)
+        .chunk_size(None)
+        .emit_message_indexes(false)
+}
+
+fn mcap_err(path: &Path, e: mcap::McapError) -> Error {
+    match e {
+        mcap::McapError::Io(e) => Error::io(path, e),
+        other => Error::Format {
+            path: path.to_path_buf(),
+            message: format!("cannot write the recording: {other}"),
+        },
+    }
+}
+
+impl<W: Write + Seek> RecordingWriter<W> {
+    /// Start a recording described by `header` on `w`; `path` names it in errors.
+    pub fn new(w: W, path: &Path, header: &RecordingHeader) -> Result<Self> {
+        let err = |e| mcap_err(path, e);
+        let mut mcap = write_options().create(w).map_err(err)?;
+        mcap.write_metadata(&Metadata {
+            name: schema::METADATA_NAME.into(),
+            metadata: header.metadata(),
+        })
+        .map_err(err)?;
+        mcap.write_metadata(&Metadata {
+            name: schema::PROVENANCE_NAME.into(),
+            metadata: header.provenance.clone(),
+        })
+        .map_err(err)?;
+        mcap.attach(&mcap::Attachment {
+            log_time: 0,
+            create_time: 0,
+            name: schema::CONFIG_ATTACHMENT.into(),
+            media_type: "application/toml".into(),
+            data: header.spec.config.to_toml().into_bytes().into(),
+        })
+        .map_err(err)?;
+        let schema_id = mcap
+            .add_schema(
+                schema::TRIAL_SCHEMA_NAME,
+                schema::TRIAL_SCHEMA_ENCODING,
+                &schema::trial_schema(),
+            )
+            .map_err(err)?;
+        let mut meta = std::collections::BTreeMap::new();
+        meta.insert(
+            "format_version".to_string(),
+            schema::FORMAT_VERSION.to_string(),
+        );
+        let channel = mcap
+            .add_channel(
+                schema_id,
+                schema::TRIAL_TOPIC,
+                schema::TRIAL_MESSAGE_ENCODING,
+                &meta,
+            )
+            .map_err(err)?;
+        Ok(RecordingWriter {
+            mcap,
+            path: path.to_path_buf(),
+            channel,
+            next_trial: 0,
+            pending_trials: 0,
+            pending_steps: 0,
+        })
+    }
+
+    /// Trials written so far.
+    pub fn trials_written(&self) -> u64 {
+        self.next_trial
+    }
+
+    /// Append one trial's record (trial indices must run 0, 1, 2, ...).
+    pub fn write_trial(&mut self, record: &TrialRecord) -> Result<()> {
+        if record.trial != self.next_trial {
+            return Err(Error::Invalid(format!(
+                "{}: trial {} written where trial {} was due",
+                self.path.display(),
+                record.trial,
+                self.next_trial
+            )));
+        }
+        let data = schema::encode_trial(record);
+        let header = MessageHeader {
+            channel_id: self.channel,
+            sequence: record.trial as u32,
+            log_time: record.trial,
+            publish_time: record.trial,
+        };
+        self.mcap
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| mcap_err(&self.path, e))?;
+        self.next_trial += 1;
+        self.pending_trials += 1;
+        self.pending_steps += u64::from(record.steps);
+        if self.pending_trials >= FLUSH_TRIALS || self.pending_steps >= FLUSH_STEPS {
+            self.flush()?;
+        }
+        Ok(())
+    }
+
+    /// Close the current chunk and flush it to the operating system.
+    pub fn flush(&mut self) -> Result<()> {
+        self.pending_trials = 0;
+        self.pending_steps = 0;
+        self.mcap.flush().map_err(|e| mcap_err(&self.path, e))
+    }
+
+    /// Attach the experiment state after `trials` trials (postcard bytes of
+    /// [`crate::experiment::Experiment::checkpoint`]); it is compressed here.
+    pub fn write_checkpoint(&mut self, trials: u64, state: &[u8]) -> Result<()> {
+        let compressed = zstd::bulk::compress(state, CHECKPOINT_ZSTD_LEVEL)
+            .map_err(|e| Error::io(&self.path, e))?;
+        self.write_compressed_checkpoint(trials, &compressed)
+    }
+
+    /// Attach an already compressed checkpoint (copied from another recording).
+    pub fn write_compressed_checkpoint(&mut self, trials: u64, compressed: &[u8]) -> Result<()> {
+        if trials != self.next_trial {
+            return Err(Error::Invalid(format!(
+                "{}: checkpoint after {trials} trials written after {} trials",
+                self.path.display(),
+                self.next_trial
+            )));
+        }
+        self.pending_trials = 0;
+        self.pending_steps = 0;
+        self.mcap
+            .attach(&mcap::Attachment {
+                log_time: trials,
+                create_time: 0,
+                name: format!("{}{trials:08}", schema::CHECKPOINT_PREFIX),
+                media_type: schema::CHECKPOINT_MEDIA_TYPE.into(),
+                data: compressed.into(),
+            })
+            .map_err(|e| mcap_err(&self.path, e))?;
+        self.mcap.flush().map_err(|e| mcap_err(&self.path, e))
+    }
+
+    /// Write the summary and footer; returns the underlying writer.
+    pub fn finish(mut self) -> Result<W> {
+        self.mcap.finish().map_err(|e| mcap_err(&self.path, e))?;
+        Ok(self.mcap.into_inner())
+    }
+}
+
+impl<W: Write + Seek> Sink for RecordingWriter<W> {
+    fn trial(&mut self, record: &TrialRecord) -> Result<()> {
+        self.write_trial(record)
+    }
+}
+
+/// Write a complete recording of `records` (and compressed `checkpoints`,
+/// `(trials, bytes)`) to `path` in one go. Used to build recordings from
+/// decoded parts, e.g. an edited copy in a test.
+pub fn write_recording(
+    path: &Path,
+    header: &RecordingHeader,
+    records: &[TrialRecord],
+    checkpoints: &[(u64, Vec<u8>)],
+) -> Result<()> {
+    let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
+    let mut w = RecordingWriter::new(std::io::BufWriter::new(file), path, header)?;
+    let mut cps = checkpoints.iter().peekable();
+    for r in records {
+        while let Some((t, c)) = cps.next_if(|(t, _)| *t == w.trials_written()) {
+            w.write_compressed_checkpoint(*t, c)?;
+        }
+        w.write_trial(r)?;
+    }
+    while let Some((t, c)) = cps.next_if(|(t, _)| *t == w.trials_written()) {
+        w.write_compressed_checkpoint(*t, c)?;
+    }
+    let buf = w.finish()?;
+    buf.into_inner()
+        .map_err(|e| Error::io(path, e.into_error()))?
+        .sync_all()
+        .map_err(|e| Error::io(path, e))
+}

@@ -1,0 +1,396 @@
+//! The `record`, `replay`, `diff` and `summarize` commands through the real
+//! binary: exit codes, determinism across processes, tampered files.
+
+use std::path::Path;
+use std::process::Output;
+
+use cgrail::record;
+
+use crate::util::{TempDir, cgrail};
+
+const TRIALS: &str = "400";
+const EVERY: &str = "100";
+
+fn run(args: &[&str]) -> Output {
+    cgrail().args(args).output().unwrap()
+}
+
+fn code(o: &Output) -> i32 {
+    o.status.code().unwrap_or(-1)
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn record_file(path: &Path, seed: u64, extra: &[&str]) {
+    let seed = seed.to_string();
+    let p = path.to_str().unwrap();
+    let mut args = vec!["record", "--seed", &seed, "--trials", TRIALS];
+    args.extend(["--checkpoint-every", EVERY, "-o", p]);
+    args.extend(extra);
+    let o = run(&args);
+    assert_eq!(code(&o), 0, "record failed: {}", stderr(&o));
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_str(&stdout(o)).unwrap_or_else(|e| panic!("{e}: {}", stdout(o)))
+}
+
+fn no_panic(o: &Output) {
+    let e = stderr(o);
+    assert!(!e.contains("panicked"), "{e}");
+    assert!(matches!(code(o), 0..=2), "exit {}: {e}", code(o));
+}
+
+#[test]
+fn the_same_seed_twice_gives_byte_identical_files() {
+    let dir = TempDir::new("cli-identical");
+    record_file(&dir.path("a.mcap"), 11, &[]);
+    record_file(&dir.path("b.mcap"), 11, &[]);
+    record_file(&dir.path("c.mcap"), 12, &[]);
+    let a = std::fs::read(dir.path("a.mcap")).unwrap();
+    assert!(a == std::fs::read(dir.path("b.mcap")).unwrap());
+    assert!(a != std::fs::read(dir.path("c.mcap")).unwrap());
+}
+
+#[test]
+fn record_refuses_to_overwrite_and_names_the_default_file() {
+    let dir = TempDir::new("cli-overwrite");
+    let p = dir.path("a.mcap");
+    record_file(&p, 0, &[]);
+    let o = run(&["record", "--trials", "10", "-o", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 2);
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    record_file(&p, 0, &["--force"]);
+    // Default output name in the working directory.
+    let o = cgrail()
+        .args([
+            "record", "--system", "bandit", "--seed", "4", "--trials", "5",
+        ])
+        .current_dir(&dir.0)
+        .output()
+        .unwrap();
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(dir.path("bandit-seed4.mcap").exists());
+}
+
+#[test]
+fn replay_verifies_a_fresh_recording() {
+    let dir = TempDir::new("cli-replay-ok");
+    let p = dir.path("a.mcap");
+    record_file(&p, 1, &[]);
+    let o = run(&["replay", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}{}", stdout(&o), stderr(&o));
+    assert!(stdout(&o).starts_with("verified:"), "{}", stdout(&o));
+    let o = run(&["replay", p.to_str().unwrap(), "--json"]);
+    let v = json(&o);
+    assert_eq!(v["status"], "verified");
+    assert_eq!(v["checked"], 400);
+}
+
+/// A copy of the recording at `src` with record `trial` edited by `edit`.
+fn tamper(
+    src: &Path,
+    dst: &Path,
+    trial: usize,
+    edit: impl Fn(&mut cgrail::experiment::TrialRecord),
+) {
+    let r = record::read(src).unwrap();
+    let mut records = r.records.clone();
+    edit(&mut records[trial]);
+    let cps: Vec<(u64, Vec<u8>)> = r
+        .checkpoints
+        .iter()
+        .map(|c| (c.trials, c.compressed.clone()))
+        .collect();
+    record::write_recording(dst, &r.header, &records, &cps).unwrap();
+}
+
+#[test]
+fn replay_fails_at_the_altered_trial_and_field() {
+    let dir = TempDir::new("cli-replay-tampered");
+    let p = dir.path("a.mcap");
+    record_file(&p, 2, &[]);
+    let t = dir.path("t.mcap");
+    tamper(&p, &t, 237, |r| r.steps += 1);
+    let o = run(&["replay", t.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(v["status"], "diverged");
+    let d = &v["divergence"];
+    assert_eq!(d["trial"], 237);
+    assert_eq!(d["field"]["path"], "steps");
+    let recorded: u64 = d["field"]["a"].as_str().unwrap().parse().unwrap();
+    let replayed: u64 = d["field"]["b"].as_str().unwrap().parse().unwrap();
+    assert_eq!(recorded, replayed + 1);
+    let before: Vec<u64> = d["before"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["trial"].as_u64().unwrap())
+        .collect();
+    assert_eq!(before, vec![234, 235, 236]);
+    // The text report names the same things.
+    let o = run(&["replay", t.to_str().unwrap()]);
+    assert_eq!(code(&o), 1);
+    let s = stdout(&o);
+    assert!(s.contains("trial 237, field `steps`"), "{s}");
+    assert!(s.contains("trial 236:"), "{s}");
+
+    // The state digest alone.
+    tamper(&p, &t, 99, |r| r.state_digest ^= 1);
+    let v = json(&run(&["replay", t.to_str().unwrap(), "--json"]));
+    assert_eq!(v["divergence"]["trial"], 99);
+    assert_eq!(v["divergence"]["field"]["path"], "state_digest");
+}
+
+#[test]
+fn replay_from_agrees_with_a_full_replay() {
+    let dir = TempDir::new("cli-replay-from");
+    let p = dir.path("a.mcap");
+    record_file(&p, 3, &[]);
+    let t = dir.path("t.mcap");
+    tamper(&p, &t, 333, |r| r.context ^= 4);
+    let ts = t.to_str().unwrap();
+    let full = json(&run(&["replay", ts, "--json"]));
+    assert_eq!(full["divergence"]["trial"], 333);
+    for from in ["300", "310", "333", "350"] {
+        let part = json(&run(&["replay", ts, "--from", from, "--json"]));
+        assert_eq!(part["started_at"], 300, "--from {from}");
+        assert_eq!(part["divergence"], full["divergence"], "--from {from}");
+    }
+    // A range that ends before the altered trial verifies.
+    let o = run(&["replay", ts, "--from", "120", "--to", "330", "--json"]);
+    assert_eq!(code(&o), 0);
+    assert_eq!(json(&o)["started_at"], 100);
+    let o = run(&["replay", ts, "--to", "401"]);
+    assert_eq!(code(&o), 2);
+    // A record altered before the checkpoint that --from starts at is not re-executed.
+    tamper(&p, &t, 250, |r| r.context ^= 4);
+    assert_eq!(
+        json(&run(&["replay", ts, "--json"]))["divergence"]["trial"],
+        250
+    );
+    let o = run(&["replay", ts, "--from", "300"]);
+    assert_eq!(code(&o), 0, "{}", stdout(&o));
+}
+
+#[test]
+fn replay_fails_where_an_altered_config_first_changes_a_decision() {
+    let dir = TempDir::new("cli-replay-config");
+    let p = dir.path("a.mcap");
+    record_file(&p, 4, &[]);
+    // The honest recording of the altered config shows where the first
+    // decision changes; replaying the original records under the altered
+    // config must report exactly that trial and field.
+    let cfg = dir.path("short.toml");
+    let mut config = cgrail::Config::default();
+    config.world.max_steps -= 100;
+    std::fs::write(&cfg, config.to_toml()).unwrap();
+    let honest = dir.path("honest.mcap");
+    record_file(&honest, 4, &["--config", cfg.to_str().unwrap()]);
+    let a = record::read(&p).unwrap();
+    let b = record::read(&honest).unwrap();
+    let (trial, field) = a
+        .records
+        .iter()
+        .zip(&b.records)
+        .find_map(|(x, y)| cgrail::diff::first_field_difference(x, y).map(|d| (x.trial, d)))
+        .expect("the altered config changes some decision");
+
+    let t = dir.path("t.mcap");
+    let mut header = a.header.clone();
+    header.spec.config = config;
+    record::write_recording(&t, &header, &a.records, &[]).unwrap();
+    let o = run(&["replay", t.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 1, "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(v["divergence"]["trial"], trial);
+    assert_eq!(v["divergence"]["field"]["path"], field.path.as_str());
+    assert_eq!(v["divergence"]["field"]["b"], field.b.as_str());
+}
+
+#[test]
+fn every_command_survives_cut_and_flipped_files() {
+    let dir = TempDir::new("cli-damage");
+    let p = dir.path("a.mcap");
+    record_file(&p, 5, &[]);
+    let bytes = std::fs::read(&p).unwrap();
+    let good = p.to_str().unwrap();
+    let bad = dir.path("bad.mcap");
+    let bs = bad.to_str().unwrap();
+    for i in 0..12 {
+        let cut = bytes.len() * i / 12 + i * 7;
+        std::fs::write(&bad, &bytes[..cut]).unwrap();
+        let o = run(&["replay", bs]);
+        no_panic(&o);
+        if code(&o) == 0 {
+            assert!(
+                stderr(&o).contains("truncated"),
+                "cut {cut}: {}",
+                stderr(&o)
+            );
+        }
+        let mut flipped = bytes.clone();
+        flipped[cut] ^= 0x5a;
+        std::fs::write(&bad, &flipped).unwrap();
+        no_panic(&run(&["replay", bs]));
+        no_panic(&run(&[
+            "record",
+            "--resume",
+            bs,
+            "-o",
+            dir.path("r.mcap").to_str().unwrap(),
+            "--force",
+        ]));
+        let _ = good;
+    }
+    for (name, content) in [
+        ("empty.mcap", &b""[..]),
+        ("junk.mcap", &b"hello, world"[..]),
+    ] {
+        let f = dir.path(name);
+        std::fs::write(&f, content).unwrap();
+        let o = run(&["replay", f.to_str().unwrap()]);
+        assert_eq!(code(&o), 2);
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_killed_record_leaves_a_resumable_tmp_file() {
+    let dir = TempDir::new("cli-killed");
+    let out = dir.path("k.mcap");
+    let tmp = dir.path("k.mcap.tmp");
+    let mut child = cgrail()
+        .args([
+            "record",
+            "--trials",
+            "100000000",
+            "--checkpoint-every",
+            EVERY,
+        ])
+        .args(["-o", out.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    // Wait until a few chunks reached the disk, then kill without warning.
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(&tmp).map_or(0, |m| m.len()) < 8_000 {
+        assert!(t0.elapsed().as_secs() < 120, "no data was flushed in 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(!out.exists());
+    let cut = record::read(&tmp).unwrap();
+    assert!(cut.trials() > 0);
+    // Resuming to a total just past what survived equals an uncut run of that total.
+    let total = (cut.trials() + 50).to_string();
+    let o = run(&[
+        "record",
+        "--resume",
+        tmp.to_str().unwrap(),
+        "--trials",
+        &total,
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(!tmp.exists());
+    let uncut = dir.path("uncut.mcap");
+    let o = run(&[
+        "record",
+        "--trials",
+        &total,
+        "--checkpoint-every",
+        EVERY,
+        "-o",
+        uncut.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(std::fs::read(&out).unwrap() == std::fs::read(&uncut).unwrap());
+}
+
+#[test]
+fn ctrl_c_closes_a_valid_resumable_file() {
+    let dir = TempDir::new("cli-ctrl-c");
+    let out = dir.path("c.mcap");
+    let tmp = dir.path("c.mcap.tmp");
+    let child = cgrail()
+        .args([
+            "record",
+            "--trials",
+            "100000000",
+            "--checkpoint-every",
+            EVERY,
+        ])
+        .args(["-o", out.to_str().unwrap()])
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while std::fs::metadata(&tmp).map_or(0, |m| m.len()) < 8_000 {
+        assert!(t0.elapsed().as_secs() < 120, "no data was flushed in 120 s");
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    let kill = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(kill.success());
+    let o = child.wait_with_output().unwrap();
+    assert_eq!(o.status.code(), Some(130));
+    let r = record::read(&out).unwrap();
+    assert!(r.damage.is_none(), "{:?}", r.damage);
+    assert!(r.warning().unwrap().contains("interrupted"));
+    assert_eq!(r.checkpoints.last().unwrap().trials, r.trials());
+}
+
+/// The official Python reader (`pip install mcap`) reads every record and
+/// checks every CRC. `.ci/run` installs it and sets
+/// `CGRAIL_REQUIRE_PYTHON_MCAP=1`; elsewhere the test is skipped without it.
+#[test]
+fn the_python_mcap_reader_reads_a_recording() {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import mcap"])
+        .output();
+    let available = probe.as_ref().is_ok_and(|o| o.status.success());
+    if !available {
+        assert!(
+            std::env::var_os("CGRAIL_REQUIRE_PYTHON_MCAP").is_none(),
+            "CGRAIL_REQUIRE_PYTHON_MCAP is set but `python3 -c 'import mcap'` fails"
+        );
+        eprintln!("skipped: python3 with the mcap package is not available");
+        return;
+    }
+    let dir = TempDir::new("cli-python");
+    let p = dir.path("a.mcap");
+    record_file(&p, 6, &[]);
+    let script = r#"
+import sys
+from mcap.reader import make_reader
+with open(sys.argv[1], "rb") as f:
+    r = make_reader(f, validate_crcs=True)
+    h = r.get_header()
+    assert h.profile == "cgrail", h
+    n = 0
+    for schema, channel, message in r.iter_messages():
+        assert channel.topic == "/trial" and schema.name == "cgrail.TrialRecord"
+        assert message.log_time == n
+        n += 1
+    names = [a.name for a in r.iter_attachments()]
+    meta = {m.name: m.metadata for m in r.iter_metadata()}
+    print(n, ",".join(names), meta["cgrail"]["trials"])
+"#;
+    let o = std::process::Command::new("python3")
+        .args(["-c", script, p.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        stdout(&o).trim(),
+        "400 config.toml,checkpoint-00000100,checkpoint-00000200,checkpoint-00000300 400"
+    );
+}
