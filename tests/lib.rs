@@ -6,3 +6,5 @@ mod util;
 mod cli;
 // The recording format through the library: cut and damaged files, resume.
 mod record;
+// The seeded world: kinematics, touch, camera, solvability, `scene`.
+mod world;

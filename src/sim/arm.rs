@@ -36,15 +36,20 @@ pub struct DhLink {
     pub alpha: f64,
     /// Added to the joint angle.
     pub offset: f64,
+    sin_alpha: f64,
+    cos_alpha: f64,
 }
 
 impl DhLink {
-    const fn new(a: f64, d: f64, alpha: f64, offset: f64) -> Self {
+    /// A link; the twist's sine and cosine are computed once here.
+    pub fn new(a: f64, d: f64, alpha: f64, offset: f64) -> Self {
         DhLink {
             a,
             d,
             alpha,
             offset,
+            sin_alpha: libm::sin(alpha),
+            cos_alpha: libm::cos(alpha),
         }
     }
 
@@ -53,7 +58,7 @@ impl DhLink {
     pub fn matrix(&self, q: f64) -> Matrix4<f64> {
         let theta = q + self.offset;
         let (st, ct) = (libm::sin(theta), libm::cos(theta));
-        let (sa, ca) = (libm::sin(self.alpha), libm::cos(self.alpha));
+        let (sa, ca) = (self.sin_alpha, self.cos_alpha);
         Matrix4::new(
             ct,
             -st * ca,
@@ -153,8 +158,11 @@ pub struct ArmPose {
 #[derive(Clone, Debug)]
 pub struct ArmModel {
     base: Matrix4<f64>,
-    links: [DhLink; 5],
-    scoop_length: f64,
+    links: [DhLink; 4],
+    /// The forearm link at wrist angle zero.
+    forearm: Matrix4<f64>,
+    /// Signed scoop length along the elbow frame's z axis.
+    scoop_along_z: f64,
 }
 
 impl ArmModel {
@@ -165,10 +173,13 @@ impl ArmModel {
         for link in torso_links(arm) {
             base *= link.matrix(0.0);
         }
+        let [l0, l1, l2, l3, forearm] = arm_links(arm);
+        let sign = if forearm.d < 0.0 { -1.0 } else { 1.0 };
         ArmModel {
             base,
-            links: arm_links(arm),
-            scoop_length,
+            links: [l0, l1, l2, l3],
+            forearm: forearm.matrix(0.0),
+            scoop_along_z: sign * scoop_length,
         }
     }
 
@@ -178,17 +189,16 @@ impl ArmModel {
         let t2 = t1 * self.links[1].matrix(q[1]);
         let t3 = t2 * self.links[2].matrix(q[2]);
         let t4 = t3 * self.links[3].matrix(q[3]);
-        let t5 = t4 * self.links[4].matrix(0.0);
+        let t5 = t4 * self.forearm;
         let origin = |t: &Matrix4<f64>| Point3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
         let wrist = origin(&t5);
         // The forearm runs along z of the elbow frame (the forearm link's d).
         let dir = Vector3::new(t4[(0, 2)], t4[(1, 2)], t4[(2, 2)]);
-        let sign = if self.links[4].d < 0.0 { -1.0 } else { 1.0 };
         ArmPose {
             shoulder: origin(&t2),
             elbow: origin(&t3),
             wrist,
-            scoop: wrist + dir * (sign * self.scoop_length),
+            scoop: wrist + dir * self.scoop_along_z,
         }
     }
 }

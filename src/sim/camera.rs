@@ -289,6 +289,11 @@ impl Camera {
         cam
     }
 
+    /// Where the camera is (world frame).
+    pub fn eye(&self) -> Point3<f64> {
+        self.eye
+    }
+
     /// Where `p` projects, in continuous pixel coordinates (pixel `i` spans
     /// `[i, i + 1)`), or `None` if it is not in front of the camera.
     pub fn project(&self, p: &Point3<f64>) -> Option<(f64, f64)> {

@@ -76,9 +76,9 @@ impl Arm {
 /// - **Reach is learnable.** At the start posture both scoops are low in
 ///   front of the belly, 4.6 cm either side of the midline. The sphere on an
 ///   arm's side is 17.2 cm from its scoop (centre to centre), the centre
-///   sphere 20.1 cm from both, the far sphere 22.0 cm: the 15–22 cm range at
+///   sphere 21.3 cm from both, the far sphere 22.0 cm: the 15–22 cm range at
 ///   which one actor-critic expert with 0.5–1 degree steps learns a reach in
-///   a few thousand trials. The straight joint-space reach takes 23–28 full
+///   a few thousand trials. The straight joint-space reach takes 26–29 full
 ///   speed steps. The iCub's shoulder cannot adduct past the body (roll >=
 ///   0), which is what keeps the side spheres within 10 cm of the midline:
 ///   further out the far arm could not touch them.
@@ -108,8 +108,8 @@ pub struct WorldConfig {
     pub max_steps: u32,
     /// Largest change of any joint in one step, degrees; an action is a
     /// per-joint delta clamped to `±max_delta_deg`. At full speed the scoop
-    /// moves ~5 mm a step, so the direct reach takes 23–28 steps and a
-    /// detour 80–250 (default: `0.75`).
+    /// moves ~5 mm a step, so the direct reach takes 26–29 steps and a
+    /// detour 80–130 (default: `0.75`).
     pub max_delta_deg: f64,
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
     /// iCub's (default: `[-95.5, 0.0, -37.0, 5.5]`).
@@ -129,7 +129,7 @@ pub struct WorldConfig {
     /// Radius of the three target spheres, metres (default: `0.03`).
     pub sphere_radius: f64,
     /// Centres of the left, centre and right target spheres, metres
-    /// (default: `[[0.25, 0.1, 0.06], [0.3, 0.0, 0.07], [0.25, -0.1, 0.06]]`).
+    /// (default: `[[0.25, 0.1, 0.06], [0.32, 0.0, 0.07], [0.25, -0.1, 0.06]]`).
     pub sphere_centres: [[f64; 3]; 3],
     /// Offset of each target's obstacles from the sphere's centre, metres,
     /// for k = 0 (left of it), 1 (middle: under its front half, across the
@@ -165,7 +165,7 @@ impl Default for WorldConfig {
             scoop_length: 0.06,
             sensor_radius: 0.01,
             sphere_radius: 0.03,
-            sphere_centres: [[0.25, 0.1, 0.06], [0.3, 0.0, 0.07], [0.25, -0.1, 0.06]],
+            sphere_centres: [[0.25, 0.1, 0.06], [0.32, 0.0, 0.07], [0.25, -0.1, 0.06]],
             obstacle_offsets: [
                 [-0.01, 0.06, -0.035],
                 [-0.02, 0.0, -0.065],

@@ -15,6 +15,8 @@ const SPHERE: &str = "#d62728";
 const LIT: &str = "#2ca02c";
 const OBSTACLE: &str = "#8c6d31";
 const BACKGROUND: &str = "#f2f2f2";
+const TRUNK: &str = "#dddddd";
+const TRUNK_EDGE: &str = "#999999";
 const PATH: [&str; 3] = ["#e377c2", "#17becf", "#ff7f0e"];
 
 /// One reach to draw: which arm, which target, the scoop's positions.
@@ -62,7 +64,7 @@ impl View {
 pub fn scene_svg(world: &World, paths: &[DrawnPath]) -> String {
     let context = world.context();
     let mut s = String::new();
-    let (w, h) = (1460.0, 560.0);
+    let (w, h) = (1460.0, 620.0);
     let _ = writeln!(
         s,
         r#"<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" viewBox="0 0 {w} {h}" font-family="sans-serif" font-size="13">"#
@@ -119,34 +121,42 @@ pub fn scene_svg(world: &World, paths: &[DrawnPath]) -> String {
     // Top view: forward is up the page, the robot's left on the left.
     let top = View {
         ox: 720.0,
-        oy: 520.0,
+        oy: 545.0,
         scale: 1000.0,
         right: (1, -1.0),
         up: (0, 1.0),
     };
     // Side view (from the robot's right): forward to the right, up is up.
     let side = View {
-        ox: 1010.0,
-        oy: 330.0,
+        ox: 1050.0,
+        oy: 510.0,
         scale: 1000.0,
         right: (0, 1.0),
         up: (2, 1.0),
     };
     let _ = writeln!(
         s,
-        r#"<text x="540" y="52">top view (1 px = 1 mm, forward is up)</text><text x="1010" y="52">side view (forward to the right)</text>"#
+        r#"<text x="540" y="52">top view (1 px = 1 mm, forward is up)</text><text x="990" y="52">side view from the right (forward to the right)</text>"#
     );
     for (view, depth_axis) in [(&top, 2usize), (&side, 1usize)] {
         draw_view(&mut s, world, view, depth_axis, paths);
     }
-    let _ = writeln!(
-        s,
-        r#"<text x="20" y="460">obstacle 3t+k belongs to sphere t (0 left, 1 centre, 2 right); k: 0 left of it, 1 middle, 2 right of it.</text>"#
-    );
-    let _ = writeln!(
-        s,
-        r#"<text x="20" y="480">filled: present in this context; dashed: absent. Dotted lines: planned reaches of the scoop.</text>"#
-    );
+    for (i, line) in [
+        "Obstacle 3t+k belongs to sphere t (0 left L, 1 centre C, 2 right R);",
+        "k: 0 left of it, 1 middle (the plate under it), 2 right of it.",
+        "Filled: present in this context; dashed: absent.",
+        "Black rings: the touch sensors at the start posture.",
+        "Dotted lines: planned collision-free reaches of the scoop.",
+    ]
+    .iter()
+    .enumerate()
+    {
+        let _ = writeln!(
+            s,
+            r#"<text x="20" y="{}">{line}</text>"#,
+            455.0 + 20.0 * i as f64
+        );
+    }
     s.push_str("</svg>\n");
     s
 }
@@ -154,6 +164,32 @@ pub fn scene_svg(world: &World, paths: &[DrawnPath]) -> String {
 fn draw_view(s: &mut String, world: &World, view: &View, depth_axis: usize, paths: &[DrawnPath]) {
     let scene = world.scene();
     let context = world.context();
+    // The robot's trunk (waist to shoulders) and head, for orientation.
+    let (l, r) = (
+        world.pose(Arm::Left).shoulder,
+        world.pose(Arm::Right).shoulder,
+    );
+    let trunk = [
+        Point3::new(-0.03, r.y, -0.1),
+        Point3::new(0.04, l.y, l.z + 0.02),
+    ];
+    let (x0, y0) = view.map(&trunk[0]);
+    let (x1, y1) = view.map(&trunk[1]);
+    let _ = writeln!(
+        s,
+        r##"<rect x="{:.1}" y="{:.1}" width="{:.1}" height="{:.1}" fill="{TRUNK}" stroke="{TRUNK_EDGE}"/>"##,
+        x0.min(x1),
+        y0.min(y1),
+        (x1 - x0).abs(),
+        (y1 - y0).abs()
+    );
+    let (ex, ey) = view.map(&world.camera().eye());
+    let _ = writeln!(
+        s,
+        r#"<circle cx="{ex:.1}" cy="{ey:.1}" r="5" fill="black"/><text x="{:.1}" y="{:.1}" font-size="11">camera</text>"#,
+        ex + 8.0,
+        ey + 4.0
+    );
     // Obstacles, far ones first.
     let mut order: Vec<usize> = (0..N_OBSTACLES).collect();
     order.sort_by(|&a, &b| {
