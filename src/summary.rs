@@ -1,1 +1,530 @@
+//! `cgrail summarize`: what a run learned, from its trial records alone.
+//!
+//! Per run: the per-goal performance curve ([`crate::metrics`], the one
+//! definition of Section IV-B), trials until performance first reaches 0.5
+//! and 0.9, when each goal was discovered, its relevant features (the rcf
+//! bits the smart context detector set) and contexts, experts created,
+//! transfers, and the total learning steps (the sum of every trial's steps).
+//! Several runs (seeds) add the mean and spread of the curves per trial.
+//!
+//! # Design
+//!
+//! Goals are reported by target sphere (left, centre, right), as the metric
+//! does, so runs whose goals were discovered in different orders line up.
+//! Thresholds are read from the curve after every trial (exact), the
+//! printed curve every `every` trials. Spread is the sample standard
+//! deviation (n - 1) with min and max; all sums run in file order.
+//!
+//! The machine formats are stable: JSON is [`Summary`] serialised (its
+//! `format` field names the version, `cgrail-summary/1`); CSV has the
+//! columns [`CSV_HEADER`], one row per curve point of every run, then rows
+//! `mean`, `sd`, `min`, `max` when several runs are given.
 
+use std::path::PathBuf;
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::metrics::{self, CurvePoint, SPHERES};
+use crate::record::Recording;
+
+/// Version tag of the JSON format.
+pub const FORMAT: &str = "cgrail-summary/1";
+
+/// The CSV columns.
+pub const CSV_HEADER: &str = "series,system,seed,trials,left,centre,right";
+
+/// Names of the target spheres, by index.
+pub const SPHERE_NAMES: [&str; SPHERES] = ["left", "centre", "right"];
+
+/// Performance thresholds reported as "trials to reach".
+pub const THRESHOLDS: [f64; 2] = [0.5, 0.9];
+
+/// One goal (target sphere) of one run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GoalSummary {
+    /// Target sphere index (0 left, 1 centre, 2 right).
+    pub sphere: usize,
+    /// `left`, `centre` or `right`.
+    pub name: &'static str,
+    /// The agent's goal index for this sphere, once discovered.
+    pub goal: Option<u8>,
+    /// The trial in which it was discovered.
+    pub discovered_at: Option<u64>,
+    /// Performance after the last trial.
+    pub final_performance: f64,
+    /// Trials until performance first reached 0.5 (`None`: never).
+    pub trials_to_0_5: Option<u64>,
+    /// Trials until performance first reached 0.9 (`None`: never).
+    pub trials_to_0_9: Option<u64>,
+    /// Obstacle features (0..9) found relevant (rcf bits set), ascending.
+    pub relevant_features: Vec<u8>,
+    /// Goal-specific contexts created.
+    pub contexts: u64,
+    /// Experts created for it.
+    pub experts: u64,
+    /// Trials that selected it.
+    pub attempts: u64,
+    /// Of those, trials that achieved it.
+    pub successes: u64,
+}
+
+/// One run.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RunSummary {
+    /// The file.
+    pub file: PathBuf,
+    /// The system.
+    pub system: String,
+    /// The seed.
+    pub seed: u64,
+    /// Intact trials summarised.
+    pub trials: u64,
+    /// Trials the run asked for.
+    pub requested: u64,
+    /// The cgrail version that recorded it.
+    pub cgrail_version: String,
+    /// A cut or unfinished recording's warning.
+    pub warning: Option<String>,
+    /// Per target sphere.
+    pub goals: Vec<GoalSummary>,
+    /// Contexts created, all goals.
+    pub contexts_created: u64,
+    /// Experts created, all goals.
+    pub experts_created: u64,
+    /// Trials with transfer learning.
+    pub transfers: u64,
+    /// Of those, transfers whose teacher's parameters were copied.
+    pub transfers_copied: u64,
+    /// The sum of every trial's steps.
+    pub learning_steps: u64,
+    /// The performance curve, every [`Summary::every`] trials.
+    pub curve: Vec<CurvePoint>,
+}
+
+/// Mean and spread of one quantity over runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Spread {
+    /// Mean.
+    pub mean: f64,
+    /// Sample standard deviation (0 for one run).
+    pub sd: f64,
+    /// Smallest value.
+    pub min: f64,
+    /// Largest value.
+    pub max: f64,
+}
+
+impl Spread {
+    /// The spread of `v` (not empty).
+    pub fn of(v: &[f64]) -> Self {
+        let n = v.len() as f64;
+        let mean = v.iter().sum::<f64>() / n;
+        let ss: f64 = v.iter().map(|x| (x - mean) * (x - mean)).sum();
+        let sd = if v.len() > 1 {
+            libm::sqrt(ss / (n - 1.0))
+        } else {
+            0.0
+        };
+        Spread {
+            mean,
+            sd,
+            min: v.iter().copied().fold(f64::INFINITY, f64::min),
+            max: v.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+        }
+    }
+}
+
+/// One aggregated curve point.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SpreadPoint {
+    /// Trials done.
+    pub trials: u64,
+    /// Per target sphere.
+    pub perf: Vec<Spread>,
+}
+
+/// Trials to a threshold over runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ReachSpread {
+    /// Target sphere.
+    pub sphere: usize,
+    /// The threshold.
+    pub threshold: f64,
+    /// Runs that reached it.
+    pub reached: usize,
+    /// Over the runs that reached it (`None` if none did).
+    pub trials: Option<Spread>,
+}
+
+/// Several runs together.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Aggregate {
+    /// Number of runs.
+    pub runs: usize,
+    /// Mean and spread per curve point (over the points all runs have).
+    pub curve: Vec<SpreadPoint>,
+    /// Trials to each threshold, per sphere.
+    pub reach: Vec<ReachSpread>,
+}
+
+/// The whole summary.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Summary {
+    /// Format version, [`FORMAT`].
+    pub format: &'static str,
+    /// The metric's window (attempts per goal and context).
+    pub window: u32,
+    /// Trials between two curve points.
+    pub every: u64,
+    /// One entry per file, in the order given.
+    pub runs: Vec<RunSummary>,
+    /// Mean and spread, when more than one file is given.
+    pub aggregate: Option<Aggregate>,
+}
+
+/// The default curve spacing for runs of up to `trials` trials: 1,000, or
+/// fewer so that there are at least 50 points.
+pub fn default_every(trials: u64) -> u64 {
+    (trials / 50).clamp(1, 1000)
+}
+
+/// Summarise recordings already read; `every` as in [`default_every`] when `None`.
+pub fn summarize(recordings: &[Recording], every: Option<u64>) -> Result<Summary> {
+    if recordings.is_empty() {
+        return Err(Error::Invalid("summarize: no recordings given".into()));
+    }
+    let longest = recordings.iter().map(Recording::trials).max().unwrap_or(0);
+    let every = every.unwrap_or_else(|| default_every(longest)).max(1);
+    let runs: Vec<RunSummary> = recordings.iter().map(|r| run_summary(r, every)).collect();
+    let aggregate = (runs.len() > 1).then(|| aggregate(&runs));
+    Ok(Summary {
+        format: FORMAT,
+        window: metrics::WINDOW,
+        every,
+        runs,
+        aggregate,
+    })
+}
+
+fn run_summary(rec: &Recording, every: u64) -> RunSummary {
+    let records = &rec.records;
+    let fine = metrics::curve(records, 1);
+    let last = fine.last().map_or([0.0; SPHERES], |p| p.perf);
+    let mut goals: Vec<GoalSummary> = (0..SPHERES)
+        .map(|s| GoalSummary {
+            sphere: s,
+            name: SPHERE_NAMES[s],
+            goal: None,
+            discovered_at: None,
+            final_performance: last[s],
+            trials_to_0_5: metrics::trials_to_reach(&fine, s, THRESHOLDS[0]),
+            trials_to_0_9: metrics::trials_to_reach(&fine, s, THRESHOLDS[1]),
+            relevant_features: vec![],
+            contexts: 0,
+            experts: 0,
+            attempts: 0,
+            successes: 0,
+        })
+        .collect();
+    // goal index -> sphere, as goals are discovered.
+    let mut sphere_of: Vec<Option<usize>> = Vec::new();
+    let mut rcf: Vec<u16> = Vec::new();
+    let (mut transfers, mut copied, mut steps) = (0u64, 0u64, 0u64);
+    for r in records {
+        for &(g, s) in &r.discovered_goals {
+            let (g, s) = (g as usize, s as usize);
+            if sphere_of.len() <= g {
+                sphere_of.resize(g + 1, None);
+                rcf.resize(g + 1, 0);
+            }
+            if s < SPHERES {
+                sphere_of[g] = Some(s);
+                if goals[s].goal.is_none() {
+                    goals[s].goal = Some(g as u8);
+                    goals[s].discovered_at = Some(r.trial);
+                }
+            }
+        }
+        let sphere = |g: u8| sphere_of.get(g as usize).copied().flatten();
+        for &(g, bits) in &r.rcf_added {
+            if let Some(x) = rcf.get_mut(g as usize) {
+                *x |= bits;
+            }
+        }
+        for c in &r.new_contexts {
+            if let Some(s) = sphere(c.goal) {
+                goals[s].contexts += 1;
+                goals[s].experts += c.experts.len() as u64;
+            }
+        }
+        if let Some(s) = r.goal.and_then(sphere) {
+            goals[s].attempts += 1;
+            goals[s].successes += u64::from(r.success);
+        }
+        if let Some(t) = &r.transfer {
+            transfers += 1;
+            copied += u64::from(t.copied);
+        }
+        steps += u64::from(r.steps);
+    }
+    for (g, s) in sphere_of.iter().enumerate() {
+        if let Some(s) = s {
+            goals[*s].relevant_features = (0..9u8).filter(|b| rcf[g] >> b & 1 == 1).collect();
+        }
+    }
+    let contexts_created = records.iter().map(|r| r.new_contexts.len() as u64).sum();
+    let experts_created = records
+        .iter()
+        .flat_map(|r| &r.new_contexts)
+        .map(|c| c.experts.len() as u64)
+        .sum();
+    RunSummary {
+        file: rec.path.clone(),
+        system: rec.header.spec.system.to_string(),
+        seed: rec.header.spec.seed,
+        trials: rec.trials(),
+        requested: rec.header.spec.trials,
+        cgrail_version: rec.header.cgrail_version.clone(),
+        warning: rec.warning(),
+        goals,
+        contexts_created,
+        experts_created,
+        transfers,
+        transfers_copied: copied,
+        learning_steps: steps,
+        curve: sample(&fine, every),
+    }
+}
+
+/// Points of an every-trial curve at multiples of `every` (and the last).
+pub fn sample(fine: &[CurvePoint], every: u64) -> Vec<CurvePoint> {
+    fine.iter()
+        .enumerate()
+        .filter(|(i, p)| p.trials % every == 0 || *i + 1 == fine.len())
+        .map(|(_, p)| *p)
+        .collect()
+}
+
+fn aggregate(runs: &[RunSummary]) -> Aggregate {
+    let n = runs.iter().map(|r| r.curve.len()).min().unwrap_or(0);
+    // Only points every run has at the same trial count.
+    let curve = (0..n)
+        .take_while(|&i| {
+            runs.iter()
+                .all(|r| r.curve[i].trials == runs[0].curve[i].trials)
+        })
+        .map(|i| SpreadPoint {
+            trials: runs[0].curve[i].trials,
+            perf: (0..SPHERES)
+                .map(|s| Spread::of(&runs.iter().map(|r| r.curve[i].perf[s]).collect::<Vec<_>>()))
+                .collect(),
+        })
+        .collect();
+    let mut reach = Vec::new();
+    for s in 0..SPHERES {
+        for (k, &threshold) in THRESHOLDS.iter().enumerate() {
+            let v: Vec<f64> = runs
+                .iter()
+                .filter_map(|r| {
+                    let g = &r.goals[s];
+                    if k == 0 {
+                        g.trials_to_0_5
+                    } else {
+                        g.trials_to_0_9
+                    }
+                })
+                .map(|t| t as f64)
+                .collect();
+            reach.push(ReachSpread {
+                sphere: s,
+                threshold,
+                reached: v.len(),
+                trials: (!v.is_empty()).then(|| Spread::of(&v)),
+            });
+        }
+    }
+    Aggregate {
+        runs: runs.len(),
+        curve,
+        reach,
+    }
+}
+
+fn opt(x: Option<u64>) -> String {
+    x.map_or_else(|| "never".into(), |t| t.to_string())
+}
+
+/// The summary as text for people.
+pub fn to_text(s: &Summary) -> String {
+    let mut o = String::new();
+    for r in &s.runs {
+        o += &format!(
+            "{}: {}, seed {}, {} of {} trials (cgrail {})\n",
+            r.file.display(),
+            r.system,
+            r.seed,
+            r.trials,
+            r.requested,
+            r.cgrail_version
+        );
+        if let Some(w) = &r.warning {
+            o += &format!("  warning: {w}\n");
+        }
+        o += &format!(
+            "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
+            r.learning_steps,
+            r.contexts_created,
+            r.experts_created,
+            r.transfers,
+            r.transfers_copied
+        );
+        o += "  goal    discovered  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
+        for g in &r.goals {
+            let feats = if g.relevant_features.is_empty() {
+                "-".to_string()
+            } else {
+                g.relevant_features
+                    .iter()
+                    .map(|f| f.to_string())
+                    .collect::<Vec<_>>()
+                    .join(",")
+            };
+            o += &format!(
+                "  {:<7} {:<11} {:<9} {:<10} {:<11.3} {:<8} {:<8} {:<9} {:<8} {}\n",
+                g.name,
+                g.discovered_at
+                    .map_or("never".into(), |t| format!("trial {t}")),
+                g.attempts,
+                g.successes,
+                g.final_performance,
+                opt(g.trials_to_0_5),
+                opt(g.trials_to_0_9),
+                g.contexts,
+                g.experts,
+                feats
+            );
+        }
+        if s.aggregate.is_none() {
+            o += &format!(
+                "  performance per goal (success over the last {} attempts per context, mean over contexts):\n",
+                s.window
+            );
+            o += "  trials    left    centre  right\n";
+            for p in &r.curve {
+                o += &format!(
+                    "  {:<9} {:<7.3} {:<7.3} {:.3}\n",
+                    p.trials, p.perf[0], p.perf[1], p.perf[2]
+                );
+            }
+        }
+    }
+    if let Some(a) = &s.aggregate {
+        o += &format!(
+            "mean over {} runs (± sample sd; [min, max] for trials to reach):\n",
+            a.runs
+        );
+        for r in &a.reach {
+            let t = match &r.trials {
+                Some(t) => format!("{:.0} ± {:.0} [{:.0}, {:.0}]", t.mean, t.sd, t.min, t.max),
+                None => "-".into(),
+            };
+            o += &format!(
+                "  {:<7} to {}: reached in {} of {} runs, trials {}\n",
+                SPHERE_NAMES[r.sphere], r.threshold, r.reached, a.runs, t
+            );
+        }
+        o += "  trials    left            centre          right\n";
+        for p in &a.curve {
+            o += &format!("  {:<9}", p.trials);
+            for x in &p.perf {
+                o += &format!(" {:<15}", format!("{:.3} ± {:.3}", x.mean, x.sd));
+            }
+            o = o.trim_end().to_string();
+            o += "\n";
+        }
+    }
+    o
+}
+
+/// The summary as CSV (see the module docs for the columns).
+pub fn to_csv(s: &Summary) -> String {
+    let mut o = format!("{CSV_HEADER}\n");
+    for r in &s.runs {
+        let file = csv_field(&r.file.display().to_string());
+        for p in &r.curve {
+            o += &format!(
+                "{file},{},{},{},{},{},{}\n",
+                r.system, r.seed, p.trials, p.perf[0], p.perf[1], p.perf[2]
+            );
+        }
+    }
+    if let Some(a) = &s.aggregate {
+        type Pick = fn(&Spread) -> f64;
+        let picks: [(&str, Pick); 4] = [
+            ("mean", |x| x.mean),
+            ("sd", |x| x.sd),
+            ("min", |x| x.min),
+            ("max", |x| x.max),
+        ];
+        for (name, f) in picks {
+            for p in &a.curve {
+                o += &format!(
+                    "{name},,,{},{},{},{}\n",
+                    p.trials,
+                    f(&p.perf[0]),
+                    f(&p.perf[1]),
+                    f(&p.perf[2])
+                );
+            }
+        }
+    }
+    o
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+/// The summary as JSON (see [`Summary`]).
+pub fn to_json(s: &Summary) -> String {
+    serde_json::to_string_pretty(s).expect("a summary serialises")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn spread_is_the_sample_sd() {
+        let s = Spread::of(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(s.mean, 2.5);
+        assert_eq!(s.sd, libm::sqrt(5.0 / 3.0));
+        assert_eq!((s.min, s.max), (1.0, 4.0));
+        assert_eq!(Spread::of(&[7.0]).sd, 0.0);
+    }
+
+    #[test]
+    fn default_every_gives_at_least_50_points_up_to_1000() {
+        assert_eq!(default_every(50_000), 1000);
+        assert_eq!(default_every(400), 8);
+        assert_eq!(default_every(10), 1);
+        assert_eq!(default_every(10_000_000), 1000);
+    }
+
+    #[test]
+    fn sample_keeps_multiples_and_the_last_point() {
+        let fine: Vec<CurvePoint> = (1..=7)
+            .map(|t| CurvePoint {
+                trials: t,
+                perf: [t as f64; 3],
+            })
+            .collect();
+        let s: Vec<u64> = sample(&fine, 3).iter().map(|p| p.trials).collect();
+        assert_eq!(s, vec![3, 6, 7]);
+    }
+}

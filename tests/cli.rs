@@ -103,12 +103,7 @@ fn tamper(
     let r = record::read(src).unwrap();
     let mut records = r.records.clone();
     edit(&mut records[trial]);
-    let cps: Vec<(u64, Vec<u8>)> = r
-        .checkpoints
-        .iter()
-        .map(|c| (c.trials, c.compressed.clone()))
-        .collect();
-    record::write_recording(dst, &r.header, &records, &cps).unwrap();
+    record::write_recording(dst, &r.header, &records, &r.checkpoints).unwrap();
 }
 
 #[test]
@@ -393,4 +388,188 @@ with open(sys.argv[1], "rb") as f:
         stdout(&o).trim(),
         "400 config.toml,checkpoint-00000100,checkpoint-00000200,checkpoint-00000300 400"
     );
+}
+
+#[test]
+fn diff_of_a_run_with_itself_is_empty() {
+    let dir = TempDir::new("cli-diff-self");
+    let p = dir.path("a.mcap");
+    record_file(&p, 7, &[]);
+    let ps = p.to_str().unwrap();
+    let o = run(&["diff", ps, ps]);
+    assert_eq!(code(&o), 0, "{}", stdout(&o));
+    assert!(stdout(&o).contains("identical"), "{}", stdout(&o));
+    // A second recording of the same run, with other checkpoint spacing, is identical too.
+    let q = dir.path("b.mcap");
+    let o = run(&[
+        "record",
+        "--seed",
+        "7",
+        "--trials",
+        TRIALS,
+        "--checkpoint-every",
+        "150",
+        "-o",
+        q.to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 0);
+    assert!(std::fs::read(&p).unwrap() != std::fs::read(&q).unwrap());
+    let v = json(&run(&["diff", ps, q.to_str().unwrap(), "--json"]));
+    assert_eq!(v["identical"], true);
+    assert_eq!(v["settings"], serde_json::json!([]));
+    assert!(v["first_divergence"].is_null());
+    assert_eq!(v["differing_trials"], 0);
+}
+
+#[test]
+fn diff_against_another_seed_shows_the_first_divergent_trial() {
+    let dir = TempDir::new("cli-diff-seed");
+    let (a, b) = (dir.path("a.mcap"), dir.path("b.mcap"));
+    record_file(&a, 8, &[]);
+    record_file(&b, 9, &[]);
+    let (ra, rb) = (record::read(&a).unwrap(), record::read(&b).unwrap());
+    let expected = ra
+        .records
+        .iter()
+        .zip(&rb.records)
+        .position(|(x, y)| cgrail::diff::first_field_difference(x, y).is_some())
+        .expect("two seeds differ somewhere");
+    let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--json"]);
+    assert_eq!(code(&o), 1);
+    let v = json(&o);
+    assert_eq!(v["identical"], false);
+    assert_eq!(v["first_divergence"]["trial"], expected);
+    assert_eq!(v["settings"][0]["key"], "seed");
+    assert_eq!(v["settings"][0]["a"], "8");
+    assert_eq!(v["settings"][0]["b"], "9");
+    assert_eq!(v["curves"].as_array().unwrap().len(), 3);
+    // The learning-curve effect is computed from the one metric.
+    let ca = cgrail::metrics::curve(&ra.records, 1);
+    let cb = cgrail::metrics::curve(&rb.records, 1);
+    for s in 0..3 {
+        let g = &v["curves"][s];
+        assert_eq!(g["final_a"].as_f64().unwrap(), ca.last().unwrap().perf[s]);
+        assert_eq!(g["final_b"].as_f64().unwrap(), cb.last().unwrap().perf[s]);
+        let to9 = cgrail::metrics::trials_to_reach(&ca, s, 0.9);
+        assert_eq!(g["to_0_9"][0].as_u64(), to9);
+    }
+    let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap()]);
+    let s = stdout(&o);
+    assert!(
+        s.contains(&format!("first divergent trial: {expected}, field")),
+        "{s}"
+    );
+    assert!(s.contains("seed: 8 -> 9"), "{s}");
+}
+
+#[test]
+fn diff_names_changed_config_fields() {
+    let dir = TempDir::new("cli-diff-config");
+    let (a, b) = (dir.path("a.mcap"), dir.path("b.mcap"));
+    record_file(&a, 1, &[]);
+    let mut config = cgrail::Config::default();
+    config.world.max_steps -= 1;
+    let cfg = dir.path("c.toml");
+    std::fs::write(&cfg, config.to_toml()).unwrap();
+    record_file(&b, 1, &["--config", cfg.to_str().unwrap()]);
+    let v = json(&run(&[
+        "diff",
+        a.to_str().unwrap(),
+        b.to_str().unwrap(),
+        "--json",
+    ]));
+    let settings = v["settings"].as_array().unwrap();
+    assert_eq!(settings.len(), 1, "{settings:?}");
+    assert_eq!(settings[0]["key"], "world.max_steps");
+    let max = cgrail::Config::default().world.max_steps;
+    assert_eq!(settings[0]["a"], max.to_string());
+    assert_eq!(settings[0]["b"], (max - 1).to_string());
+    // Unreadable input is an error, not a difference.
+    let o = run(&[
+        "diff",
+        a.to_str().unwrap(),
+        dir.path("missing.mcap").to_str().unwrap(),
+    ]);
+    assert_eq!(code(&o), 2);
+}
+
+#[test]
+fn summarize_reports_in_three_stable_formats() {
+    let dir = TempDir::new("cli-summarize");
+    let (a, b) = (dir.path("a.mcap"), dir.path("b.mcap"));
+    record_file(&a, 10, &[]);
+    record_file(&b, 11, &[]);
+    let (astr, bstr) = (a.to_str().unwrap(), b.to_str().unwrap());
+    let ra = record::read(&a).unwrap();
+
+    let o = run(&["summarize", astr, "--format", "json"]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let v = json(&o);
+    assert_eq!(v["format"], "cgrail-summary/1");
+    assert_eq!(v["every"], 8);
+    let r = &v["runs"][0];
+    assert_eq!(r["trials"], 400);
+    let steps: u64 = ra.records.iter().map(|r| u64::from(r.steps)).sum();
+    assert_eq!(r["learning_steps"], steps);
+    let curve = cgrail::metrics::curve(&ra.records, 8);
+    let got = r["curve"].as_array().unwrap();
+    assert_eq!(got.len(), curve.len());
+    assert_eq!(got[10]["perf"][1].as_f64().unwrap(), curve[10].perf[1]);
+    for (s, g) in r["goals"].as_array().unwrap().iter().enumerate() {
+        let fine = cgrail::metrics::curve(&ra.records, 1);
+        assert_eq!(
+            g["trials_to_0_5"].as_u64(),
+            cgrail::metrics::trials_to_reach(&fine, s, 0.5)
+        );
+        let attempts = ra
+            .records
+            .iter()
+            .filter(|x| {
+                x.goal
+                    .is_some_and(|gi| g["goal"].as_u64() == Some(gi as u64))
+            })
+            .count();
+        assert_eq!(g["attempts"], attempts);
+    }
+    assert!(v["aggregate"].is_null());
+
+    let o = run(&["summarize", astr, bstr, "--format", "csv", "--every", "100"]);
+    let csv = stdout(&o);
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines[0], cgrail::summary::CSV_HEADER);
+    // 4 points per run, then mean, sd, min, max rows of 4 points each.
+    assert_eq!(lines.len(), 1 + 2 * 4 + 4 * 4, "{csv}");
+    let field = |l: &str, i: usize| l.split(',').nth(i).unwrap().to_string();
+    assert!(lines[1].starts_with(astr) && field(lines[1], 3) == "100");
+    let mean = lines.iter().find(|l| l.starts_with("mean,,,400,")).unwrap();
+    let a400 = lines
+        .iter()
+        .find(|l| l.starts_with(astr) && field(l, 3) == "400")
+        .unwrap();
+    let b400 = lines
+        .iter()
+        .find(|l| l.starts_with(bstr) && field(l, 3) == "400")
+        .unwrap();
+    for col in 4..7 {
+        let x: f64 = field(a400, col).parse().unwrap();
+        let y: f64 = field(b400, col).parse().unwrap();
+        let m: f64 = field(mean, col).parse().unwrap();
+        assert_eq!(m, (x + y) / 2.0);
+    }
+
+    let svg = dir.path("fig.svg");
+    let o = run(&["summarize", astr, bstr, "--plot", svg.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let s = stdout(&o);
+    assert!(s.contains("mean over 2 runs"), "{s}");
+    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+
+    // A cut file is summarised over its intact prefix, with a warning.
+    let bytes = std::fs::read(&a).unwrap();
+    let cut = dir.path("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+    let o = run(&["summarize", cut.to_str().unwrap(), "--format", "json"]);
+    assert_eq!(code(&o), 0);
+    assert!(stderr(&o).contains("truncated"), "{}", stderr(&o));
+    assert!(json(&o)["runs"][0]["trials"].as_u64().unwrap() < 400);
 }

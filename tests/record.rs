@@ -6,7 +6,7 @@ use std::sync::atomic::AtomicBool;
 
 use cgrail::agent::System;
 use cgrail::experiment::{RunSpec, TrialRecord};
-use cgrail::record::{self, RecordPlan, ResumePlan};
+use cgrail::record::{self, CheckpointPolicy, RecordPlan, ResumePlan};
 
 use crate::util::TempDir;
 
@@ -22,12 +22,23 @@ pub fn spec(seed: u64) -> RunSpec {
     }
 }
 
+pub fn policy() -> CheckpointPolicy {
+    CheckpointPolicy {
+        every: EVERY,
+        budget_bytes: 1 << 40,
+    }
+}
+
 fn record_to(path: &Path, spec: &RunSpec) -> Vec<u8> {
+    record_with(path, spec, policy())
+}
+
+fn record_with(path: &Path, spec: &RunSpec, checkpoints: CheckpointPolicy) -> Vec<u8> {
     let plan = RecordPlan {
         spec: spec.clone(),
         output: path.to_path_buf(),
         force: true,
-        checkpoint_every: EVERY,
+        checkpoints,
     };
     let report = record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
     assert_eq!(report.trials, spec.trials);
@@ -49,7 +60,7 @@ fn a_recording_reads_back_as_the_run_it_recorded() {
     record_to(&dir.path("a.mcap"), &s);
     let r = record::read(&dir.path("a.mcap")).unwrap();
     assert_eq!(r.header.spec, s);
-    assert_eq!(r.header.checkpoint_every, EVERY);
+    assert_eq!(r.header.checkpoints, policy());
     assert!(r.is_complete(), "{:?}", r.warning());
     assert_eq!(r.records, direct_records(&s));
     let cps: Vec<u64> = r.checkpoints.iter().map(|c| c.trials).collect();
@@ -185,7 +196,7 @@ fn bad_input_is_a_one_line_error() {
     );
     // A newer format version.
     let p = dir.path("newer.mcap");
-    let mut h = record::RecordingHeader::new(&spec(0), EVERY);
+    let mut h = record::RecordingHeader::new(&spec(0), policy());
     h.format_version = record::FORMAT_VERSION + 1;
     record::write_recording(&p, &h, &[], &[]).unwrap();
     let e = record::read(&p).unwrap_err().to_string();
@@ -230,7 +241,7 @@ fn an_interrupted_run_is_valid_and_resumes_to_the_uncut_file() {
         spec: s.clone(),
         output: dir.path("int.mcap"),
         force: false,
-        checkpoint_every: EVERY,
+        checkpoints: policy(),
     };
     let report = record::record(&plan, &stop, &mut |done, _| {
         if done == 250 {
@@ -287,10 +298,52 @@ fn record_never_overwrites_without_force() {
         spec: spec(0),
         output: dir.path("a.mcap"),
         force: false,
-        checkpoint_every: EVERY,
+        checkpoints: policy(),
     };
     let e = record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap_err();
     assert!(e.to_string().contains("--force"), "{e}");
     assert_eq!(std::fs::read(dir.path("a.mcap")).unwrap(), b"precious");
     assert!(!dir.path("a.mcap.tmp").exists());
+}
+
+#[test]
+fn checkpoints_stop_at_the_budget_and_resume_still_equals_uncut() {
+    let dir = TempDir::new("record-budget");
+    let s = spec(10);
+    // Measure one checkpoint, then allow room for two.
+    let all = record_to(&dir.path("all.mcap"), &s);
+    let r = record::read_bytes(Path::new("all.mcap"), &all).unwrap();
+    let sizes: Vec<u64> = r
+        .checkpoints
+        .iter()
+        .map(|c| c.compressed.len() as u64)
+        .collect();
+    let budget = CheckpointPolicy {
+        every: EVERY,
+        budget_bytes: sizes[0] + sizes[1],
+    };
+    let uncut = record_with(&dir.path("uncut.mcap"), &s, budget);
+    let r = record::read_bytes(Path::new("uncut.mcap"), &uncut).unwrap();
+    let kept: Vec<u64> = r.checkpoints.iter().map(|c| c.trials).collect();
+    assert_eq!(kept, vec![100, 200]);
+    assert_eq!(
+        r.records,
+        record::read_bytes(Path::new("all.mcap"), &all)
+            .unwrap()
+            .records
+    );
+    // Cut past the last checkpoint the budget allowed: resume starts at 200
+    // and must not add the checkpoint at 300.
+    // (The last chunk holds the trials after 200 and is over 3 kB.)
+    let cut = &uncut[..uncut.len() - 3000];
+    std::fs::write(dir.path("cut.mcap"), cut).unwrap();
+    let plan = ResumePlan {
+        input: dir.path("cut.mcap"),
+        output: Some(dir.path("resumed.mcap")),
+        trials: None,
+        force: false,
+    };
+    let report = record::resume(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    assert_eq!(report.resumed_from, Some(200));
+    assert!(std::fs::read(dir.path("resumed.mcap")).unwrap() == uncut);
 }

@@ -5,8 +5,10 @@ pub mod scene;
 
 use clap::{Parser, Subcommand};
 
+pub mod diff;
 pub mod record;
 pub mod replay;
+pub mod summarize;
 
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
 #[derive(Debug, Parser)]
@@ -28,4 +30,8 @@ pub enum Command {
     Record(record::RecordArgs),
     /// Re-execute a recording and verify every trial (exit 0 match, 1 diverged, 2 error).
     Replay(replay::ReplayArgs),
+    /// Compare two recordings: settings, first divergent trial, learning curves (exit 0 same, 1 different).
+    Diff(diff::DiffArgs),
+    /// Summarise runs: per-goal learning curves, trials to 0.5/0.9, goals, experts, transfers.
+    Summarize(summarize::SummarizeArgs),
 }

@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 
 use cgrail::agent::System;
 use cgrail::experiment::RunSpec;
+use cgrail::record::schema::CheckpointPolicy;
 use cgrail::record::{self, RecordPlan, RecordReport, ResumePlan};
 
 /// Run an experiment and record every trial's decisions to an MCAP file.
@@ -60,15 +61,22 @@ pub struct RecordArgs {
     /// Trials between two whole-state checkpoints (0: none).
     ///
     /// Checkpoints make `replay --from` and `--resume` cheap; each costs file size.
-    #[arg(long, value_name = "N", default_value_t = record::recorder::DEFAULT_CHECKPOINT_EVERY)]
+    #[arg(long, value_name = "N", default_value_t = CheckpointPolicy::default().every)]
     pub checkpoint_every: u64,
+
+    /// Most megabytes (10^6 bytes) all periodic checkpoints together may take.
+    ///
+    /// Checkpoints stop once the next would exceed it: C-GRAIL's fit easily,
+    /// C-Transfer's (50+ MB each) don't, and replay then starts at trial 0.
+    #[arg(long, value_name = "MB", default_value_t = CheckpointPolicy::default().budget_bytes / 1_000_000)]
+    pub checkpoint_budget: u64,
 
     /// Continue a cut or interrupted recording (a FILE or FILE.tmp) from its
     /// last checkpoint.
     ///
     /// The result equals an uncut run. It is written to -o, or to FILE
     /// without `.tmp`. System, seed and config come from the file.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["system", "seed", "config", "checkpoint_every"])]
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["system", "seed", "config", "checkpoint_every", "checkpoint_budget"])]
     pub resume: Option<PathBuf>,
 }
 
@@ -114,7 +122,10 @@ pub fn run(args: RecordArgs) -> anyhow::Result<ExitCode> {
                 .unwrap_or_else(|| record::recorder::default_output(&spec)),
             spec,
             force: args.force,
-            checkpoint_every: args.checkpoint_every,
+            checkpoints: CheckpointPolicy {
+                every: args.checkpoint_every,
+                budget_bytes: args.checkpoint_budget.saturating_mul(1_000_000),
+            },
         };
         record::record(&plan, &STOP, &mut |d, t| bar.update(d, t))?
     };

@@ -11,12 +11,13 @@
 //! | part | content |
 //! |---|---|
 //! | header | profile `cgrail`, library `cgrail <version>` |
-//! | metadata `cgrail` | `format_version`, `cgrail_version`, `system`, `seed`, `trials`, `checkpoint_every`, `config` (TOML) — compared by replay and diff |
+//! | metadata `cgrail` | `format_version`, `cgrail_version`, `system`, `seed`, `trials`, `checkpoint_every`, `checkpoint_budget` (bytes), `config` (TOML) — compared by replay and diff |
 //! | metadata `cgrail.provenance` | `target` (architecture-OS) — shown, never compared |
 //! | attachment `config.toml` | the config again, for MCAP tools (`application/toml`) |
 //! | channel `/trial` | one message per trial: a postcard [`TrialRecord`](crate::experiment::TrialRecord), log time = publish time = trial index |
 //! | schema `cgrail.TrialRecord` | encoding `cgrail-postcard-layout+json`: format version and the record's serde layout ([`schema::trial_schema`]) |
-//! | attachments `checkpoint-NNNNNNNN` | the whole experiment state after NNNNNNNN trials: postcard, zstd-compressed (level 3), log time = trials done |
+//! | attachments `checkpoint-NNNNNNNN` | periodic: the whole experiment state after NNNNNNNN trials, postcard, zstd-compressed (level 3), log time = trials done, media type `application/x-cgrail-checkpoint+postcard+zstd` |
+//! | attachment `stop-checkpoint-NNNNNNNN` | the same, where an interrupted (Ctrl-C) run stopped |
 //!
 //! Chunks are zstd-compressed (single-threaded, default level) and carry no
 //! message indexes (the chunk indexes in the summary give each chunk's trial
@@ -25,9 +26,10 @@
 //! so a killed `record` loses about the last second of trials and every
 //! reader still reads the rest.
 //!
-//! Checkpoints are taken every `checkpoint_every` trials (default
-//! [`recorder::DEFAULT_CHECKPOINT_EVERY`]), never at the end of a complete
-//! run, and once more where an interrupted (Ctrl-C) run stopped. They make
+//! Periodic checkpoints are taken every `checkpoint_every` trials (default
+//! 5,000) while they fit in `checkpoint_budget` (default 32 MB in total;
+//! see [`CheckpointPolicy`]), never at the end of a complete run; an
+//! interrupted (Ctrl-C) run adds one where it stopped. They make
 //! `replay --from T` start near `T` and let `record --resume` continue a cut
 //! recording. A file written by `record --resume` equals the uncut one.
 //!
@@ -45,5 +47,5 @@ pub mod writer;
 
 pub use reader::{Checkpoint, Damage, Recording, read, read_bytes};
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
-pub use schema::{FORMAT_VERSION, RecordingHeader};
+pub use schema::{CheckpointPolicy, FORMAT_VERSION, RecordingHeader};
 pub use writer::{RecordingWriter, write_recording};

@@ -37,9 +37,22 @@ pub struct Checkpoint {
     pub trials: u64,
     /// The zstd-compressed postcard state, as stored.
     pub compressed: Vec<u8>,
+    /// Periodic (`checkpoint-N`), or written where an interrupted run
+    /// stopped (`stop-checkpoint-N`).
+    pub periodic: bool,
 }
 
 impl Checkpoint {
+    /// The attachment name: `checkpoint-00005000` or `stop-checkpoint-00001234`.
+    pub fn name(&self) -> String {
+        let prefix = if self.periodic {
+            schema::CHECKPOINT_PREFIX
+        } else {
+            schema::STOP_CHECKPOINT_PREFIX
+        };
+        format!("{prefix}{:08}", self.trials)
+    }
+
     /// The postcard state, ready for [`crate::experiment::Experiment::restore`].
     pub fn state(&self, path: &Path) -> Result<Vec<u8>> {
         // A checkpoint never decompresses to more than 1 GiB; a bigger claim is damage.
@@ -317,22 +330,22 @@ impl ReadState {
                 self.records.push(rec);
             }
             Record::Attachment { header, data, .. }
-                if header.name.starts_with(schema::CHECKPOINT_PREFIX) =>
+                if header.name.starts_with(schema::CHECKPOINT_PREFIX)
+                    || header.name.starts_with(schema::STOP_CHECKPOINT_PREFIX) =>
             {
-                let trials = header.log_time;
-                if trials != self.records.len() as u64
-                    || header.name != format!("{}{trials:08}", schema::CHECKPOINT_PREFIX)
-                {
+                let cp = Checkpoint {
+                    trials: header.log_time,
+                    compressed: data.into_owned(),
+                    periodic: header.name.starts_with(schema::CHECKPOINT_PREFIX),
+                };
+                if cp.trials != self.records.len() as u64 || header.name != cp.name() {
                     return Err(Problem::Damage(format!(
                         "checkpoint '{}' found after {} trials",
                         header.name,
                         self.records.len()
                     )));
                 }
-                self.checkpoints.push(Checkpoint {
-                    trials,
-                    compressed: data.into_owned(),
-                });
+                self.checkpoints.push(cp);
             }
             Record::DataEnd(_) if self.metadata.is_some() => self.data_end = true,
             _ => {}

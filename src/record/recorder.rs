@@ -6,14 +6,11 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::reader;
-use super::schema::RecordingHeader;
+use super::reader::{self, Checkpoint};
+use super::schema::{CheckpointPolicy, RecordingHeader};
 use super::writer::RecordingWriter;
 use crate::error::{Error, Result};
 use crate::experiment::{Experiment, RunSpec, TrialRecord};
-
-/// Default trials between two periodic checkpoints.
-pub const DEFAULT_CHECKPOINT_EVERY: u64 = 5_000;
 
 /// What `cgrail record` should do.
 #[derive(Debug, Clone)]
@@ -24,8 +21,8 @@ pub struct RecordPlan {
     pub output: PathBuf,
     /// Replace an existing file (and a left-over temporary file).
     pub force: bool,
-    /// Trials between two periodic checkpoints (0: no periodic checkpoints).
-    pub checkpoint_every: u64,
+    /// When periodic checkpoints are taken.
+    pub checkpoints: CheckpointPolicy,
 }
 
 /// What `cgrail record --resume` should do.
@@ -95,9 +92,10 @@ pub fn record(
             )));
         }
     }
-    let header = RecordingHeader::new(&plan.spec, plan.checkpoint_every);
+    let header = RecordingHeader::new(&plan.spec, plan.checkpoints);
     let mut w = create(&tmp, &header)?;
-    let interrupted = match drive(exp, &mut w, &header, &[], stop, progress) {
+    let mut budget = Budget::new(header.checkpoints);
+    let interrupted = match drive(exp, &mut w, &header, &mut budget, &[], stop, progress) {
         Ok(i) => i,
         Err(e) => {
             drop(w);
@@ -130,7 +128,7 @@ pub fn resume(
 ) -> Result<RecordReport> {
     let old = reader::read(&plan.input)?;
     let mut header = old.header.clone();
-    header.provenance = RecordingHeader::new(&header.spec, header.checkpoint_every).provenance;
+    header.provenance = RecordingHeader::new(&header.spec, header.checkpoints).provenance;
     if let Some(t) = plan.trials {
         header.spec.trials = t;
     }
@@ -183,27 +181,25 @@ pub fn resume(
         tmp = PathBuf::from(format!("{}.resume.tmp", output.display()));
     }
     let mut w = create(&tmp, &header)?;
+    let mut budget = Budget::new(header.checkpoints);
     let result = (|| {
-        // Copy the trials before the checkpoint, with their periodic checkpoints.
+        // Copy the trials before the checkpoint, with the periodic checkpoints
+        // the uncut run writes (a missing one means the budget ran out there).
         for rec in &old.records[..start as usize] {
             w.write_trial(rec)?;
             let t = w.trials_written();
-            if is_periodic(&header, t) {
-                let c = old
-                    .checkpoints
-                    .iter()
-                    .find(|c| c.trials == t)
-                    .ok_or_else(|| Error::Format {
-                        path: plan.input.clone(),
-                        message: format!("its periodic checkpoint after {t} trials is missing"),
-                    })?;
-                w.write_compressed_checkpoint(t, &c.compressed)?;
+            if header.checkpoints.due(t, header.spec.trials) && !budget.exhausted {
+                match old.checkpoints.iter().find(|c| c.trials == t && c.periodic) {
+                    Some(c) if budget.admit(c) => w.write_checkpoint(c)?,
+                    _ => budget.exhausted = true,
+                }
             }
         }
         drive(
             exp,
             &mut w,
             &header,
+            &mut budget,
             &old.records[start as usize..],
             stop,
             progress,
@@ -232,10 +228,33 @@ pub fn resume(
     })
 }
 
-fn is_periodic(header: &RecordingHeader, trials: u64) -> bool {
-    header.checkpoint_every > 0
-        && trials % header.checkpoint_every == 0
-        && trials < header.spec.trials
+/// The periodic checkpoints' byte budget (see [`CheckpointPolicy`]).
+struct Budget {
+    policy: CheckpointPolicy,
+    used: u64,
+    exhausted: bool,
+}
+
+impl Budget {
+    fn new(policy: CheckpointPolicy) -> Self {
+        Budget {
+            policy,
+            used: 0,
+            exhausted: false,
+        }
+    }
+
+    /// Count `c` if it fits; otherwise no later checkpoint is written either.
+    fn admit(&mut self, c: &Checkpoint) -> bool {
+        let len = c.compressed.len() as u64;
+        if !self.exhausted && self.used + len <= self.policy.budget_bytes {
+            self.used += len;
+            true
+        } else {
+            self.exhausted = true;
+            false
+        }
+    }
 }
 
 type FileWriter = RecordingWriter<BufWriter<File>>;
@@ -265,18 +284,25 @@ fn drive(
     mut exp: Experiment,
     w: &mut FileWriter,
     header: &RecordingHeader,
+    budget: &mut Budget,
     expected: &[TrialRecord],
     stop: &AtomicBool,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<bool> {
     let total = header.spec.trials;
     let first = exp.next_trial_index();
+    let mut last_checkpoint = None;
     while exp.next_trial_index() < total {
         if stop.load(Ordering::Relaxed) {
             let t = exp.next_trial_index();
             // Let `--resume` continue from exactly here.
-            if !is_periodic(header, t) {
-                w.write_checkpoint(t, &exp.checkpoint())?;
+            if last_checkpoint != Some(t) {
+                let cp = Checkpoint {
+                    trials: t,
+                    compressed: w.compress_checkpoint(&exp.checkpoint())?,
+                    periodic: false,
+                };
+                w.write_checkpoint(&cp)?;
             }
             return Ok(true);
         }
@@ -292,8 +318,16 @@ fn drive(
         }
         w.write_trial(&rec)?;
         let t = exp.next_trial_index();
-        if is_periodic(header, t) {
-            w.write_checkpoint(t, &exp.checkpoint())?;
+        if header.checkpoints.due(t, total) && !budget.exhausted {
+            let cp = Checkpoint {
+                trials: t,
+                compressed: w.compress_checkpoint(&exp.checkpoint())?,
+                periodic: true,
+            };
+            if budget.admit(&cp) {
+                w.write_checkpoint(&cp)?;
+                last_checkpoint = Some(t);
+            }
         }
         progress(t, total);
     }

@@ -36,8 +36,12 @@ pub const PROVENANCE_NAME: &str = "cgrail.provenance";
 /// The attachment holding the config as TOML.
 pub const CONFIG_ATTACHMENT: &str = "config.toml";
 
-/// The prefix of checkpoint attachment names; the suffix is the trial count.
+/// The prefix of periodic checkpoint attachment names; the suffix is the
+/// trial count (8 digits).
 pub const CHECKPOINT_PREFIX: &str = "checkpoint-";
+
+/// The prefix of the checkpoint an interrupted run writes where it stopped.
+pub const STOP_CHECKPOINT_PREFIX: &str = "stop-checkpoint-";
 
 /// The media type of checkpoint attachments.
 pub const CHECKPOINT_MEDIA_TYPE: &str = "application/x-cgrail-checkpoint+postcard+zstd";
@@ -102,6 +106,42 @@ fn trial_layout() -> serde_reflection::Registry {
     }
 }
 
+/// When periodic checkpoints are taken.
+///
+/// # Design
+///
+/// A checkpoint is written every `every` trials until the next one would
+/// take the checkpoints' total compressed size over `budget_bytes`; from
+/// then on none is written. Checkpoint sizes are a function of the run, so
+/// the schedule is too. C-GRAIL states are a few hundred kB and all fit;
+/// C-Transfer's reach 50+ MB within 5,000 trials, so its recordings keep
+/// none by default and `replay --from` re-executes from trial 0 (about a
+/// minute for 50,000 trials) instead of the file growing by gigabytes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct CheckpointPolicy {
+    /// Trials between two periodic checkpoints (0: none).
+    pub every: u64,
+    /// Most compressed bytes all periodic checkpoints together may take.
+    pub budget_bytes: u64,
+}
+
+impl Default for CheckpointPolicy {
+    fn default() -> Self {
+        CheckpointPolicy {
+            every: 5_000,
+            budget_bytes: 32_000_000,
+        }
+    }
+}
+
+impl CheckpointPolicy {
+    /// Is a periodic checkpoint due after `trials` trials of a `total`-trial run?
+    /// (Never at the end of the run.)
+    pub fn due(&self, trials: u64, total: u64) -> bool {
+        self.every > 0 && trials > 0 && trials % self.every == 0 && trials < total
+    }
+}
+
 /// What a recording says about itself: everything replay and diff compare
 /// (the run's spec, format and checkpoint spacing) and provenance they don't.
 #[derive(Debug, Clone, PartialEq)]
@@ -112,15 +152,15 @@ pub struct RecordingHeader {
     pub cgrail_version: String,
     /// System, seed, number of trials requested, config.
     pub spec: RunSpec,
-    /// Trials between two periodic checkpoints (0: none).
-    pub checkpoint_every: u64,
+    /// When periodic checkpoints are taken.
+    pub checkpoints: CheckpointPolicy,
     /// Where it was made (target architecture and OS); shown, never compared.
     pub provenance: BTreeMap<String, String>,
 }
 
 impl RecordingHeader {
     /// The header of a new recording of `spec` by this build.
-    pub fn new(spec: &RunSpec, checkpoint_every: u64) -> Self {
+    pub fn new(spec: &RunSpec, checkpoints: CheckpointPolicy) -> Self {
         let mut provenance = BTreeMap::new();
         provenance.insert(
             "target".to_string(),
@@ -130,7 +170,7 @@ impl RecordingHeader {
             format_version: FORMAT_VERSION,
             cgrail_version: env!("CARGO_PKG_VERSION").to_string(),
             spec: spec.clone(),
-            checkpoint_every,
+            checkpoints,
             provenance,
         }
     }
@@ -143,7 +183,14 @@ impl RecordingHeader {
         m.insert("system".into(), self.spec.system.to_string());
         m.insert("seed".into(), self.spec.seed.to_string());
         m.insert("trials".into(), self.spec.trials.to_string());
-        m.insert("checkpoint_every".into(), self.checkpoint_every.to_string());
+        m.insert(
+            "checkpoint_every".into(),
+            self.checkpoints.every.to_string(),
+        );
+        m.insert(
+            "checkpoint_budget".into(),
+            self.checkpoints.budget_bytes.to_string(),
+        );
         m.insert("config".into(), self.spec.config.to_toml());
         m
     }
@@ -198,7 +245,10 @@ impl RecordingHeader {
                 trials: num("trials")?,
                 config,
             },
-            checkpoint_every: num("checkpoint_every")?,
+            checkpoints: CheckpointPolicy {
+                every: num("checkpoint_every")?,
+                budget_bytes: num("checkpoint_budget")?,
+            },
             provenance: provenance.cloned().unwrap_or_default(),
         })
     }
@@ -240,7 +290,13 @@ mod tests {
             trials: 123,
             config: Default::default(),
         };
-        let h = RecordingHeader::new(&spec, 50);
+        let h = RecordingHeader::new(
+            &spec,
+            CheckpointPolicy {
+                every: 50,
+                budget_bytes: 1000,
+            },
+        );
         let back = RecordingHeader::from_metadata(&h.metadata(), Some(&h.provenance)).unwrap();
         assert_eq!(back, h);
     }
@@ -253,7 +309,7 @@ mod tests {
             trials: 1,
             config: Default::default(),
         };
-        let mut m = RecordingHeader::new(&spec, 0).metadata();
+        let mut m = RecordingHeader::new(&spec, CheckpointPolicy::default()).metadata();
         m.insert("format_version".into(), (FORMAT_VERSION + 1).to_string());
         let e = RecordingHeader::from_metadata(&m, None).unwrap_err();
         assert!(e.contains("upgrade cgrail"), "{e}");

@@ -6,12 +6,13 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 
+use super::reader::Checkpoint;
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::{Sink, TrialRecord};
 
 /// A chunk is closed (and the file flushed) after this many trials...
-pub const FLUSH_TRIALS: u64 = 256;
+pub const FLUSH_TRIALS: u64 = 1024;
 
 /// ...or as soon as the trials since the last flush took this many
 /// simulated steps, whichever comes first.
@@ -21,8 +22,10 @@ pub const FLUSH_TRIALS: u64 = 256;
 /// Where chunks end changes the file's bytes, so the flush budget is counted
 /// in trials and simulated steps (both part of the recorded run), never in
 /// wall time. Wall time per trial grows with its steps, so a step budget
-/// bounds the trials a killed `record` loses to about one second of work.
-pub const FLUSH_STEPS: u64 = 16_384;
+/// bounds the trials a killed `record` loses to about a second of work
+/// (measured: ~2 µs per step and ~1.5 ms per trial for C-GRAIL in a release
+/// build; a chunk then holds a few hundred trials, ~30 kB compressed).
+pub const FLUSH_STEPS: u64 = 262_144;
 
 /// zstd level of checkpoint attachments (MCAP does not compress attachments).
 pub const CHECKPOINT_ZSTD_LEVEL: i32 = 3;
@@ -153,16 +156,16 @@ impl<W: Write + Seek> RecordingWriter<W> {
         self.mcap.flush().map_err(|e| mcap_err(&self.path, e))
     }
 
-    /// Attach the experiment state after `trials` trials (postcard bytes of
-    /// [`crate::experiment::Experiment::checkpoint`]); it is compressed here.
-    pub fn write_checkpoint(&mut self, trials: u64, state: &[u8]) -> Result<()> {
-        let compressed = zstd::bulk::compress(state, CHECKPOINT_ZSTD_LEVEL)
-            .map_err(|e| Error::io(&self.path, e))?;
-        self.write_compressed_checkpoint(trials, &compressed)
+    /// Compress an experiment state (postcard bytes of
+    /// [`crate::experiment::Experiment::checkpoint`]) as checkpoints store it.
+    pub fn compress_checkpoint(&self, state: &[u8]) -> Result<Vec<u8>> {
+        zstd::bulk::compress(state, CHECKPOINT_ZSTD_LEVEL).map_err(|e| Error::io(&self.path, e))
     }
 
-    /// Attach an already compressed checkpoint (copied from another recording).
-    pub fn write_compressed_checkpoint(&mut self, trials: u64, compressed: &[u8]) -> Result<()> {
+    /// Attach a compressed checkpoint taken after `trials` trials: periodic,
+    /// or the one an interrupted run writes where it stopped.
+    pub fn write_checkpoint(&mut self, cp: &Checkpoint) -> Result<()> {
+        let trials = cp.trials;
         if trials != self.next_trial {
             return Err(Error::Invalid(format!(
                 "{}: checkpoint after {trials} trials written after {} trials",
@@ -176,9 +179,9 @@ impl<W: Write + Seek> RecordingWriter<W> {
             .attach(&mcap::Attachment {
                 log_time: trials,
                 create_time: 0,
-                name: format!("{}{trials:08}", schema::CHECKPOINT_PREFIX),
+                name: cp.name(),
                 media_type: schema::CHECKPOINT_MEDIA_TYPE.into(),
-                data: compressed.into(),
+                data: cp.compressed.as_slice().into(),
             })
             .map_err(|e| mcap_err(&self.path, e))?;
         self.mcap.flush().map_err(|e| mcap_err(&self.path, e))
@@ -197,26 +200,25 @@ impl<W: Write + Seek> Sink for RecordingWriter<W> {
     }
 }
 
-/// Write a complete recording of `records` (and compressed `checkpoints`,
-/// `(trials, bytes)`) to `path` in one go. Used to build recordings from
-/// decoded parts, e.g. an edited copy in a test.
+/// Write a complete recording of `records` and `checkpoints` to `path` in
+/// one go. Used to build recordings from decoded parts, e.g. an edited copy.
 pub fn write_recording(
     path: &Path,
     header: &RecordingHeader,
     records: &[TrialRecord],
-    checkpoints: &[(u64, Vec<u8>)],
+    checkpoints: &[Checkpoint],
 ) -> Result<()> {
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
     let mut w = RecordingWriter::new(std::io::BufWriter::new(file), path, header)?;
     let mut cps = checkpoints.iter().peekable();
     for r in records {
-        while let Some((t, c)) = cps.next_if(|(t, _)| *t == w.trials_written()) {
-            w.write_compressed_checkpoint(*t, c)?;
+        while let Some(c) = cps.next_if(|c| c.trials == w.trials_written()) {
+            w.write_checkpoint(c)?;
         }
         w.write_trial(r)?;
     }
-    while let Some((t, c)) = cps.next_if(|(t, _)| *t == w.trials_written()) {
-        w.write_compressed_checkpoint(*t, c)?;
+    while let Some(c) = cps.next_if(|c| c.trials == w.trials_written()) {
+        w.write_checkpoint(c)?;
     }
     let buf = w.finish()?;
     buf.into_inner()

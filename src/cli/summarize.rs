@@ -1,0 +1,83 @@
+//! `cgrail summarize`: arguments -> recordings -> [`cgrail::summary::Summary`].
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgrail::summary;
+
+/// Output formats of `summarize`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Format {
+    /// A table for people.
+    Text,
+    /// One JSON document (format `cgrail-summary/1`, see README).
+    Json,
+    /// One row per curve point: series,system,seed,trials,left,centre,right.
+    Csv,
+}
+
+/// Summarise what one or more runs learned.
+///
+/// Per run: each goal's performance curve (success rate over the last 30
+/// attempts per context, mean over contexts: Section IV-B), trials until it
+/// first reached 0.5 and 0.9, when each goal was discovered, its relevant
+/// features and contexts, experts created, transfers and total learning
+/// steps. Several files (e.g. seeds) add the mean and spread per trial.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Examples:
+  cgrail summarize c-grail-seed0.mcap
+  cgrail summarize runs/c-grail-seed*.mcap --format csv > curves.csv
+  cgrail summarize runs/*.mcap --plot fig3.svg")]
+pub struct SummarizeArgs {
+    /// One or more recordings.
+    #[arg(value_name = "FILE", required = true)]
+    pub files: Vec<PathBuf>,
+
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+
+    /// Trials between two curve points [default: 1000, or fewer to give at least 50 points].
+    #[arg(long, value_name = "N")]
+    pub every: Option<u64>,
+
+    /// Also draw the learning curves (one panel per system, mean and
+    /// min..max over files) as SVG to FILE.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Run `cgrail summarize`.
+pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
+    let recs = args
+        .files
+        .iter()
+        .map(|f| cgrail::record::read(f))
+        .collect::<Result<Vec<_>, _>>()?;
+    for r in &recs {
+        if let Some(w) = r.warning() {
+            eprintln!("cgrail: warning: {w}");
+        }
+    }
+    let s = summary::summarize(&recs, args.every)?;
+    match args.format {
+        Format::Text => print!("{}", summary::to_text(&s)),
+        Format::Json => println!("{}", summary::to_json(&s)),
+        Format::Csv => print!("{}", summary::to_csv(&s)),
+    }
+    if let Some(out) = &args.plot {
+        // One panel per system, in order of first appearance.
+        let mut panels: Vec<(String, Vec<Vec<cgrail::metrics::CurvePoint>>)> = Vec::new();
+        for (r, run) in recs.iter().zip(&s.runs) {
+            let curve = cgrail::metrics::curve(&r.records, s.every);
+            match panels.iter_mut().find(|(t, _)| *t == run.system) {
+                Some((_, c)) => c.push(curve),
+                None => panels.push((run.system.clone(), vec![curve])),
+            }
+        }
+        let svg = cgrail::plot::learning_curves_svg(&panels)?;
+        std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
+    }
+    Ok(ExitCode::SUCCESS)
+}
