@@ -8,3 +8,5 @@ mod cli;
 mod record;
 // The seeded world: kinematics, touch, camera, solvability, `scene`.
 mod world;
+// `sweep`: byte-identical across thread counts and shards.
+mod sweep;

@@ -9,6 +9,7 @@ pub mod diff;
 pub mod record;
 pub mod replay;
 pub mod summarize;
+pub mod sweep;
 
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
 #[derive(Debug, Parser)]
@@ -34,4 +35,6 @@ pub enum Command {
     Diff(diff::DiffArgs),
     /// Summarise runs: per-goal learning curves, trials to 0.5/0.9, goals, experts, transfers.
     Summarize(summarize::SummarizeArgs),
+    /// Record many (system, seed) runs in parallel, optionally one shard of them.
+    Sweep(sweep::SweepArgs),
 }

@@ -1,0 +1,186 @@
+//! `cgrail sweep`: arguments -> one [`cgrail::record::RecordPlan`] per
+//! (system, seed), run in parallel by [`cgrail::sweep::run_parallel`].
+
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::time::Instant;
+
+use cgrail::experiment::RunSpec;
+use cgrail::record::{self, RecordPlan};
+use cgrail::sweep::{self, Shard};
+
+/// Record many runs at once: every system of --systems with every seed of
+/// --seeds, one recording each, in parallel on all cores.
+///
+/// Each recording is byte-identical to `cgrail record` of the same system,
+/// seed, trials and config, whatever the thread count or shard. Jobs are
+/// numbered systems-major (bandit seeds 0..N, then c-transfer, ...);
+/// `--shard I/N` runs the jobs whose number is I modulo N, so N array tasks
+/// on a cluster cover the sweep exactly once (see README, "Sweeps on a
+/// cluster"). Ctrl-C finishes the running trials and leaves resumable files.
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Examples:
+  cgrail sweep --systems all --seeds 0..10 --trials 50000 -o runs/   # the paper's protocol
+  cgrail sweep --systems c-grail,bandit --seeds 0..=4 -o runs/ --threads 1
+  cgrail sweep --seeds 0..10 -o runs/ --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT
+  cgrail summarize runs/*.mcap")]
+pub struct SweepArgs {
+    /// Systems to run: `all`, or names separated by commas.
+    #[arg(long, value_name = "LIST", default_value = "all")]
+    pub systems: String,
+
+    /// Seeds: `A..B` (B excluded), `A..=B`, or one seed.
+    #[arg(long, value_name = "RANGE", default_value = "0..10")]
+    pub seeds: String,
+
+    /// Trials per recording.
+    #[arg(long, value_name = "N", default_value_t = 50_000)]
+    pub trials: u64,
+
+    /// A TOML config file for every run; fields left out keep their defaults.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+
+    /// Directory for the recordings (`{system}-seed{seed}.mcap`); created if missing.
+    #[arg(short, long, value_name = "DIR", default_value = "runs")]
+    pub output: PathBuf,
+
+    /// Run only share I of N of the jobs (0 <= I < N).
+    #[arg(long, value_name = "I/N")]
+    pub shard: Option<String>,
+
+    /// Worker threads (0: one per core).
+    #[arg(long, value_name = "N", default_value_t = 0)]
+    pub threads: usize,
+
+    /// Replace recordings that already exist.
+    #[arg(long, conflicts_with = "skip_existing")]
+    pub force: bool,
+
+    /// Keep recordings that already exist and run only the missing ones.
+    #[arg(long)]
+    pub skip_existing: bool,
+
+    /// Trials between two whole-state checkpoints in each recording (0: none).
+    #[arg(long, value_name = "N", default_value_t = record::recorder::DEFAULT_CHECKPOINT_EVERY)]
+    pub checkpoint_every: u64,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Run `cgrail sweep`.
+pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
+    let systems = sweep::parse_systems(&args.systems)?;
+    let seeds = sweep::parse_seeds(&args.seeds)?;
+    let shard: Option<Shard> = args.shard.as_deref().map(str::parse).transpose()?;
+    let config = match &args.config {
+        Some(p) => cgrail::Config::from_toml_file(p)?,
+        None => cgrail::Config::default(),
+    };
+    config.validate()?;
+    std::fs::create_dir_all(&args.output).map_err(|e| cgrail::Error::io(&args.output, e))?;
+    let mut jobs = sweep::jobs(&systems, seeds, shard);
+    if args.skip_existing {
+        jobs.retain(|j| !sweep::job_path(&args.output, j).exists());
+    } else if !args.force {
+        let existing: Vec<String> = jobs
+            .iter()
+            .map(|j| sweep::job_path(&args.output, j))
+            .filter(|p| p.exists())
+            .map(|p| p.display().to_string())
+            .collect();
+        if !existing.is_empty() {
+            anyhow::bail!(
+                "{} recording(s) already exist ({}{}): pass --skip-existing to keep them and run the rest, or --force to replace them",
+                existing.len(),
+                existing[..existing.len().min(3)].join(", "),
+                if existing.len() > 3 { ", ..." } else { "" }
+            );
+        }
+    }
+    let _ = ctrlc::set_handler(|| {
+        if STOP.swap(true, Ordering::SeqCst) {
+            std::process::exit(130);
+        }
+    });
+
+    let total = jobs.len() as u64 * args.trials;
+    let done_trials = AtomicU64::new(0);
+    let done_jobs = AtomicU64::new(0);
+    let bar = (std::io::stderr().is_terminal() && total > 0).then(|| {
+        let b = indicatif::ProgressBar::new(total);
+        b.set_style(
+            indicatif::ProgressStyle::with_template(
+                "sweep {msg} {bar:30} {pos}/{len} trials  {per_sec}  ETA {eta}",
+            )
+            .expect("a valid template"),
+        );
+        b.set_message(format!("0/{}", jobs.len()));
+        b
+    });
+    let started = Instant::now();
+    let reports = sweep::run_parallel(&jobs, args.threads, |job| {
+        let plan = RecordPlan {
+            spec: RunSpec {
+                system: job.system,
+                seed: job.seed,
+                trials: args.trials,
+                config: config.clone(),
+            },
+            output: sweep::job_path(&args.output, job),
+            force: args.force,
+            checkpoint_every: args.checkpoint_every,
+        };
+        let mut last = 0;
+        let report = record::record(&plan, &STOP, &mut |d, _| {
+            done_trials.fetch_add(d - last, Ordering::Relaxed);
+            if let Some(b) = &bar {
+                b.inc(d - last);
+            }
+            last = d;
+        })?;
+        let n = done_jobs.fetch_add(1, Ordering::Relaxed) + 1;
+        if let Some(b) = &bar {
+            b.set_message(format!("{n}/{}", jobs.len()));
+        }
+        // Learning steps, for throughput: the sum of every trial's steps.
+        let rec = record::read(&report.output)?;
+        let steps: u64 = rec.records.iter().map(|t| t.steps as u64).sum();
+        Ok((report, steps))
+    })?;
+    if let Some(b) = bar {
+        b.finish_and_clear();
+    }
+    let secs = started.elapsed().as_secs_f64();
+    let steps: u64 = reports.iter().map(|(_, s)| s).sum();
+    let interrupted = reports.iter().filter(|(r, _)| r.interrupted).count();
+    for (r, s) in &reports {
+        let state = if r.interrupted {
+            "interrupted at"
+        } else {
+            "recorded"
+        };
+        eprintln!(
+            "  {} {state} {} trials, {s} steps",
+            r.output.display(),
+            r.trials
+        );
+    }
+    eprintln!(
+        "cgrail: sweep of {} recording(s) in {}: {} trials, {steps} learning steps in {secs:.1} s ({:.0} steps/s)",
+        reports.len(),
+        args.output.display(),
+        done_trials.load(Ordering::Relaxed),
+        steps as f64 / secs.max(1e-9)
+    );
+    if interrupted > 0 {
+        eprintln!(
+            "cgrail: {interrupted} recording(s) interrupted: `cgrail sweep ... --skip-existing` runs the missing ones; `cgrail record --resume FILE.tmp` completes a cut one"
+        );
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}

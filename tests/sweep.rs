@@ -1,0 +1,124 @@
+//! `cgrail sweep`: recordings identical whatever the thread count or shard,
+//! and identical to `cgrail record` of the same job.
+
+use crate::util::{TempDir, cgrail};
+
+fn sweep(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
+    let mut args = vec![
+        "sweep",
+        "--systems",
+        "bandit,c-grail",
+        "--seeds",
+        "0..2",
+        "--trials",
+        "25",
+        "--checkpoint-every",
+        "10",
+        "-o",
+    ];
+    let d = dir.to_str().unwrap();
+    args.push(d);
+    args.extend_from_slice(extra);
+    cgrail().args(&args).output().unwrap()
+}
+
+fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
+    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .map(|p| {
+            (
+                p.file_name().unwrap().to_string_lossy().into_owned(),
+                std::fs::read(&p).unwrap(),
+            )
+        })
+        .collect();
+    v.sort();
+    v
+}
+
+#[test]
+fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
+    let t = TempDir::new("sweep-threads");
+    let one = t.path("one");
+    let two = t.path("two");
+    let sharded = t.path("sharded");
+    assert!(sweep(&one, &["--threads", "1"]).status.success());
+    assert!(sweep(&two, &["--threads", "2"]).status.success());
+    for s in ["0/3", "1/3", "2/3"] {
+        let out = sweep(&sharded, &["--shard", s]);
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    let a = files(&one);
+    assert_eq!(
+        a.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(),
+        [
+            "bandit-seed0.mcap",
+            "bandit-seed1.mcap",
+            "c-grail-seed0.mcap",
+            "c-grail-seed1.mcap"
+        ]
+    );
+    assert!(a == files(&two), "1 thread and 2 threads differ");
+    assert!(a == files(&sharded), "shards differ from the whole sweep");
+
+    // The same job through `cgrail record` gives the same bytes.
+    let single = t.path("single.mcap");
+    let out = cgrail()
+        .args([
+            "record", "--system", "c-grail", "--seed", "1", "--trials", "25",
+        ])
+        .args(["--checkpoint-every", "10", "-o", single.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(std::fs::read(&single).unwrap() == a[3].1);
+}
+
+#[test]
+fn sweep_refuses_to_overwrite_and_skips_existing_on_request() {
+    let t = TempDir::new("sweep-existing");
+    let dir = t.path("runs");
+    assert!(sweep(&dir, &["--shard", "0/4"]).status.success());
+    let out = sweep(&dir, &[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        err.contains("already exist") && err.contains("--skip-existing"),
+        "{err}"
+    );
+    let out = sweep(&dir, &["--skip-existing"]);
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(files(&dir).len(), 4);
+}
+
+#[test]
+fn sweep_names_a_bad_shard_seed_range_or_system() {
+    let t = TempDir::new("sweep-bad");
+    let dir = t.path("runs");
+    for (extra, needle) in [
+        (vec!["--shard", "4/4"], "shard '4/4'"),
+        (vec!["--seeds", "3..1"], "seeds '3..1'"),
+        (vec!["--systems", "grail"], "unknown system 'grail'"),
+    ] {
+        let mut args = vec!["sweep", "--trials", "5", "-o", dir.to_str().unwrap()];
+        args.extend(extra);
+        let out = cgrail().args(&args).output().unwrap();
+        assert_eq!(out.status.code(), Some(2));
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(needle), "{err}");
+        assert!(!err.contains("panicked"), "{err}");
+    }
+}
