@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use cgrail::experiment::RunSpec;
-use cgrail::record::{self, RecordPlan};
+use cgrail::record::{self, CheckpointPolicy, RecordPlan};
 use cgrail::sweep::{self, Shard};
 
 /// Record many runs at once: every system of --systems with every seed of
@@ -65,8 +65,12 @@ pub struct SweepArgs {
     pub skip_existing: bool,
 
     /// Trials between two whole-state checkpoints in each recording (0: none).
-    #[arg(long, value_name = "N", default_value_t = record::recorder::DEFAULT_CHECKPOINT_EVERY)]
+    #[arg(long, value_name = "N", default_value_t = CheckpointPolicy::default().every)]
     pub checkpoint_every: u64,
+
+    /// Most megabytes all periodic checkpoints of one recording may take (see `cgrail record --help`).
+    #[arg(long, value_name = "MB", default_value_t = CheckpointPolicy::default().budget_bytes / 1_000_000)]
+    pub checkpoint_budget: u64,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -132,7 +136,10 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             },
             output: sweep::job_path(&args.output, job),
             force: args.force,
-            checkpoint_every: args.checkpoint_every,
+            checkpoints: CheckpointPolicy {
+                every: args.checkpoint_every,
+                budget_bytes: args.checkpoint_budget.saturating_mul(1_000_000),
+            },
         };
         let mut last = 0;
         let report = record::record(&plan, &STOP, &mut |d, _| {
