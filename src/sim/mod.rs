@@ -92,14 +92,14 @@ impl Arm {
 ///   plate, and detours hit the side plates and, as in the paper, plates of
 ///   the neighbouring spheres.
 /// - **Every context is solvable.** The plates leave the sphere's top, front
-///   and back open, at least a sensor diameter from the sphere: the scoop can
-///   come round the middle plate and touch the sphere from the front or the
-///   back in every one of the 512 contexts. Since obstacles only ever remove
+///   and back open and stand more than a sensor diameter off its surface:
+///   the scoop can come round the middle plate and touch the sphere from the
+///   front or the back in every one of the 512 contexts. Since obstacles only ever remove
 ///   free space, a reach that avoids all nine works everywhere; it is longer
 ///   and narrower than the direct reach, which is why exploration finds the
 ///   direct reach first and the task is context dependent in practice.
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
-///   a plate's thickness plus the sensor's diameter (3 cm), so a touch is
+///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
 ///   never skipped between two steps.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -134,13 +134,18 @@ pub struct WorldConfig {
     /// Offset of each target's obstacles from the sphere's centre, metres,
     /// for k = 0 (left of it), 1 (middle: under its front half, across the
     /// direct reach), 2 (right of it)
-    /// (default: `[[-0.01, 0.06, -0.035], [-0.02, 0.0, -0.065], [-0.01, -0.06, -0.035]]`).
+    /// (default: `[[0.0, 0.055, -0.015], [-0.02, 0.0, -0.055], [0.0, -0.055, -0.015]]`).
     pub obstacle_offsets: [[f64; 3]; 3],
     /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2: side
-    /// plates 8 cm long, 1 cm thick and 8 cm tall (top 5 mm above the
-    /// sphere's centre); a middle plate 8 x 6 cm and 1.6 cm thick, 2.7 cm
-    /// below the sphere
-    /// (default: `[[0.04, 0.005, 0.04], [0.04, 0.03, 0.008], [0.04, 0.005, 0.04]]`).
+    /// plates 4 cm long, 8 mm thick and 4 cm tall (top 5 mm above the
+    /// sphere's centre, 2.1 cm from its surface); a middle plate 8 cm long,
+    /// 3 cm wide and 8 mm thick, 2.1 cm below the sphere. They are as small
+    /// as still blocks every direct reach: larger plates catch so many
+    /// exploratory movements (54% of random-exploration trials hit one with
+    /// 8 cm plates, against 12% that find a sphere) that an actor-critic
+    /// learns to avoid moving at all; with these, ~30% hit a plate and ~22%
+    /// find a sphere
+    /// (default: `[[0.02, 0.004, 0.02], [0.04, 0.015, 0.004], [0.02, 0.004, 0.02]]`).
     pub obstacle_half_extents: [[f64; 3]; 3],
     /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
     pub camera_position: [f64; 3],
@@ -167,14 +172,14 @@ impl Default for WorldConfig {
             sphere_radius: 0.03,
             sphere_centres: [[0.25, 0.1, 0.06], [0.32, 0.0, 0.07], [0.25, -0.1, 0.06]],
             obstacle_offsets: [
-                [-0.01, 0.06, -0.035],
-                [-0.02, 0.0, -0.065],
-                [-0.01, -0.06, -0.035],
+                [0.0, 0.055, -0.015],
+                [-0.02, 0.0, -0.055],
+                [0.0, -0.055, -0.015],
             ],
             obstacle_half_extents: [
-                [0.04, 0.005, 0.04],
-                [0.04, 0.03, 0.008],
-                [0.04, 0.005, 0.04],
+                [0.02, 0.004, 0.02],
+                [0.04, 0.015, 0.004],
+                [0.02, 0.004, 0.02],
             ],
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
