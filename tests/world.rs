@@ -818,6 +818,70 @@ fn the_obstacle_free_reach_fails_in_some_contexts() {
     }
 }
 
+/// Random exploration as an untrained expert of the agent explores: command
+/// `o = clamp(0.5 + n, 0, 1)` per joint with `n` an EMA (0.08) of N(0, 2)
+/// noise, delta `(2 o - 1) max_delta`. Returns (trials touching a sphere,
+/// trials touching an obstacle) out of `n` for `arm`.
+fn explore(w: &mut World, arm: Arm, n: usize, contexts: bool, seed: u64) -> (usize, usize) {
+    let mut rng = Stream::new(seed, StreamId::Noise);
+    let mut ctx_rng = Stream::new(seed, StreamId::Contexts);
+    let md = w.max_delta();
+    let (mut spheres, mut obstacles) = (0, 0);
+    for _ in 0..n {
+        w.reset(if contexts {
+            draw_context(&mut ctx_rng)
+        } else {
+            0
+        });
+        let mut noise = [0.0f64; 4];
+        for _ in 0..800 {
+            for x in noise.iter_mut() {
+                *x += 0.08 * (2.0 * rng.normal() - *x);
+            }
+            let d: [f64; 4] =
+                std::array::from_fn(|j| (2.0 * (0.5 + noise[j]).clamp(0.0, 1.0) - 1.0) * md[j]);
+            match w.step(arm, d).touch {
+                Some(Touch::Sphere(_)) => {
+                    spheres += 1;
+                    break;
+                }
+                Some(Touch::Obstacle(_)) => {
+                    obstacles += 1;
+                    break;
+                }
+                None => {}
+            }
+        }
+    }
+    (spheres, obstacles)
+}
+
+#[test]
+fn random_exploration_finds_the_spheres_despite_the_obstacles() {
+    // The geometry's learnability claim (see `WorldConfig::obstacle_half_extents`):
+    // without obstacles an exploring arm touches some sphere in well over a
+    // quarter of its trials; with random contexts it still does in about a
+    // fifth, and is stopped by a plate in no more than about a third.
+    let mut w = world();
+    for arm in Arm::ALL {
+        let (s0, o0) = explore(&mut w, arm, 1000, false, 11);
+        assert_eq!(o0, 0);
+        assert!(
+            s0 >= 300,
+            "{arm:?}, empty context: {s0}/1000 trials found a sphere"
+        );
+        let (s, o) = explore(&mut w, arm, 1000, true, 12);
+        assert!(
+            s >= 170,
+            "{arm:?}, random contexts: {s}/1000 trials found a sphere"
+        );
+        assert!(
+            o <= 350,
+            "{arm:?}, random contexts: {o}/1000 trials hit an obstacle"
+        );
+    }
+}
+
 // ---------------------------------------------------------------------------
 // Config
 

@@ -4,6 +4,8 @@
 //! - [`arm`]: forward kinematics of the iCub-like arms (DH chain).
 //! - [`scene`]: spheres, obstacles, contexts, the touch sensor.
 //! - [`camera`]: the 80x60 camera and the change detector.
+//! - [`plan`]: a reach planner that proves solvability (tests and drawings only).
+//! - [`svg`]: the drawing behind `cgrail scene`.
 //!
 //! [`World`] ties them together for the trial loop: [`World::reset`] at the
 //! start of a trial with the context drawn by [`draw_context`], then one
