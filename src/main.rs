@@ -22,6 +22,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Replay(args) => cli::replay::run(args),
         cli::Command::Diff(args) => cli::diff::run(args),
         cli::Command::Summarize(args) => cli::summarize::run(args),
+        cli::Command::Export(args) => cli::export::run(args),
         cli::Command::Sweep(args) => cli::sweep::run(args),
     }
 }

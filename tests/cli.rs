@@ -573,3 +573,46 @@ fn summarize_reports_in_three_stable_formats() {
     assert!(stderr(&o).contains("truncated"), "{}", stderr(&o));
     assert!(json(&o)["runs"][0]["trials"].as_u64().unwrap() < 400);
 }
+
+#[test]
+fn export_writes_a_json_copy_that_mcap_readers_decode() {
+    let dir = TempDir::new("cli-export");
+    let p = dir.path("a.mcap");
+    record_file(&p, 12, &[]);
+    let o = run(&["export", p.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    let copy = dir.path("a.foxglove.mcap");
+    let bytes = std::fs::read(&copy).unwrap();
+    let rec = record::read(&p).unwrap();
+    let mut perf = cgrail::metrics::Performance::new();
+    let (mut trials, mut points) = (0, 0);
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert_eq!(m.channel.message_encoding, "json");
+        assert_eq!(m.channel.schema.as_ref().unwrap().encoding, "jsonschema");
+        match m.channel.topic.as_str() {
+            "/trial" => {
+                let r: cgrail::experiment::TrialRecord = serde_json::from_slice(&m.data).unwrap();
+                assert_eq!(r, rec.records[trials]);
+                assert_eq!(m.log_time, r.trial * 1_000_000);
+                perf.observe(&r);
+                trials += 1;
+            }
+            "/performance" => {
+                let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+                let want = perf.values();
+                assert_eq!(v["left"].as_f64().unwrap(), want[0]);
+                assert_eq!(v["right"].as_f64().unwrap(), want[2]);
+                points += 1;
+            }
+            t => panic!("unexpected topic {t}"),
+        }
+    }
+    assert_eq!((trials, points), (400, 400));
+    // The copy is not a recording: replay refuses it instead of misreading it.
+    let o = run(&["replay", copy.to_str().unwrap()]);
+    assert_eq!(code(&o), 2, "{}", stderr(&o));
+    assert!(stderr(&o).contains("viewing copy"), "{}", stderr(&o));
+    // And it never overwrites.
+    assert_eq!(code(&run(&["export", p.to_str().unwrap()])), 2);
+}

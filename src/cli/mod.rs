@@ -6,6 +6,7 @@ pub mod scene;
 use clap::{Parser, Subcommand};
 
 pub mod diff;
+pub mod export;
 pub mod record;
 pub mod replay;
 pub mod summarize;
@@ -35,6 +36,8 @@ pub enum Command {
     Diff(diff::DiffArgs),
     /// Summarise runs: per-goal learning curves, trials to 0.5/0.9, goals, experts, transfers.
     Summarize(summarize::SummarizeArgs),
+    /// Write a JSON copy of a recording for Foxglove and other MCAP viewers.
+    Export(export::ExportArgs),
     /// Record many (system, seed) runs in parallel, optionally one shard of them.
     Sweep(sweep::SweepArgs),
 }

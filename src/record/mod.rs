@@ -33,6 +33,9 @@
 //! `replay --from T` start near `T` and let `record --resume` continue a cut
 //! recording. A file written by `record --resume` equals the uncut one.
 //!
+//! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
+//! ([`export`]) writes a JSON copy for Foxglove and other MCAP tools.
+//!
 //! # Design
 //!
 //! Checkpoints are attachments rather than messages: they can be large
@@ -40,6 +43,7 @@
 //! name, and the reader can skip them without decoding. They are compressed
 //! by cgrail because MCAP does not compress attachments.
 
+pub mod export;
 pub mod reader;
 pub mod recorder;
 pub mod schema;

@@ -278,6 +278,13 @@ impl ReadState {
         }
         match record {
             Record::Header(h) => {
+                if h.profile == schema::EXPORT_PROFILE {
+                    return Err(Problem::Fatal(
+                        "a viewing copy written by `cgrail export`, not a recording: \
+                         use the recording it was exported from"
+                            .into(),
+                    ));
+                }
                 if h.profile != schema::PROFILE {
                     return Err(Problem::Fatal(format!(
                         "an MCAP file with profile '{}' (library '{}'), not a cgrail recording",

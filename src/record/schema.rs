@@ -27,6 +27,9 @@ pub const FORMAT_VERSION: u32 = 1;
 /// The MCAP header profile of every cgrail recording.
 pub const PROFILE: &str = "cgrail";
 
+/// The header profile of the viewing copies `cgrail export` writes.
+pub const EXPORT_PROFILE: &str = "cgrail-export";
+
 /// The name of the metadata record that replay and diff compare.
 pub const METADATA_NAME: &str = "cgrail";
 
@@ -89,7 +92,7 @@ pub fn trial_schema() -> Vec<u8> {
 ///
 /// Every enum reachable from [`TrialRecord`] must be traced here as well;
 /// the unit test `schema_traces` fails with the enum's name otherwise.
-fn trial_layout() -> serde_reflection::Registry {
+pub fn trial_layout() -> serde_reflection::Registry {
     use serde_reflection::{Tracer, TracerConfig};
     let mut tracer = Tracer::new(TracerConfig::default());
     let traced = tracer

@@ -1,0 +1,121 @@
+//! Recording overhead: `cgrail record` against the same run with no output,
+//! and the file size per trial.
+//!
+//! ```sh
+//! cargo bench --bench record                                   # c-grail and c-transfer, 3,000 trials
+//! cargo bench --bench record -- --system c-grail --trials 20000 --reps 5
+//! ```
+//!
+//! Each repetition runs the trial loop alone (records dropped), then the
+//! same run recorded to a file (encoding, zstd chunks, flushes, checkpoints,
+//! fsync and rename); the two alternate so that load from elsewhere on the
+//! machine hits both, and the fastest repetition of each is compared.
+//! Checkpoints are taken every 1,000 trials here (default: every 5,000), so
+//! their share of the overhead is over- rather than underestimated.
+//! Target: overhead under 5%.
+
+use std::sync::atomic::AtomicBool;
+use std::time::Instant;
+
+use cgrail::agent::System;
+use cgrail::experiment::{Experiment, RunSpec};
+use cgrail::record::{self, CheckpointPolicy, RecordPlan};
+
+struct Args {
+    systems: Vec<System>,
+    trials: u64,
+    reps: usize,
+    every: u64,
+}
+
+fn args() -> Args {
+    let mut a = Args {
+        systems: vec![System::CGrail, System::CTransfer],
+        trials: 3_000,
+        reps: 3,
+        every: 1_000,
+    };
+    let v: Vec<String> = std::env::args().skip(1).collect();
+    let mut i = 0;
+    while i < v.len() {
+        let next = v.get(i + 1).cloned().unwrap_or_default();
+        match v[i].as_str() {
+            "--system" => a.systems = vec![next.parse().expect("a system name")],
+            "--trials" => a.trials = next.parse().expect("a number of trials"),
+            "--reps" => a.reps = next.parse().expect("a number of repetitions"),
+            "--checkpoint-every" => a.every = next.parse().expect("a number of trials"),
+            _ => {
+                i += 1;
+                continue; // e.g. cargo's --bench
+            }
+        }
+        i += 2;
+    }
+    a
+}
+
+fn main() {
+    let a = args();
+    let dir = std::env::temp_dir().join(format!("cgrail-bench-record-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    println!(
+        "{:<14} {:>7} {:>11} {:>11} {:>9} {:>12} {:>13} {:>6}",
+        "system",
+        "trials",
+        "bare s",
+        "recorded s",
+        "overhead",
+        "bytes/trial",
+        "records B/tr",
+        "ckpts"
+    );
+    for system in &a.systems {
+        let spec = RunSpec {
+            system: *system,
+            seed: 0,
+            trials: a.trials,
+            config: Default::default(),
+        };
+        let (mut bare, mut rec) = (f64::INFINITY, f64::INFINITY);
+        let mut file = Vec::new();
+        for _ in 0..a.reps {
+            let t0 = Instant::now();
+            let mut exp = Experiment::new(&spec).unwrap();
+            let mut steps = 0u64;
+            while exp.next_trial_index() < spec.trials {
+                steps += u64::from(std::hint::black_box(exp.step_trial()).steps);
+            }
+            std::hint::black_box(steps);
+            bare = bare.min(t0.elapsed().as_secs_f64());
+
+            let out = dir.join(format!("{system}.mcap"));
+            let plan = RecordPlan {
+                spec: spec.clone(),
+                output: out.clone(),
+                force: true,
+                checkpoints: CheckpointPolicy {
+                    every: a.every,
+                    ..CheckpointPolicy::default()
+                },
+            };
+            let t0 = Instant::now();
+            record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+            rec = rec.min(t0.elapsed().as_secs_f64());
+            file = std::fs::read(&out).unwrap();
+        }
+        let r = record::read_bytes(std::path::Path::new("bench.mcap"), &file).unwrap();
+        let ckpt: usize = r.checkpoints.iter().map(|c| c.compressed.len()).sum();
+        println!(
+            "{:<14} {:>7} {:>11.3} {:>11.3} {:>8.2}% {:>12.1} {:>13.1} {:>6}",
+            system.to_string(),
+            a.trials,
+            bare,
+            rec,
+            100.0 * (rec - bare) / bare,
+            file.len() as f64 / a.trials as f64,
+            (file.len() - ckpt) as f64 / a.trials as f64,
+            r.checkpoints.len()
+        );
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+}
