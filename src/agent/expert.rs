@@ -32,10 +32,13 @@
 //!   `n_0 = 0` at the start of each trial, four draws per step from the
 //!   `Noise` stream in joint order; `sd_e = 2.0 (1 - d_e)` with `d_e` an EMA
 //!   (0.0005) of the expert's success (Eq. 14).
-//! - **Reductions.** Every dot product is one running sum over the 625 units
-//!   in index order, the bias added last: a fixed order, so the bits do not
-//!   depend on the compiler or the CPU (the five sums of a forward pass run
-//!   side by side in one loop, which keeps the CPU busy without reordering).
+//! - **Reductions.** In a forward pass each of the five dot products is one
+//!   running sum over the 625 units in index order (the five run side by
+//!   side in one loop); [`Expert::value`] alone (the critic at the next
+//!   state, needed before the update) keeps four partial sums over units
+//!   `4m + l` (the last unit, 624, joins `s0`) and adds them as
+//!   `((s0 + s1) + (s2 + s3))`, then the bias. Fixed orders, so the bits do not depend on the
+//!   compiler or the CPU.
 //! - **Storage.** The critic weights are one flat `Vec<f64>` of 625; the
 //!   actor weights one flat `Vec<f64>` of `4 x 625`, unit-major
 //!   (`u[4 i + j]`), so the fused loop touches memory sequentially.
@@ -164,11 +167,21 @@ impl Expert {
     /// Critic value at activations `y` (Eq. 12).
     pub fn value(&self, y: &[f64; UNITS]) -> f64 {
         let w = &self.critic[..UNITS];
-        let mut s = 0.0;
-        for i in 0..UNITS {
-            s += w[i] * y[i];
+        // Four partial sums over units i = 4m + l, added as ((s0 + s1) + (s2 + s3)).
+        let mut s = [0.0f64; 4];
+        let mut i = 0;
+        while i + 4 <= UNITS {
+            s[0] += w[i] * y[i];
+            s[1] += w[i + 1] * y[i + 1];
+            s[2] += w[i + 2] * y[i + 2];
+            s[3] += w[i + 3] * y[i + 3];
+            i += 4;
         }
-        s + self.critic_bias
+        while i < UNITS {
+            s[0] += w[i] * y[i];
+            i += 1;
+        }
+        ((s[0] + s[1]) + (s[2] + s[3])) + self.critic_bias
     }
 
     /// Critic value and actor outputs at activations `y` (Eq. 12-13).
@@ -395,7 +408,7 @@ mod tests {
         let fb = b.forward(&y2);
         assert_eq!(a, b);
         assert_eq!(fa, fb);
-        assert_eq!(b.value(&y2), fb.value);
+        assert!((b.value(&y2) - fb.value).abs() < 1e-14);
     }
 
     #[test]
