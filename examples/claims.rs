@@ -19,7 +19,8 @@
 //!
 //! 1. C-GRAIL >= 0.9 on every goal by trial 10,000, and the mean curve stays
 //!    >= 0.9 from there to the end;
-//! 2. trials to reach 0.9 on each goal: C-GRAIL at least 2x fewer than
+//! 2. trials to reach 0.9 on each goal (the first point of the mean curve
+//!    from which it stays >= 0.9 for 1,000 trials): C-GRAIL at least 2x fewer than
 //!    C-Transfer and Smart C-Bandit (a system that never reaches 0.9 counts
 //!    as needing more than the whole run);
 //! 3. Bandit's final mean performance (over goals) < 0.7;
@@ -194,8 +195,14 @@ fn mean_curve(runs: &[&RunSummary]) -> Vec<[f64; SPHERES]> {
         .collect()
 }
 
+/// Trials to reach `th` on sphere `k`: the first curve point from which the
+/// curve stays >= `th` for the next 1,000 trials (or to the end), so that a
+/// lucky first attempt (a window of one success) does not count.
 fn reach(curve: &[[f64; SPHERES]], every: u64, k: usize, th: f64) -> Option<u64> {
-    curve.iter().position(|p| p[k] >= th).map(|i| (i as u64 + 1) * every)
+    let span = (1000 / every) as usize;
+    (0..curve.len())
+        .find(|&i| curve[i..(i + span + 1).min(curve.len())].iter().all(|p| p[k] >= th))
+        .map(|i| (i as u64 + 1) * every)
 }
 
 fn drops(r: &RunSummary, horizon: u64) -> Vec<f64> {

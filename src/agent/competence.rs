@@ -22,12 +22,16 @@
 //! - **Fewer than `2 PT` predictions** (`n` of them): the older half is the
 //!   first `floor(n / 2)`, the recent half the other `ceil(n / 2)`;
 //!   with `n < 2` Delta C is 0.
-//! - **`|CP_i|` in Eq. 10** is the absolute value of each prediction, which
-//!   for predictions in `[0, 1]` changes nothing: Eq. 10 as printed is a
-//!   signed improvement, and Algorithm 1 l. 37 (posterior - prior) is signed
-//!   too, so the default signal is signed (a drop of competence lowers the
-//!   goal's value). `agent.im_absolute = true` uses `|Delta C|` instead
-//!   (competence *change*, so drops also attract practice).
+//! - **`|CP_i|` in Eq. 10.** For predictions in `[0, 1]` the absolute value
+//!   of each prediction changes nothing, so the bars can only mean that the
+//!   signal is a magnitude: we read the CB-IM as the size of the competence
+//!   *change*, `|Delta C|` (`agent.im_absolute = true`, the default). This
+//!   also avoids a trap of the signed reading (`im_absolute = false`, Eq. 10
+//!   and Algorithm 1 l. 37 taken literally): a goal-context whose competence
+//!   once dropped gets a negative value, and at tau = 0.01 a value 0.05
+//!   below the others makes a goal ~150 times less likely, so it is never
+//!   practised again and its value never recovers (seen in cgrail runs: two
+//!   of three goals abandoned after trial 1,000).
 //! - **Per-trial reading.** `agent.im_signal = "posterior-minus-prior"` uses
 //!   Algorithm 1 l. 37 literally: `Delta C = chi_after - chi_before`.
 

@@ -179,7 +179,7 @@ pub struct AgentConfig {
     /// (Algorithm 1 l. 37) (default: `"windowed"`).
     pub im_signal: ImSignal,
     /// Use |Delta C| (competence change) instead of the signed improvement;
-    /// open detail, see `agent::competence` (default: `false`).
+    /// open detail, see `agent::competence` (default: `true`).
     pub im_absolute: bool,
     /// EMA rate of the competence predictor chi toward the 0/1 outcome;
     /// open detail (default: `0.1`).
@@ -227,7 +227,7 @@ impl Default for AgentConfig {
             goal_value_ema: 0.3,
             im_window: 20,
             im_signal: ImSignal::Windowed,
-            im_absolute: false,
+            im_absolute: true,
             competence_rate: 0.1,
             competence_threshold: 0.4,
             expert_tau: 0.05,
