@@ -288,6 +288,37 @@ fn reset_restores_the_start_posture_and_unlights_spheres() {
     assert_eq!(w.context(), 0x1ff);
 }
 
+#[test]
+fn a_step_moves_the_sensor_less_than_an_obstacle_is_thick() {
+    // No tunnelling: a full-speed step moves the sensor less than the
+    // thinnest obstacle plus the sensor's diameter, so no touch is skipped.
+    let cfg = WorldConfig::default();
+    let thinnest = cfg
+        .obstacle_half_extents
+        .iter()
+        .flat_map(|h| h.iter())
+        .fold(f64::MAX, |a, &b| a.min(2.0 * b));
+    let bound = thinnest + 2.0 * cfg.sensor_radius;
+    let w = world();
+    let md = w.max_delta();
+    let lim = w.joint_limits();
+    let mut s = Stream::new(8, StreamId::World);
+    let mut largest = 0.0f64;
+    for arm in Arm::ALL {
+        let m = w.arm_model(arm);
+        for _ in 0..20_000 {
+            let q: [f64; 4] =
+                std::array::from_fn(|j| lim[j].0 + s.uniform() * (lim[j].1 - lim[j].0));
+            let d: [f64; 4] =
+                std::array::from_fn(|j| if s.uniform() < 0.5 { -md[j] } else { md[j] });
+            let q2 = World::advance(&q, &d, &md, &lim);
+            largest = largest.max((m.pose(&q2).scoop - m.pose(&q).scoop).norm());
+        }
+    }
+    assert!(largest < 0.012, "a step moved the sensor {largest:.4} m");
+    assert!(largest < bound, "{largest} >= {bound}");
+}
+
 // ---------------------------------------------------------------------------
 // Contexts and touch
 
@@ -806,6 +837,17 @@ fn the_obstacle_free_reach_fails_in_some_contexts() {
                 })
                 .collect();
             assert!(!blocked.is_empty() && blocked.len() < N_CONTEXTS);
+            // Blocked exactly where an obstacle that blocks it alone is present.
+            let blockers: u16 = (0..N_OBSTACLES)
+                .filter(|&i| {
+                    replay(&mut w, arm, 1 << i, &direct).map(|r| r.0)
+                        != Some(Touch::Sphere(t as u8))
+                })
+                .map(|i| 1u16 << i)
+                .sum();
+            for c in 0..N_CONTEXTS as u16 {
+                assert_eq!(blocked.contains(&c), c & blockers != 0, "context {c:#011b}");
+            }
             // One of the target's own obstacles alone blocks it.
             let own = (0..3).map(|k| obstacle_index(t, k)).filter(|&i| {
                 replay(&mut w, arm, 1 << i, &direct).map(|r| r.0) == Some(Touch::Obstacle(i as u8))

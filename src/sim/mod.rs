@@ -89,10 +89,11 @@ impl Arm {
 ///   sphere, across the direct reach that rises from the low start posture
 ///   (it is "between the robot and the sphere" along that reach); the left
 ///   and right obstacles are vertical plates beside the sphere that block
-///   the detours around the plate's edges. The straight reach of the arm on
-///   the sphere's side hits the middle plate, the other arm's hits a side
-///   plate, and detours hit the side plates and, as in the paper, plates of
-///   the neighbouring spheres.
+///   the detours around the plate's edges. The straight reach of either arm
+///   to the centre sphere, and of the arm on a side sphere's side to that
+///   sphere, hits the middle plate; the other arm's reach to a side sphere
+///   hits a side plate; detours hit the side plates and, as in the paper,
+///   plates of the neighbouring spheres.
 /// - **Every context is solvable.** The plates leave the sphere's top, front
 ///   and back open and stand more than a sensor diameter off its surface:
 ///   the scoop can come round the middle plate and touch the sphere from the
