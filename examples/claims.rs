@@ -92,7 +92,11 @@ fn parse() -> cgrail::Result<Args> {
             "--every" => a.every = v.parse().map_err(|e| bad(format!("--every {v}: {e}")))?,
             "--config" => a.config = cgrail::Config::from_toml_file(std::path::Path::new(v))?,
             "--out" => a.out = PathBuf::from(v),
-            other => return Err(bad(format!("unknown option {other}: see the doc comment of examples/claims.rs"))),
+            other => {
+                return Err(bad(format!(
+                    "unknown option {other}: see the doc comment of examples/claims.rs"
+                )));
+            }
         }
         i += 2;
     }
@@ -143,7 +147,11 @@ fn run_one(a: &Args, system: System, seed: u64) -> cgrail::Result<RunSummary> {
             goal_sphere[g as usize] = sph;
         }
         for &(g, bits) in &r.rcf_added {
-            s.rcf_events.push((t, goal_sphere.get(g as usize).copied().unwrap_or(u8::MAX), bits));
+            s.rcf_events.push((
+                t,
+                goal_sphere.get(g as usize).copied().unwrap_or(u8::MAX),
+                bits,
+            ));
         }
         if let Some(tr) = &r.transfer {
             s.transfers += 1;
@@ -174,7 +182,9 @@ fn run_one(a: &Args, system: System, seed: u64) -> cgrail::Result<RunSummary> {
         s.seconds,
         s.steps,
         s.steps as f64 / s.seconds,
-        s.curve.last().map(|p| p.map(|x| (x * 100.0).round() / 100.0)),
+        s.curve
+            .last()
+            .map(|p| p.map(|x| (x * 100.0).round() / 100.0)),
         s.contexts_total
     );
     Ok(s)
@@ -201,7 +211,11 @@ fn mean_curve(runs: &[&RunSummary]) -> Vec<[f64; SPHERES]> {
 fn reach(curve: &[[f64; SPHERES]], every: u64, k: usize, th: f64) -> Option<u64> {
     let span = (1000 / every) as usize;
     (0..curve.len())
-        .find(|&i| curve[i..(i + span + 1).min(curve.len())].iter().all(|p| p[k] >= th))
+        .find(|&i| {
+            curve[i..(i + span + 1).min(curve.len())]
+                .iter()
+                .all(|p| p[k] >= th)
+        })
         .map(|i| (i as u64 + 1) * every)
 }
 
@@ -260,7 +274,9 @@ fn real_main() -> cgrail::Result<()> {
     let at = |c: &[[f64; SPHERES]], trial: u64| c[((trial / every) as usize).clamp(1, c.len()) - 1];
     let sphere_name = ["left", "centre", "right"];
 
-    println!("| system | perf @10k (L/C/R) | final perf (L/C/R) | trials to 0.9 (L/C/R) | goal-contexts (mean, max) | mean drop after new rcf | transfers (copies) |");
+    println!(
+        "| system | perf @10k (L/C/R) | final perf (L/C/R) | trials to 0.9 (L/C/R) | goal-contexts (mean, max) | mean drop after new rcf | transfers (copies) |"
+    );
     println!("|---|---|---|---|---|---|---|");
     let mut stats = std::collections::BTreeMap::new();
     for &s in &a.systems {
@@ -275,20 +291,38 @@ fn real_main() -> cgrail::Result<()> {
         let ctx_mean = rs.iter().map(|r| r.contexts_total as f64).sum::<f64>() / rs.len() as f64;
         let ctx_max = rs.iter().map(|r| r.contexts_total).max().unwrap();
         let d: Vec<f64> = rs.iter().flat_map(|r| drops(r, 1000)).collect();
-        let dmean = if d.is_empty() { 0.0 } else { d.iter().sum::<f64>() / d.len() as f64 };
+        let dmean = if d.is_empty() {
+            0.0
+        } else {
+            d.iter().sum::<f64>() / d.len() as f64
+        };
         let tr = rs.iter().map(|r| r.transfers).sum::<u64>() / rs.len() as u64;
         let cp = rs.iter().map(|r| r.copies).sum::<u64>() / rs.len() as u64;
         println!(
             "| {} | {:.2}/{:.2}/{:.2} | {:.2}/{:.2}/{:.2} | {}/{}/{} | {:.1}, {} | {:.3} ({} events) | {} ({}) |",
-            s, p10[0], p10[1], p10[2], fin[0], fin[1], fin[2],
-            fmt_reach(r9[0]), fmt_reach(r9[1]), fmt_reach(r9[2]),
-            ctx_mean, ctx_max, dmean, d.len(), tr, cp
+            s,
+            p10[0],
+            p10[1],
+            p10[2],
+            fin[0],
+            fin[1],
+            fin[2],
+            fmt_reach(r9[0]),
+            fmt_reach(r9[1]),
+            fmt_reach(r9[2]),
+            ctx_mean,
+            ctx_max,
+            dmean,
+            d.len(),
+            tr,
+            cp
         );
         // Holds from 10k on?
-        let i10 = ((10_000 / every) as usize).saturating_sub(1).min(c.len() - 1);
-        let min_after: [f64; SPHERES] = std::array::from_fn(|k| {
-            c[i10..].iter().map(|p| p[k]).fold(f64::INFINITY, f64::min)
-        });
+        let i10 = ((10_000 / every) as usize)
+            .saturating_sub(1)
+            .min(c.len() - 1);
+        let min_after: [f64; SPHERES] =
+            std::array::from_fn(|k| c[i10..].iter().map(|p| p[k]).fold(f64::INFINITY, f64::min));
         stats.insert(s, (p10, fin, r9, ctx_max, dmean, min_after, ctx_mean));
     }
     println!();
@@ -298,10 +332,19 @@ fn real_main() -> cgrail::Result<()> {
         println!(
             "1. C-GRAIL >= 0.9 on every goal by trial 10,000 and holding: {} (at 10k {:.2}/{:.2}/{:.2}; lowest after 10k {:.2}/{:.2}/{:.2})",
             if ok { "HOLDS" } else { "DOES NOT HOLD" },
-            p10[0], p10[1], p10[2], min_after[0], min_after[1], min_after[2]
+            p10[0],
+            p10[1],
+            p10[2],
+            min_after[0],
+            min_after[1],
+            min_after[2]
         );
     }
-    if let (Some(cg), Some(ct), Some(sb)) = (g(System::CGrail), g(System::CTransfer), g(System::SmartCBandit)) {
+    if let (Some(cg), Some(ct), Some(sb)) = (
+        g(System::CGrail),
+        g(System::CTransfer),
+        g(System::SmartCBandit),
+    ) {
         let horizon = a.trials + every;
         let mut ok = true;
         let mut parts = Vec::new();

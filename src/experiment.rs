@@ -424,6 +424,25 @@ impl Experiment {
         rec
     }
 
+    /// Run one trial like [`Experiment::step_trial`], and append to `trace`
+    /// the moving arm and its joint angles after every step. Tracing does not
+    /// change the trial: the record is the one `step_trial` would return.
+    pub fn step_trial_traced(&mut self, trace: &mut Vec<TraceStep>) -> TrialRecord {
+        let mut env = Traced {
+            env: &mut self.world,
+            trace,
+        };
+        let rec = run_trial(
+            self.next_trial,
+            &mut self.agent,
+            &mut env,
+            &mut self.streams,
+            &mut self.digest,
+        );
+        self.next_trial += 1;
+        rec
+    }
+
     /// The whole state, postcard-encoded: restoring it continues bit-identically.
     pub fn checkpoint(&self) -> Vec<u8> {
         let st = State {
@@ -474,6 +493,51 @@ pub fn run(spec: &RunSpec, sink: &mut dyn Sink) -> crate::Result<()> {
         sink.trial(&rec)?;
     }
     Ok(())
+}
+
+/// One step of a traced trial: which arm moved and its joint angles after the step.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TraceStep {
+    /// The arm that moved (0 left, 1 right).
+    pub arm: u8,
+    /// Its joint angles after the step (radians).
+    pub joints: [f64; JOINTS],
+}
+
+/// An [`Env`] that passes everything to `env` and records every step.
+struct Traced<'a, E> {
+    env: &'a mut E,
+    trace: &'a mut Vec<TraceStep>,
+}
+
+impl<E: Env> Env for Traced<'_, E> {
+    type Map = E::Map;
+    fn draw_context(&self, stream: &mut Stream) -> u16 {
+        self.env.draw_context(stream)
+    }
+    fn reset(&mut self, context: u16) {
+        self.env.reset(context)
+    }
+    fn joints(&self, arm: u8) -> [f64; JOINTS] {
+        self.env.joints(arm)
+    }
+    fn step(&mut self, arm: u8, delta: [f64; JOINTS]) -> (Option<Outcome>, Option<Self::Map>) {
+        let r = self.env.step(arm, delta);
+        self.trace.push(TraceStep {
+            arm,
+            joints: self.env.joints(arm),
+        });
+        r
+    }
+    fn joint_limits(&self) -> [(f64, f64); JOINTS] {
+        self.env.joint_limits()
+    }
+    fn max_delta(&self) -> [f64; JOINTS] {
+        self.env.max_delta()
+    }
+    fn max_steps(&self) -> u32 {
+        self.env.max_steps()
+    }
 }
 
 fn arm_of(arm: u8) -> crate::sim::Arm {

@@ -15,6 +15,7 @@ pub mod config;
 pub mod diff;
 pub mod error;
 pub mod experiment;
+pub mod export;
 pub mod metrics;
 pub mod plot;
 pub mod record;

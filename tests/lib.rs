@@ -10,3 +10,5 @@ mod record;
 mod world;
 // `sweep`: byte-identical across thread counts and shards.
 mod sweep;
+// `export`: CSV, JSON lines, Foxglove MCAP validated against its schemas.
+mod export;

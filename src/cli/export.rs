@@ -1,47 +1,136 @@
-//! `cgrail export`: arguments -> [`cgrail::record::export::ExportPlan`].
+//! `cgrail export`: arguments -> [`cgrail::record::export::ExportPlan`]
+//! (Foxglove copy) or [`cgrail::export`] (CSV, JSON lines).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use cgrail::record::export::{self, ExportPlan};
 
-/// Write a copy of a recording that Foxglove and other MCAP viewers show.
+/// Export formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum ExportFormat {
+    /// An MCAP copy with JSON channels that Foxglove shows and plots.
+    Foxglove,
+    /// One row per trial with a header row (columns: README, "Output formats").
+    Csv,
+    /// One JSON object per line per trial: every record field plus perf_left/centre/right.
+    Jsonl,
+}
+
+/// Export a recording: a copy that Foxglove shows, or CSV / JSON lines for notebooks.
 ///
-/// The copy has `/trial` (every decision record as JSON, with a JSON
-/// Schema) and `/performance` (each goal's Section IV-B performance after
-/// every trial, ready for a Plot panel); trial t is at t ms of log time.
-/// Open it in Foxglove (File > Open local file). The copy is for viewing:
-/// replay, diff and summarize read the original.
+/// The Foxglove copy has `/trial` (every decision record as JSON, with a
+/// JSON Schema) and `/performance` (each goal's Section IV-B performance
+/// after every trial, ready for a Plot panel); trial t is at t ms of log
+/// time. With --trajectories or --trajectories-every it also has, for those
+/// trials, a 3D scene per step (`/scene`, foxglove.SceneUpdate: arms,
+/// spheres lighting up, obstacles) and the scoops' frames (`/scoop`,
+/// foxglove.FrameTransform), re-simulated from the nearest checkpoint and
+/// checked against the recording. Open it in Foxglove (File > Open local
+/// file). The copy is for viewing: replay, diff and summarize read the
+/// original.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:
   cgrail export c-grail-seed0.mcap                 # -> c-grail-seed0.foxglove.mcap
-  cgrail export run.mcap -o /tmp/view.mcap --force")]
+  cgrail export run.mcap --trajectories-every 5000 -o view.mcap
+  cgrail export run.mcap --format csv              # -> run.csv  (pandas.read_csv)
+  cgrail export run.mcap --format jsonl            # -> run.jsonl (pandas.read_json(lines=True))")]
 pub struct ExportArgs {
     /// The recording.
     #[arg(value_name = "FILE")]
     pub file: PathBuf,
 
-    /// Where to write the copy [default: FILE with `.foxglove.mcap`].
+    /// What to write.
+    #[arg(long, value_enum, default_value_t = ExportFormat::Foxglove)]
+    pub format: ExportFormat,
+
+    /// Where to write [default: FILE with `.foxglove.mcap`, `.csv` or `.jsonl`].
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
 
     /// Replace an existing OUT.
     #[arg(long)]
     pub force: bool,
+
+    /// Trials to draw step by step in 3D (Foxglove), comma-separated, e.g. 0,999,20000.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub trajectories: Vec<u64>,
+
+    /// Also draw every N-th trial in 3D (Foxglove): trials 0, N, 2N, ...
+    #[arg(long, value_name = "N")]
+    pub trajectories_every: Option<u64>,
 }
 
 /// Run `cgrail export`.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
-    let output = args
-        .output
-        .unwrap_or_else(|| export::default_output(&args.file));
-    let plan = ExportPlan {
-        input: args.file,
-        output,
-        force: args.force,
+    let with_ext = |ext: &str| {
+        let stem = args
+            .file
+            .file_stem()
+            .map_or("recording".into(), |s| s.to_string_lossy());
+        args.file.with_file_name(format!("{stem}.{ext}"))
     };
-    let n = export::export(&plan)?;
-    eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
+    let output = args.output.clone().unwrap_or_else(|| match args.format {
+        ExportFormat::Foxglove => export::default_output(&args.file),
+        ExportFormat::Csv => with_ext("csv"),
+        ExportFormat::Jsonl => with_ext("jsonl"),
+    });
+    if output == args.file {
+        anyhow::bail!(
+            "{} is the input: choose another name with -o",
+            output.display()
+        );
+    }
+    if args.format != ExportFormat::Foxglove
+        && (!args.trajectories.is_empty() || args.trajectories_every.is_some())
+    {
+        anyhow::bail!("--trajectories and --trajectories-every are for --format foxglove");
+    }
+    match args.format {
+        ExportFormat::Foxglove => {
+            let mut trajectories = args.trajectories.clone();
+            if let Some(n) = args.trajectories_every {
+                if n == 0 {
+                    anyhow::bail!(
+                        "--trajectories-every 0: give a positive number of trials, e.g. 1000"
+                    );
+                }
+                let trials = cgrail::record::read(&args.file)?.trials();
+                trajectories.extend((0..trials).step_by(n as usize));
+            }
+            let plan = ExportPlan {
+                input: args.file,
+                output,
+                force: args.force,
+                trajectories,
+            };
+            let n = export::export(&plan)?;
+            eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
+        }
+        ExportFormat::Csv | ExportFormat::Jsonl => {
+            if output.exists() && !args.force {
+                anyhow::bail!(
+                    "{} exists: pass --force to replace it, or choose another name with -o",
+                    output.display()
+                );
+            }
+            let rec = cgrail::record::read(&args.file)?;
+            if let Some(w) = rec.warning() {
+                eprintln!("cgrail: warning: {w}");
+            }
+            let text = if args.format == ExportFormat::Csv {
+                cgrail::export::to_csv(&rec)
+            } else {
+                cgrail::export::to_jsonl(&rec)
+            };
+            cgrail::export::write_text(&output, &text)?;
+            eprintln!(
+                "cgrail: wrote {} trials to {}",
+                rec.trials(),
+                output.display()
+            );
+        }
+    }
     Ok(ExitCode::SUCCESS)
 }

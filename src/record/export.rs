@@ -36,6 +36,8 @@ pub struct ExportPlan {
     pub output: PathBuf,
     /// Replace an existing output.
     pub force: bool,
+    /// Trials to re-simulate and draw step by step in 3D (see [`crate::export`]).
+    pub trajectories: Vec<u64>,
 }
 
 /// The default name of the exported copy: `run.mcap` -> `run.foxglove.mcap`.
@@ -55,6 +57,10 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
             plan.output.display()
         )));
     }
+    let mut wanted = plan.trajectories.clone();
+    wanted.sort_unstable();
+    wanted.dedup();
+    let traces = crate::export::retrace(&rec, &wanted)?;
     let path = &plan.output;
     let err = |e: mcap::McapError| Error::Format {
         path: path.clone(),
@@ -128,6 +134,7 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
             w.flush().map_err(err)?;
         }
     }
+    crate::export::write_traces(&mut w, &rec, &traces, NS_PER_TRIAL)?;
     w.finish().map_err(err)?;
     Ok(rec.trials())
 }

@@ -1,0 +1,419 @@
+//! Exports of a recording for other tools: CSV and JSON lines for notebooks
+//! (pandas, polars), and an MCAP file with JSON channels that Foxglove shows
+//! without custom code.
+//!
+//! # CSV and JSON lines
+//!
+//! One row (line) per trial, in trial order. The CSV columns are
+//! [`CSV_COLUMNS`]; JSON lines carry every field of the trial record (as
+//! `cgrail replay --json` names them) plus `perf_left`, `perf_centre`,
+//! `perf_right`: the Section IV-B performance ([`crate::metrics`]) after
+//! that trial. Both are stable; a new column or key is only ever appended.
+//!
+//! # 3D trajectories for Foxglove
+//!
+//! `cgrail export --format foxglove` ([`crate::record::export`]) writes the
+//! decisions and performance as JSON channels; with `--trajectories` it also
+//! calls [`write_traces`], which adds, for each asked trial, one message per
+//! step on:
+//!
+//! | topic | schema | content |
+//! |---|---|---|
+//! | `/scene` | `foxglove.SceneUpdate` | both arms (line strips), the spheres (a lit one green), the present obstacles, the touch sensors |
+//! | `/scoop` | `foxglove.FrameTransform` | `world` -> `scoop_left` / `scoop_right` |
+//!
+//! Step `s` of trial `t` is at log time `t * NS_PER_TRIAL + (s + 1) * 1000`
+//! ns, inside the trial's slot of the decision channels.
+//!
+//! # Design: trajectories by re-simulation
+//!
+//! Recordings hold decisions, not per-step trajectories (that keeps a
+//! 50,000-trial recording at a few MB). A recording is a pure function of
+//! its config and seed, so the export re-runs the trials asked for from the
+//! nearest checkpoint ([`retrace`]) and checks that each re-run trial's
+//! record equals the recorded one before drawing it; a recording made by
+//! another cgrail version whose dynamics differ is refused with a clear
+//! message.
+
+use std::collections::BTreeMap;
+use std::io::{Seek, Write};
+use std::path::Path;
+
+use serde_json::{Value, json};
+
+use crate::error::{Error, Result};
+use crate::experiment::{Experiment, Outcome, TraceStep, TrialRecord};
+use crate::metrics::Performance;
+use crate::record::Recording;
+use crate::sim::{Arm, N_OBSTACLES, N_SPHERES, World};
+
+/// The CSV columns, in order.
+pub const CSV_COLUMNS: [&str; 26] = [
+    "trial",
+    "context",
+    "goal",
+    "sphere",
+    "arm",
+    "expert",
+    "prior",
+    "posterior",
+    "delta_c",
+    "goal_value",
+    "transfer_teacher",
+    "transfer_copied",
+    "outcome",
+    "object",
+    "success",
+    "steps",
+    "new_contexts",
+    "rcf_added",
+    "discovered_sphere",
+    "noise_sd",
+    "contexts_total",
+    "experts_total",
+    "perf_left",
+    "perf_centre",
+    "perf_right",
+    "state_digest",
+];
+
+fn outcome_parts(o: Outcome) -> (&'static str, String) {
+    match o {
+        Outcome::Sphere(i) => ("sphere", i.to_string()),
+        Outcome::Obstacle(i) => ("obstacle", i.to_string()),
+        Outcome::Timeout => ("timeout", String::new()),
+    }
+}
+
+fn opt<T: ToString>(v: Option<T>) -> String {
+    v.map(|x| x.to_string()).unwrap_or_default()
+}
+
+/// Goal index -> target sphere, as discovered so far, and the running metric.
+struct Tracker {
+    perf: Performance,
+    goal_sphere: BTreeMap<u8, u8>,
+}
+
+impl Tracker {
+    fn new() -> Self {
+        Tracker {
+            perf: Performance::new(),
+            goal_sphere: BTreeMap::new(),
+        }
+    }
+    fn observe(&mut self, r: &TrialRecord) -> [f64; N_SPHERES] {
+        for &(g, s) in &r.discovered_goals {
+            self.goal_sphere.insert(g, s);
+        }
+        self.perf.observe(r);
+        self.perf.values()
+    }
+    fn sphere(&self, goal: Option<u8>) -> Option<u8> {
+        goal.and_then(|g| self.goal_sphere.get(&g).copied())
+    }
+}
+
+/// One CSV row per trial, with the header [`CSV_COLUMNS`].
+pub fn to_csv(rec: &Recording) -> String {
+    let mut out = CSV_COLUMNS.join(",");
+    out.push('\n');
+    let mut tr = Tracker::new();
+    for r in &rec.records {
+        let perf = tr.observe(r);
+        let (outcome, object) = outcome_parts(r.outcome);
+        let rcf: Vec<String> = r
+            .rcf_added
+            .iter()
+            .map(|(g, b)| format!("{g}:{b}"))
+            .collect();
+        let row = [
+            r.trial.to_string(),
+            r.context.to_string(),
+            opt(r.goal),
+            opt(tr.sphere(r.goal)),
+            r.arm.to_string(),
+            opt(r.expert),
+            r.prior.to_string(),
+            r.posterior.to_string(),
+            r.delta_c.to_string(),
+            r.goal_value.to_string(),
+            opt(r.transfer.as_ref().map(|t| t.teacher)),
+            opt(r.transfer.as_ref().map(|t| t.copied)),
+            outcome.to_string(),
+            object,
+            r.success.to_string(),
+            r.steps.to_string(),
+            r.new_contexts.len().to_string(),
+            rcf.join(" "),
+            opt(r.discovered_goals.first().map(|&(_, s)| s)),
+            r.noise_sd.to_string(),
+            r.contexts_total.to_string(),
+            r.experts_total.to_string(),
+            perf[0].to_string(),
+            perf[1].to_string(),
+            perf[2].to_string(),
+            format!("{:016x}", r.state_digest),
+        ];
+        out.push_str(&row.join(","));
+        out.push('\n');
+    }
+    out
+}
+
+/// One JSON object per line per trial: the record's fields plus `perf_*`.
+pub fn to_jsonl(rec: &Recording) -> String {
+    let mut out = String::new();
+    let mut tr = Tracker::new();
+    for r in &rec.records {
+        let perf = tr.observe(r);
+        let mut v = serde_json::to_value(r).expect("a trial record is JSON");
+        if let Value::Object(m) = &mut v {
+            m.insert("perf_left".into(), json!(perf[0]));
+            m.insert("perf_centre".into(), json!(perf[1]));
+            m.insert("perf_right".into(), json!(perf[2]));
+        }
+        out.push_str(&v.to_string());
+        out.push('\n');
+    }
+    out
+}
+
+fn xyz() -> Value {
+    json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}}, "required": ["x", "y", "z"]})
+}
+
+fn time() -> Value {
+    json!({"type": "object", "properties": {"sec": {"type": "integer", "minimum": 0}, "nsec": {"type": "integer", "minimum": 0, "maximum": 999_999_999u32}}, "required": ["sec", "nsec"]})
+}
+
+fn quat() -> Value {
+    json!({"type": "object", "properties": {"x": {"type": "number"}, "y": {"type": "number"}, "z": {"type": "number"}, "w": {"type": "number"}}, "required": ["x", "y", "z", "w"]})
+}
+
+fn colour() -> Value {
+    json!({"type": "object", "properties": {"r": {"type": "number", "minimum": 0, "maximum": 1}, "g": {"type": "number", "minimum": 0, "maximum": 1}, "b": {"type": "number", "minimum": 0, "maximum": 1}, "a": {"type": "number", "minimum": 0, "maximum": 1}}, "required": ["r", "g", "b", "a"]})
+}
+
+fn pose() -> Value {
+    json!({"type": "object", "properties": {"position": xyz(), "orientation": quat()}, "required": ["position", "orientation"]})
+}
+
+/// The JSON Schemas of the trajectory channels, by schema name: the subset
+/// of Foxglove's well-known message types that cgrail writes (Foxglove
+/// recognises them by name).
+pub fn foxglove_schemas() -> Vec<(&'static str, Value)> {
+    let num = json!({"type": "number"});
+    let shape = json!({"type": "object", "properties": {"pose": pose(), "size": xyz(), "color": colour()}, "required": ["pose", "size", "color"]});
+    let line = json!({"type": "object", "properties": {
+        "type": {"type": "integer", "enum": [0, 1, 2]}, "pose": pose(), "thickness": num, "scale_invariant": {"type": "boolean"},
+        "points": {"type": "array", "items": xyz()}, "color": colour(), "colors": {"type": "array", "items": colour()},
+        "indices": {"type": "array", "items": {"type": "integer", "minimum": 0}}},
+        "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]});
+    let entity = json!({"type": "object", "properties": {
+        "timestamp": time(), "frame_id": {"type": "string"}, "id": {"type": "string"}, "lifetime": time(),
+        "frame_locked": {"type": "boolean"}, "metadata": {"type": "array"},
+        "cubes": {"type": "array", "items": shape}, "spheres": {"type": "array", "items": shape},
+        "lines": {"type": "array", "items": line}},
+        "required": ["timestamp", "frame_id", "id", "lifetime", "frame_locked", "cubes", "spheres", "lines"]});
+    let draft = "https://json-schema.org/draft/2020-12/schema";
+    vec![
+        (
+            "foxglove.SceneUpdate",
+            json!({"$schema": draft, "title": "foxglove.SceneUpdate", "type": "object", "properties": {
+                "deletions": {"type": "array"}, "entities": {"type": "array", "items": entity}}, "required": ["deletions", "entities"]}),
+        ),
+        (
+            "foxglove.FrameTransform",
+            json!({"$schema": draft, "title": "foxglove.FrameTransform", "type": "object", "properties": {
+                "timestamp": time(), "parent_frame_id": {"type": "string"}, "child_frame_id": {"type": "string"},
+                "translation": xyz(), "rotation": quat()},
+                "required": ["timestamp", "parent_frame_id", "child_frame_id", "translation", "rotation"]}),
+        ),
+    ]
+}
+
+/// Topics of the trajectory channels, with their schema names.
+pub const TRACE_TOPICS: [(&str, &str); 2] = [
+    ("/scene", "foxglove.SceneUpdate"),
+    ("/scoop", "foxglove.FrameTransform"),
+];
+
+fn stamp(ns: u64) -> Value {
+    json!({"sec": ns / 1_000_000_000, "nsec": ns % 1_000_000_000})
+}
+
+fn p(v: &nalgebra::Point3<f64>) -> Value {
+    json!({"x": v.x, "y": v.y, "z": v.z})
+}
+
+fn rgba(r: f64, g: f64, b: f64, a: f64) -> Value {
+    json!({"r": r, "g": g, "b": b, "a": a})
+}
+
+fn at(v: &nalgebra::Point3<f64>) -> Value {
+    json!({"position": p(v), "orientation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}})
+}
+
+/// The scene after one step of a traced trial, as a `foxglove.SceneUpdate`.
+fn scene_message(world: &World, ns: u64, lit: [bool; N_SPHERES]) -> Value {
+    let scene = world.scene();
+    let context = world.context();
+    let d = 2.0 * scene.sphere_radius;
+    let spheres: Vec<Value> = (0..N_SPHERES)
+        .map(|i| {
+            let c = if lit[i] { rgba(0.1, 0.85, 0.2, 1.0) } else { rgba(0.85, 0.85, 0.8, 1.0) };
+            json!({"pose": at(&scene.spheres[i]), "size": {"x": d, "y": d, "z": d}, "color": c})
+        })
+        .chain(Arm::ALL.iter().map(|&arm| {
+            let s = 2.0 * scene.sensor_radius();
+            json!({"pose": at(&world.scoop_centre(arm)), "size": {"x": s, "y": s, "z": s}, "color": rgba(1.0, 0.8, 0.0, 1.0)})
+        }))
+        .collect();
+    let cubes: Vec<Value> = (0..N_OBSTACLES)
+        .filter(|&i| crate::sim::obstacle_present(context, i))
+        .map(|i| {
+            let o = &scene.obstacles[i];
+            json!({"pose": at(&o.centre), "size": {"x": 2.0 * o.half.x, "y": 2.0 * o.half.y, "z": 2.0 * o.half.z}, "color": rgba(0.55, 0.35, 0.2, 0.9)})
+        })
+        .collect();
+    let lines: Vec<Value> = Arm::ALL
+        .iter()
+        .map(|&arm| {
+            let pose = world.pose(arm);
+            json!({"type": 0, "pose": at(&nalgebra::Point3::origin()), "thickness": 0.02, "scale_invariant": false,
+                "points": [p(&pose.shoulder), p(&pose.elbow), p(&pose.wrist), p(&pose.scoop)],
+                "color": rgba(0.15, 0.3, 0.9, 1.0), "colors": [], "indices": []})
+        })
+        .collect();
+    json!({"deletions": [], "entities": [{
+        "timestamp": stamp(ns), "frame_id": "world", "id": "cgrail", "lifetime": stamp(0), "frame_locked": false,
+        "metadata": [], "cubes": cubes, "spheres": spheres, "lines": lines}]})
+}
+
+/// Re-run the trials `wanted` (ascending, deduplicated) of `rec`, checking
+/// each against the recording, and return their step traces.
+pub fn retrace(rec: &Recording, wanted: &[u64]) -> Result<Vec<(u64, Vec<TraceStep>)>> {
+    let path = &rec.path;
+    let mut out = Vec::new();
+    let mut exp: Option<Experiment> = None;
+    for &t in wanted {
+        let Some(recorded) = rec.records.get(t as usize) else {
+            return Err(Error::Invalid(format!(
+                "{}: trial {t} is not in the recording (it holds trials 0..{})",
+                path.display(),
+                rec.trials()
+            )));
+        };
+        // Jump to the nearest checkpoint when it is ahead of where we are.
+        let ahead = rec
+            .checkpoint_at_or_before(t)
+            .filter(|c| exp.as_ref().is_none_or(|e| c.trials > e.next_trial_index()));
+        if let Some(c) = ahead {
+            exp = Some(Experiment::restore(&rec.header.spec, &c.state(path)?)?);
+        } else if exp.is_none() {
+            exp = Some(Experiment::new(&rec.header.spec)?);
+        }
+        let e = exp.as_mut().expect("set above");
+        while e.next_trial_index() < t {
+            e.step_trial();
+        }
+        let mut trace = Vec::new();
+        let again = e.step_trial_traced(&mut trace);
+        if &again != recorded {
+            return Err(Error::Format {
+                path: path.clone(),
+                message: format!(
+                    "re-running trial {t} does not give the recorded decisions (a recording of another cgrail version?): `cgrail replay {}` shows where they part",
+                    path.display()
+                ),
+            });
+        }
+        out.push((t, trace));
+    }
+    Ok(out)
+}
+
+/// Add the trajectory channels to `w` and write every step of `traces`
+/// (from [`retrace`]) of recording `rec`; trial `t` starts at
+/// `t * ns_per_trial` ns of log time.
+pub fn write_traces<W: Write + Seek>(
+    w: &mut mcap::Writer<W>,
+    rec: &Recording,
+    traces: &[(u64, Vec<TraceStep>)],
+    ns_per_trial: u64,
+) -> Result<()> {
+    if traces.is_empty() {
+        return Ok(());
+    }
+    let err = |e: mcap::McapError| Error::Format {
+        path: rec.path.clone(),
+        message: format!("cannot write the trajectories: {e}"),
+    };
+    let schemas = foxglove_schemas();
+    let mut channel = BTreeMap::new();
+    for (topic, schema_name) in TRACE_TOPICS {
+        let (_, schema) = schemas
+            .iter()
+            .find(|(n, _)| *n == schema_name)
+            .expect("every topic has a schema");
+        let sid = w
+            .add_schema(schema_name, "jsonschema", schema.to_string().as_bytes())
+            .map_err(err)?;
+        let cid = w
+            .add_channel(sid, topic, "json", &BTreeMap::new())
+            .map_err(err)?;
+        channel.insert(topic, cid);
+    }
+    let mut seq: BTreeMap<&str, u32> = BTreeMap::new();
+    let mut put =
+        |w: &mut mcap::Writer<W>, topic: &'static str, ns: u64, v: &Value| -> Result<()> {
+            let s = seq.entry(topic).or_insert(0);
+            *s += 1;
+            let header = mcap::records::MessageHeader {
+                channel_id: channel[topic],
+                sequence: *s,
+                log_time: ns,
+                publish_time: ns,
+            };
+            w.write_to_known_channel(&header, v.to_string().as_bytes())
+                .map_err(err)
+        };
+    let mut world = World::new(&rec.header.spec.config.world)?;
+    for (t, steps) in traces {
+        let r = &rec.records[*t as usize];
+        world.reset(r.context);
+        let t0 = t.saturating_mul(ns_per_trial);
+        let n = steps.len();
+        for (s, st) in steps.iter().enumerate() {
+            let ns = t0 + (s as u64 + 1) * 1_000;
+            let arm = if st.arm == 0 { Arm::Left } else { Arm::Right };
+            world.set_joints(arm, st.joints);
+            let mut lit = [false; N_SPHERES];
+            if s + 1 == n
+                && let Outcome::Sphere(i) = r.outcome
+            {
+                lit[i as usize] = true;
+            }
+            put(w, "/scene", ns, &scene_message(&world, ns, lit))?;
+            for a in Arm::ALL {
+                let c = world.scoop_centre(a);
+                let child = if a == Arm::Left {
+                    "scoop_left"
+                } else {
+                    "scoop_right"
+                };
+                let tf = json!({"timestamp": stamp(ns), "parent_frame_id": "world", "child_frame_id": child,
+                    "translation": p(&c), "rotation": {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0}});
+                put(w, "/scoop", ns, &tf)?;
+            }
+        }
+        w.flush().map_err(err)?;
+    }
+    Ok(())
+}
+
+/// Write `text` to `path` (helper for the CSV / JSON lines exports).
+pub fn write_text(path: &Path, text: &str) -> Result<()> {
+    std::fs::write(path, text).map_err(|e| Error::io(path, e))
+}
