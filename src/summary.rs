@@ -5,7 +5,8 @@
 //! and 0.9, when each goal was discovered, its relevant features (the rcf
 //! bits the smart context detector set) and contexts, experts created,
 //! transfers, and the total learning steps (the sum of every trial's steps).
-//! Several runs (seeds) add the mean and spread of the curves per trial.
+//! Several runs (seeds) of a system add the mean, spread and a bootstrap
+//! confidence interval of its curves per trial, system by system.
 //!
 //! # Design
 //!
@@ -17,8 +18,11 @@
 //!
 //! The machine formats are stable: JSON is [`Summary`] serialised (its
 //! `format` field names the version, `cgrail-summary/1`); CSV has the
-//! columns [`CSV_HEADER`], one row per curve point of every run, then rows
-//! `mean`, `sd`, `min`, `max` when several runs are given.
+//! columns [`CSV_HEADER`], one row per curve point of every run, then for
+//! every system with several runs the rows `mean`, `sd`, `min`, `max`,
+//! `ci_low`, `ci_high` (the 95% percentile-bootstrap interval of the mean
+//! over runs, [`BOOTSTRAP_RESAMPLES`] resamples from a fixed seed, so it is
+//! reproducible).
 
 use std::path::PathBuf;
 
@@ -135,6 +139,15 @@ impl Spread {
     }
 }
 
+/// A bootstrap confidence interval of a mean over runs.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Interval {
+    /// Lower bound.
+    pub low: f64,
+    /// Upper bound.
+    pub high: f64,
+}
+
 /// One aggregated curve point.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SpreadPoint {
@@ -142,6 +155,8 @@ pub struct SpreadPoint {
     pub trials: u64,
     /// Per target sphere.
     pub perf: Vec<Spread>,
+    /// Per target sphere: the 95% bootstrap confidence interval of the mean.
+    pub ci: Vec<Interval>,
 }
 
 /// Trials to a threshold over runs.
@@ -157,9 +172,11 @@ pub struct ReachSpread {
     pub trials: Option<Spread>,
 }
 
-/// Several runs together.
+/// Several runs of one system together.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Aggregate {
+    /// The system all these runs are of.
+    pub system: String,
     /// Number of runs.
     pub runs: usize,
     /// Mean and spread per curve point (over the points all runs have).
@@ -179,9 +196,17 @@ pub struct Summary {
     pub every: u64,
     /// One entry per file, in the order given.
     pub runs: Vec<RunSummary>,
-    /// Mean and spread, when more than one file is given.
-    pub aggregate: Option<Aggregate>,
+    /// Mean, spread and bootstrap confidence intervals per system that has
+    /// more than one run, in order of first appearance.
+    pub aggregates: Vec<Aggregate>,
 }
+
+/// Bootstrap resamples behind each confidence interval.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+
+/// Seed of the bootstrap's random stream (`Statistics`): fixed, so the same
+/// files always give the same intervals.
+pub const BOOTSTRAP_SEED: u64 = 0;
 
 /// The default curve spacing for runs of up to `trials` trials: 1,000, or
 /// fewer so that there are at least 50 points.
@@ -197,13 +222,29 @@ pub fn summarize(recordings: &[Recording], every: Option<u64>) -> Result<Summary
     let longest = recordings.iter().map(Recording::trials).max().unwrap_or(0);
     let every = every.unwrap_or_else(|| default_every(longest)).max(1);
     let runs: Vec<RunSummary> = recordings.iter().map(|r| run_summary(r, every)).collect();
-    let aggregate = (runs.len() > 1).then(|| aggregate(&runs));
+    let mut systems: Vec<&str> = Vec::new();
+    for r in &runs {
+        if !systems.contains(&r.system.as_str()) {
+            systems.push(&r.system);
+        }
+    }
+    let aggregates = systems
+        .iter()
+        .map(|sys| {
+            runs.iter()
+                .filter(|r| r.system == *sys)
+                .cloned()
+                .collect::<Vec<_>>()
+        })
+        .filter(|group| group.len() > 1)
+        .map(|group| aggregate(&group))
+        .collect();
     Ok(Summary {
         format: FORMAT,
         window: metrics::WINDOW,
         every,
         runs,
-        aggregate,
+        aggregates,
     })
 }
 
@@ -306,7 +347,30 @@ pub fn sample(fine: &[CurvePoint], every: u64) -> Vec<CurvePoint> {
         .collect()
 }
 
+/// The percentile bootstrap of the mean: `resamples` index sets (drawn
+/// once per aggregate, shared by every point and goal) of the runs, with
+/// replacement; the interval holds the middle 95% of the resampled means.
+fn bootstrap_ci(values: &[f64], resamples: &[Vec<usize>]) -> Interval {
+    let mut means: Vec<f64> = resamples
+        .iter()
+        .map(|idx| idx.iter().map(|&i| values[i]).sum::<f64>() / idx.len() as f64)
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let b = means.len();
+    let low = means[(b as f64 * 0.025) as usize];
+    let high = means[((b as f64 * 0.975).ceil() as usize).saturating_sub(1)];
+    Interval { low, high }
+}
+
+fn resample_sets(n: usize) -> Vec<Vec<usize>> {
+    let mut rng = crate::rng::Stream::new(BOOTSTRAP_SEED, crate::rng::StreamId::Statistics);
+    (0..BOOTSTRAP_RESAMPLES)
+        .map(|_| (0..n).map(|_| rng.below(n as u64) as usize).collect())
+        .collect()
+}
+
 fn aggregate(runs: &[RunSummary]) -> Aggregate {
+    let sets = resample_sets(runs.len());
     let n = runs.iter().map(|r| r.curve.len()).min().unwrap_or(0);
     // Only points every run has at the same trial count.
     let curve = (0..n)
@@ -314,11 +378,15 @@ fn aggregate(runs: &[RunSummary]) -> Aggregate {
             runs.iter()
                 .all(|r| r.curve[i].trials == runs[0].curve[i].trials)
         })
-        .map(|i| SpreadPoint {
-            trials: runs[0].curve[i].trials,
-            perf: (0..SPHERES)
-                .map(|s| Spread::of(&runs.iter().map(|r| r.curve[i].perf[s]).collect::<Vec<_>>()))
-                .collect(),
+        .map(|i| {
+            let vals: Vec<Vec<f64>> = (0..SPHERES)
+                .map(|s| runs.iter().map(|r| r.curve[i].perf[s]).collect())
+                .collect();
+            SpreadPoint {
+                trials: runs[0].curve[i].trials,
+                perf: vals.iter().map(|v| Spread::of(v)).collect(),
+                ci: vals.iter().map(|v| bootstrap_ci(v, &sets)).collect(),
+            }
         })
         .collect();
     let mut reach = Vec::new();
@@ -345,6 +413,7 @@ fn aggregate(runs: &[RunSummary]) -> Aggregate {
         }
     }
     Aggregate {
+        system: runs[0].system.clone(),
         runs: runs.len(),
         curve,
         reach,
@@ -405,7 +474,7 @@ pub fn to_text(s: &Summary) -> String {
                 feats
             );
         }
-        if s.aggregate.is_none() {
+        if !s.aggregates.iter().any(|a| a.system == r.system) {
             o += &format!(
                 "  performance per goal (success over the last {} attempts per context, mean over contexts):\n",
                 s.window
@@ -419,10 +488,10 @@ pub fn to_text(s: &Summary) -> String {
             }
         }
     }
-    if let Some(a) = &s.aggregate {
+    for a in &s.aggregates {
         o += &format!(
-            "mean over {} runs (± sample sd; [min, max] for trials to reach):\n",
-            a.runs
+            "{}: mean over {} runs (± sample sd; [95% bootstrap CI of the mean]; [min, max] for trials to reach):\n",
+            a.system, a.runs
         );
         for r in &a.reach {
             let t = match &r.trials {
@@ -434,11 +503,17 @@ pub fn to_text(s: &Summary) -> String {
                 SPHERE_NAMES[r.sphere], r.threshold, r.reached, a.runs, t
             );
         }
-        o += "  trials    left            centre          right\n";
+        o += "  trials    left                        centre                      right\n";
         for p in &a.curve {
             o += &format!("  {:<9}", p.trials);
-            for x in &p.perf {
-                o += &format!(" {:<15}", format!("{:.3} ± {:.3}", x.mean, x.sd));
+            for (x, ci) in p.perf.iter().zip(&p.ci) {
+                o += &format!(
+                    " {:<27}",
+                    format!(
+                        "{:.3} ± {:.3} [{:.3}, {:.3}]",
+                        x.mean, x.sd, ci.low, ci.high
+                    )
+                );
             }
             o = o.trim_end().to_string();
             o += "\n";
@@ -459,22 +534,25 @@ pub fn to_csv(s: &Summary) -> String {
             );
         }
     }
-    if let Some(a) = &s.aggregate {
-        type Pick = fn(&Spread) -> f64;
-        let picks: [(&str, Pick); 4] = [
-            ("mean", |x| x.mean),
-            ("sd", |x| x.sd),
-            ("min", |x| x.min),
-            ("max", |x| x.max),
+    for a in &s.aggregates {
+        type Pick = fn(&Spread, &Interval) -> f64;
+        let picks: [(&str, Pick); 6] = [
+            ("mean", |x, _| x.mean),
+            ("sd", |x, _| x.sd),
+            ("min", |x, _| x.min),
+            ("max", |x, _| x.max),
+            ("ci_low", |_, c| c.low),
+            ("ci_high", |_, c| c.high),
         ];
         for (name, f) in picks {
             for p in &a.curve {
                 o += &format!(
-                    "{name},,,{},{},{},{}\n",
+                    "{name},{},,{},{},{},{}\n",
+                    a.system,
                     p.trials,
-                    f(&p.perf[0]),
-                    f(&p.perf[1]),
-                    f(&p.perf[2])
+                    f(&p.perf[0], &p.ci[0]),
+                    f(&p.perf[1], &p.ci[1]),
+                    f(&p.perf[2], &p.ci[2])
                 );
             }
         }
@@ -498,6 +576,26 @@ pub fn to_json(s: &Summary) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn bootstrap_interval_brackets_the_mean_and_is_reproducible() {
+        let v = [0.1, 0.5, 0.9, 0.3, 0.7];
+        let sets = resample_sets(v.len());
+        assert_eq!(sets.len(), BOOTSTRAP_RESAMPLES);
+        assert_eq!(sets, resample_sets(v.len()));
+        let ci = bootstrap_ci(&v, &sets);
+        let mean = v.iter().sum::<f64>() / 5.0;
+        assert!(ci.low < mean && mean < ci.high, "{ci:?}");
+        assert!(ci.low >= 0.1 && ci.high <= 0.9);
+        // Identical runs: no uncertainty.
+        assert_eq!(
+            bootstrap_ci(&[0.4; 5], &sets),
+            Interval {
+                low: 0.4,
+                high: 0.4
+            }
+        );
+    }
 
     #[test]
     fn spread_is_the_sample_sd() {

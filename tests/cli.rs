@@ -531,17 +531,20 @@ fn summarize_reports_in_three_stable_formats() {
             .count();
         assert_eq!(g["attempts"], attempts);
     }
-    assert!(v["aggregate"].is_null());
+    assert_eq!(v["aggregates"], serde_json::json!([]));
 
     let o = run(&["summarize", astr, bstr, "--format", "csv", "--every", "100"]);
     let csv = stdout(&o);
     let lines: Vec<&str> = csv.lines().collect();
     assert_eq!(lines[0], cgrail::summary::CSV_HEADER);
-    // 4 points per run, then mean, sd, min, max rows of 4 points each.
-    assert_eq!(lines.len(), 1 + 2 * 4 + 4 * 4, "{csv}");
+    // 4 points per run, then mean, sd, min, max, ci_low, ci_high rows of 4 points each.
+    assert_eq!(lines.len(), 1 + 2 * 4 + 6 * 4, "{csv}");
     let field = |l: &str, i: usize| l.split(',').nth(i).unwrap().to_string();
     assert!(lines[1].starts_with(astr) && field(lines[1], 3) == "100");
-    let mean = lines.iter().find(|l| l.starts_with("mean,,,400,")).unwrap();
+    let mean = lines
+        .iter()
+        .find(|l| l.starts_with("mean,c-grail,,400,"))
+        .unwrap();
     let a400 = lines
         .iter()
         .find(|l| l.starts_with(astr) && field(l, 3) == "400")

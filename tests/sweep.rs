@@ -81,6 +81,64 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
         String::from_utf8_lossy(&out.stderr)
     );
     assert!(std::fs::read(&single).unwrap() == a[3].1);
+
+    // `summarize DIR` aggregates the sweep per system, with reproducible
+    // bootstrap intervals, and draws one panel per system.
+    let svg = t.path("fig3.svg");
+    let summarize = || {
+        cgrail()
+            .args([
+                "summarize",
+                one.to_str().unwrap(),
+                "--format",
+                "json",
+                "--every",
+                "5",
+                "--plot",
+            ])
+            .arg(&svg)
+            .output()
+            .unwrap()
+    };
+    let out = summarize();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["runs"].as_array().unwrap().len(), 4);
+    let aggs = v["aggregates"].as_array().unwrap();
+    assert_eq!(
+        aggs.iter()
+            .map(|a| a["system"].as_str().unwrap())
+            .collect::<Vec<_>>(),
+        ["bandit", "c-grail"]
+    );
+    for a in aggs {
+        assert_eq!(a["runs"], 2);
+        for p in a["curve"].as_array().unwrap() {
+            for (m, ci) in p["perf"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .zip(p["ci"].as_array().unwrap())
+            {
+                let (lo, hi, mean) = (
+                    ci["low"].as_f64().unwrap(),
+                    ci["high"].as_f64().unwrap(),
+                    m["mean"].as_f64().unwrap(),
+                );
+                assert!(lo <= mean + 1e-12 && mean <= hi + 1e-12, "{p}");
+            }
+        }
+    }
+    assert!(
+        summarize().stdout == out.stdout,
+        "summaries of the same sweep differ"
+    );
+    let plot = std::fs::read_to_string(&svg).unwrap();
+    assert!(plot.contains("bandit (2 seeds)") && plot.contains("c-grail (2 seeds)"));
 }
 
 #[test]

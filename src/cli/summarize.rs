@@ -30,7 +30,8 @@ Examples:
   cgrail summarize runs/c-grail-seed*.mcap --format csv > curves.csv
   cgrail summarize runs/*.mcap --plot fig3.svg")]
 pub struct SummarizeArgs {
-    /// One or more recordings.
+    /// One or more recordings, or directories (a sweep's output): every
+    /// `*.mcap` in them, by name, except `*.foxglove.mcap` copies.
     #[arg(value_name = "FILE", required = true)]
     pub files: Vec<PathBuf>,
 
@@ -50,8 +51,8 @@ pub struct SummarizeArgs {
 
 /// Run `cgrail summarize`.
 pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
-    let recs = args
-        .files
+    let files = expand(&args.files)?;
+    let recs = files
         .iter()
         .map(|f| cgrail::record::read(f))
         .collect::<Result<Vec<_>, _>>()?;
@@ -80,4 +81,33 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
     Ok(ExitCode::SUCCESS)
+}
+
+/// Files as given; a directory stands for its `*.mcap` files (sorted by
+/// name), leaving out Foxglove copies.
+fn expand(args: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for a in args {
+        if a.is_dir() {
+            let mut found: Vec<PathBuf> = std::fs::read_dir(a)
+                .map_err(|e| cgrail::Error::io(a, e))?
+                .filter_map(|e| e.ok().map(|e| e.path()))
+                .filter(|p| {
+                    let name = p
+                        .file_name()
+                        .map(|n| n.to_string_lossy().into_owned())
+                        .unwrap_or_default();
+                    name.ends_with(".mcap") && !name.ends_with(".foxglove.mcap")
+                })
+                .collect();
+            found.sort();
+            if found.is_empty() {
+                anyhow::bail!("{}: no .mcap recordings in this directory", a.display());
+            }
+            out.extend(found);
+        } else {
+            out.push(a.clone());
+        }
+    }
+    Ok(out)
 }
