@@ -139,6 +139,25 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
     );
     let plot = std::fs::read_to_string(&svg).unwrap();
     assert!(plot.contains("bandit (2 seeds)") && plot.contains("c-grail (2 seeds)"));
+
+    let detail = t.path("fig9.svg");
+    let out = cgrail()
+        .arg("summarize")
+        .arg(one.join("c-grail-seed0.mcap"))
+        .args(["--goal", "centre", "--detail-plot"])
+        .arg(&detail)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plot = std::fs::read_to_string(&detail).unwrap();
+    assert!(
+        plot.contains("goal 2 (centre sphere): performance per local context"),
+        "{plot}"
+    );
 }
 
 #[test]

@@ -28,7 +28,8 @@ pub enum Format {
 Examples:
   cgrail summarize c-grail-seed0.mcap
   cgrail summarize runs/c-grail-seed*.mcap --format csv > curves.csv
-  cgrail summarize runs/*.mcap --plot fig3.svg")]
+  cgrail summarize runs/*.mcap --plot fig3.svg
+  cgrail summarize runs/c-grail-seed0.mcap --detail-plot fig9.svg --goal left")]
 pub struct SummarizeArgs {
     /// One or more recordings, or directories (a sweep's output): every
     /// `*.mcap` in them, by name, except `*.foxglove.mcap` copies.
@@ -47,6 +48,28 @@ pub struct SummarizeArgs {
     /// min..max over files) as SVG to FILE.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+
+    /// Also draw one goal of the first run in detail (the paper's Fig.
+    /// 5/7/9) as SVG to FILE: performance in each of the 8 contexts of the
+    /// target's own three obstacles, new relevant features, transfers, and
+    /// the intrinsic-motivation signal. The goal is chosen with --goal.
+    #[arg(long, value_name = "FILE.svg")]
+    pub detail_plot: Option<PathBuf>,
+
+    /// The goal --detail-plot draws, by target sphere.
+    #[arg(long, value_enum, default_value_t = Sphere::Left, requires = "detail_plot")]
+    pub goal: Sphere,
+}
+
+/// A goal by its target sphere.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Sphere {
+    /// Goal 1 in the paper: the left sphere.
+    Left,
+    /// The centre sphere.
+    Centre,
+    /// The right sphere.
+    Right,
 }
 
 /// Run `cgrail summarize`.
@@ -78,6 +101,11 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
             }
         }
         let svg = cgrail::plot::learning_curves_svg(&panels)?;
+        std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
+    }
+    if let Some(out) = &args.detail_plot {
+        let sphere = args.goal as usize;
+        let svg = cgrail::plot::goal_detail_svg(&recs[0].records, sphere, s.every)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
     Ok(ExitCode::SUCCESS)
