@@ -3,15 +3,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Compare two recordings: settings, decisions, and learning curves.
-///
-/// Records are decoded and aligned on trial index (bytes are not compared,
-/// so files made on other machines or with other checkpoint spacing compare
-/// fine). Reports the settings that differ (config fields by dotted path),
-/// the first divergent trial and field, and per goal what the divergence
-/// did to the learning curve: final performance, the largest gap, and
-/// trials to 0.5 and 0.9 in each. Exit code 0: identical; 1: different;
-/// 2: error.
+/// Arguments of `cgrail diff` (the help text is on [`super::Command::Diff`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:

@@ -17,18 +17,7 @@ pub enum ExportFormat {
     Jsonl,
 }
 
-/// Export a recording: a copy that Foxglove shows, or CSV / JSON lines for notebooks.
-///
-/// The Foxglove copy has `/trial` (every decision record as JSON, with a
-/// JSON Schema) and `/performance` (each goal's Section IV-B performance
-/// after every trial, ready for a Plot panel); trial t is at t ms of log
-/// time. With --trajectories or --trajectories-every it also has, for those
-/// trials, a 3D scene per step (`/scene`, foxglove.SceneUpdate: arms,
-/// spheres lighting up, obstacles) and the scoops' frames (`/scoop`,
-/// foxglove.FrameTransform), re-simulated from the nearest checkpoint and
-/// checked against the recording. Open it in Foxglove (File > Open local
-/// file). The copy is for viewing: replay, diff and summarize read the
-/// original.
+/// Arguments of `cgrail export` (the help text is on [`super::Command::Export`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:

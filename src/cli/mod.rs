@@ -29,14 +29,52 @@ pub enum Command {
     /// Draw the world (camera image, top and side views) in one context as SVG.
     Scene(scene::SceneArgs),
     /// Run an experiment and record every trial's decisions to an MCAP file.
+    ///
+    /// The file is a pure function of the cgrail version, config, system,
+    /// seed and trial count: recording twice gives the same bytes. It is
+    /// written to FILE.tmp and renamed when complete; a killed run leaves a
+    /// FILE.tmp that --resume completes. Ctrl-C finishes the current trial
+    /// and closes a valid, resumable file (exit code 130); a second Ctrl-C
+    /// quits at once. Progress (trials/s, ETA) shows only on a terminal.
     Record(record::RecordArgs),
     /// Re-execute a recording and verify every trial (exit 0 match, 1 diverged, 2 error).
+    ///
+    /// Every decision record and the chained digest of the agent's learnable
+    /// state are compared with the file. On the first divergence it prints
+    /// the trial, the field path, the recorded and replayed values, and the
+    /// decisions before it, and exits 1. A cut file is verified over its
+    /// intact trials, with a warning.
     Replay(replay::ReplayArgs),
     /// Compare two recordings: settings, first divergent trial, learning curves (exit 0 same, 1 different).
+    ///
+    /// Records are decoded and aligned on trial index (bytes are not
+    /// compared, so files from other machines or with other checkpoint
+    /// spacing compare fine). Reports the settings that differ (config
+    /// fields by dotted path), the first divergent trial and field, and per
+    /// goal what the divergence did to the learning curve: final
+    /// performance, the largest gap, and trials to 0.5 and 0.9 in each.
     Diff(diff::DiffArgs),
     /// Summarise runs: per-goal learning curves, trials to 0.5/0.9, goals, experts, transfers.
+    ///
+    /// Per run: each goal's performance curve (success rate over the last 30
+    /// attempts per context, mean over contexts: Section IV-B), trials until
+    /// it first reached 0.5 and 0.9, when each goal was discovered, its
+    /// relevant features and contexts, experts created, transfers and total
+    /// learning steps. Several files (e.g. seeds) add the mean and spread
+    /// per trial. Formats are documented in README, "Output formats".
     Summarize(summarize::SummarizeArgs),
-    /// Write a JSON copy of a recording for Foxglove and other MCAP viewers.
+    /// Export a recording: a copy that Foxglove shows, or CSV / JSON lines for notebooks.
+    ///
+    /// The Foxglove copy has `/trial` (every decision record as JSON, with a
+    /// JSON Schema) and `/performance` (each goal's Section IV-B performance
+    /// after every trial, ready for a Plot panel); trial t is at t ms of log
+    /// time. With --trajectories or --trajectories-every it also has, for those
+    /// trials, a 3D scene per step (`/scene`, foxglove.SceneUpdate: arms,
+    /// spheres lighting up, obstacles) and the scoops' frames (`/scoop`,
+    /// foxglove.FrameTransform), re-simulated from the nearest checkpoint and
+    /// checked against the recording. Open it in Foxglove (File > Open local
+    /// file). The copy is for viewing: replay, diff and summarize read the
+    /// original.
     Export(export::ExportArgs),
     /// Record many (system, seed) runs in parallel, optionally one shard of them.
     Sweep(sweep::SweepArgs),

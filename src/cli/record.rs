@@ -11,13 +11,7 @@ use cgrail::experiment::RunSpec;
 use cgrail::record::schema::CheckpointPolicy;
 use cgrail::record::{self, RecordPlan, RecordReport, ResumePlan};
 
-/// Run an experiment and record every trial's decisions to an MCAP file.
-///
-/// The file is a pure function of the cgrail version, config, system, seed
-/// and trial count: recording twice gives the same bytes. It is written to
-/// `FILE.tmp` and renamed when complete; a killed run leaves a `FILE.tmp`
-/// that `--resume` completes. Ctrl-C finishes the current trial and closes a
-/// valid, resumable file (exit code 130); a second Ctrl-C quits at once.
+/// Arguments of `cgrail record` (the help text is on [`super::Command::Record`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:
@@ -181,9 +175,15 @@ impl Progress {
             let b = indicatif::ProgressBar::new(total);
             b.set_style(
                 indicatif::ProgressStyle::with_template(
-                    "{msg} {bar:30} {pos}/{len} trials  {per_sec}  ETA {eta}",
+                    "{msg} {bar:30} {pos}/{len} trials  {rate}  ETA {eta}",
                 )
-                .expect("a valid template"),
+                .expect("a valid template")
+                .with_key(
+                    "rate",
+                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
+                        let _ = write!(w, "{:.0} trials/s", s.per_sec());
+                    },
+                ),
             );
             b.set_message(label);
             b.set_position(done);

@@ -5,12 +5,7 @@ use std::process::ExitCode;
 
 use cgrail::replay::{self, ReplayPlan, ReplayReport};
 
-/// Re-execute a recording from its config and seed and check every trial.
-///
-/// Every decision record and the chained digest of the agent's learnable
-/// state are compared with the file. Exit code 0: all match; 1: diverged
-/// (the first divergent trial, field, recorded and replayed values, and the
-/// decisions before it are printed); 2: error.
+/// Arguments of `cgrail replay` (the help text is on [`super::Command::Replay`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:
@@ -74,6 +69,7 @@ fn json(r: &ReplayReport) -> String {
 fn text(r: &ReplayReport) -> String {
     let p = r.path.display();
     match &r.divergence {
+        None if r.checked == 0 => format!("verified: {p}: it holds no trials to check\n"),
         None => format!(
             "verified: {p}: trials {}..{} match (re-executed from trial {})\n",
             r.started_at, r.to, r.started_at

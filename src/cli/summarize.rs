@@ -16,13 +16,7 @@ pub enum Format {
     Csv,
 }
 
-/// Summarise what one or more runs learned.
-///
-/// Per run: each goal's performance curve (success rate over the last 30
-/// attempts per context, mean over contexts: Section IV-B), trials until it
-/// first reached 0.5 and 0.9, when each goal was discovered, its relevant
-/// features and contexts, experts created, transfers and total learning
-/// steps. Several files (e.g. seeds) add the mean and spread per trial.
+/// Arguments of `cgrail summarize` (the help text is on [`super::Command::Summarize`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:
