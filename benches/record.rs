@@ -9,7 +9,12 @@
 //! Each repetition runs the trial loop alone (records dropped), then the
 //! same run recorded to a file (encoding, zstd chunks, flushes, checkpoints,
 //! fsync and rename); the two alternate so that load from elsewhere on the
-//! machine hits both, and the fastest repetition of each is compared.
+//! machine hits both, and the fastest repetition of each is compared
+//! (`overhead`). On a busy machine that difference is noise-dominated, so
+//! the recording work is also timed alone (`writer`): the same records and
+//! checkpoint states, collected beforehand, written through the same
+//! writer (state serialisation, compression, chunks, flushes, fsync);
+//! `writer %` is that time over the bare run's.
 //! Checkpoints are taken every 1,000 trials here (default: every 5,000), so
 //! their share of the overhead is over- rather than underestimated.
 //! Target: overhead under 5%.
@@ -19,7 +24,9 @@ use std::time::Instant;
 
 use cgrail::agent::System;
 use cgrail::experiment::{Experiment, RunSpec};
-use cgrail::record::{self, CheckpointPolicy, RecordPlan};
+use cgrail::record::{
+    self, Checkpoint, CheckpointPolicy, RecordPlan, RecordingHeader, RecordingWriter,
+};
 
 struct Args {
     systems: Vec<System>,
@@ -59,12 +66,14 @@ fn main() {
     let dir = std::env::temp_dir().join(format!("cgrail-bench-record-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     println!(
-        "{:<14} {:>7} {:>11} {:>11} {:>9} {:>12} {:>13} {:>6}",
+        "{:<14} {:>7} {:>9} {:>11} {:>9} {:>9} {:>9} {:>12} {:>13} {:>6}",
         "system",
         "trials",
         "bare s",
         "recorded s",
         "overhead",
+        "writer s",
+        "writer %",
         "bytes/trial",
         "records B/tr",
         "ckpts"
@@ -105,17 +114,58 @@ fn main() {
         }
         let r = record::read_bytes(std::path::Path::new("bench.mcap"), &file).unwrap();
         let ckpt: usize = r.checkpoints.iter().map(|c| c.compressed.len()).sum();
+        let writer = writer_alone(&spec, &r, &dir.join("alone.mcap"), a.reps);
         println!(
-            "{:<14} {:>7} {:>11.3} {:>11.3} {:>8.2}% {:>12.1} {:>13.1} {:>6}",
+            "{:<14} {:>7} {:>9.3} {:>11.3} {:>8.2}% {:>9.3} {:>8.2}% {:>12.1} {:>13.1} {:>6}",
             system.to_string(),
             a.trials,
             bare,
             rec,
             100.0 * (rec - bare) / bare,
+            writer,
+            100.0 * writer / bare,
             file.len() as f64 / a.trials as f64,
             (file.len() - ckpt) as f64 / a.trials as f64,
             r.checkpoints.len()
         );
     }
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Seconds to write `r`'s records and checkpoints through the recording
+/// writer, including serialising each checkpointed state (fastest of `reps`).
+fn writer_alone(spec: &RunSpec, r: &record::Recording, out: &std::path::Path, reps: usize) -> f64 {
+    // The experiment states the checkpoints hold, to serialise again inside the timing.
+    let mut states = Vec::new();
+    for c in &r.checkpoints {
+        let exp = Experiment::restore(spec, &c.state(out).unwrap()).unwrap();
+        states.push((c.trials, exp));
+    }
+    let header = RecordingHeader::new(spec, r.header.checkpoints);
+    let mut best = f64::INFINITY;
+    for _ in 0..reps {
+        let t0 = Instant::now();
+        let file = std::fs::File::create(out).unwrap();
+        let mut w = RecordingWriter::new(std::io::BufWriter::new(file), out, &header).unwrap();
+        let mut next = states.iter().peekable();
+        for rec in &r.records {
+            w.write_trial(rec).unwrap();
+            if let Some((_, exp)) = next.next_if(|(t, _)| *t == w.trials_written()) {
+                let cp = Checkpoint {
+                    trials: w.trials_written(),
+                    compressed: w.compress_checkpoint(&exp.checkpoint()).unwrap(),
+                    periodic: true,
+                };
+                w.write_checkpoint(&cp).unwrap();
+            }
+        }
+        w.finish()
+            .unwrap()
+            .into_inner()
+            .unwrap()
+            .sync_all()
+            .unwrap();
+        best = best.min(t0.elapsed().as_secs_f64());
+    }
+    best
 }

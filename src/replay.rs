@@ -74,6 +74,12 @@ pub fn replay(plan: &ReplayPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<R
             plan.path.display()
         )));
     }
+    if from >= n && n > 0 {
+        return Err(Error::Invalid(format!(
+            "--from {from}: {} holds only {n} trials (0..{n})",
+            plan.path.display()
+        )));
+    }
     if from >= to && !(from == 0 && to == 0) {
         return Err(Error::Invalid(format!(
             "--from {from} is not before --to {to}: nothing to replay"
