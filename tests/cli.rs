@@ -35,6 +35,13 @@ fn record_file(path: &Path, seed: u64, extra: &[&str]) {
     args.extend(extra);
     let o = run(&args);
     assert_eq!(code(&o), 0, "record failed: {}", stderr(&o));
+    // Off a terminal: no progress bar, one closing line.
+    let e = stderr(&o);
+    assert!(
+        e.starts_with("cgrail: recorded ") && e.lines().count() == 1,
+        "{e:?}"
+    );
+    assert!(!e.contains('\r') && !e.contains('\x1b'), "{e:?}");
 }
 
 fn json(o: &Output) -> serde_json::Value {
@@ -77,6 +84,11 @@ fn record_refuses_to_overwrite_and_names_the_default_file() {
         .unwrap();
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     assert!(dir.path("bandit-seed4.mcap").exists());
+    // Missing directories of -o are created.
+    let nested = dir.path("runs/today/x.mcap");
+    let o = run(&["record", "--trials", "5", "-o", nested.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "{}", stderr(&o));
+    assert!(nested.exists());
 }
 
 #[test]

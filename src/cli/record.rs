@@ -44,7 +44,8 @@ pub struct RecordArgs {
     #[arg(long, value_name = "FILE")]
     pub config: Option<PathBuf>,
 
-    /// Where to write the recording [default: {system}-seed{seed}.mcap].
+    /// Where to write the recording [default: {system}-seed{seed}.mcap];
+    /// missing directories are created.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
 

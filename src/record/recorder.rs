@@ -259,7 +259,11 @@ impl Budget {
 
 type FileWriter = RecordingWriter<BufWriter<File>>;
 
+/// Create `tmp` (and its missing parent directories) and start a recording in it.
 fn create(tmp: &Path, header: &RecordingHeader) -> Result<FileWriter> {
+    if let Some(dir) = tmp.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
     let file = File::create(tmp).map_err(|e| Error::io(tmp, e))?;
     RecordingWriter::new(BufWriter::new(file), tmp, header)
 }
