@@ -347,3 +347,36 @@ fn checkpoints_stop_at_the_budget_and_resume_still_equals_uncut() {
     assert_eq!(report.resumed_from, Some(200));
     assert!(std::fs::read(dir.path("resumed.mcap")).unwrap() == uncut);
 }
+
+#[test]
+fn resume_refuses_a_cut_file_this_build_does_not_reproduce() {
+    let dir = TempDir::new("record-resume-mismatch");
+    record_to(&dir.path("a.mcap"), &spec(11));
+    // An unfinished file (260 of 400 trials) whose trial 255, after its last
+    // checkpoint (200), differs from what this build computes.
+    let r = record::read(&dir.path("a.mcap")).unwrap();
+    let mut records = r.records[..260].to_vec();
+    records[255].steps += 1;
+    let cps: Vec<_> = r
+        .checkpoints
+        .iter()
+        .filter(|c| c.trials <= 200)
+        .cloned()
+        .collect();
+    let cut = dir.path("cut.mcap");
+    record::write_recording(&cut, &r.header, &records, &cps).unwrap();
+    let plan = ResumePlan {
+        input: cut,
+        output: Some(dir.path("out.mcap")),
+        trials: None,
+        force: false,
+    };
+    let e = record::resume(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap_err();
+    let e = e.to_string();
+    assert!(
+        e.contains("differs from the cut recording at trial 255, field `steps`"),
+        "{e}"
+    );
+    assert!(!dir.path("out.mcap").exists());
+    assert!(!dir.path("out.mcap.tmp").exists());
+}

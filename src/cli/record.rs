@@ -158,17 +158,22 @@ fn report_line(r: &RecordReport) -> ExitCode {
 pub struct Progress {
     bar: Option<indicatif::ProgressBar>,
     label: &'static str,
+    on_terminal: bool,
 }
 
 impl Progress {
     /// A bar labelled `label`, shown only when stderr is a terminal.
     pub fn new(label: &'static str) -> Self {
-        Progress { bar: None, label }
+        Progress {
+            bar: None,
+            label,
+            on_terminal: std::io::stderr().is_terminal(),
+        }
     }
 
     /// `done` of `total` trials.
     pub fn update(&mut self, done: u64, total: u64) {
-        if !std::io::stderr().is_terminal() {
+        if !self.on_terminal {
             return;
         }
         let label = self.label;
