@@ -12,3 +12,5 @@ mod world;
 mod sweep;
 // `export`: CSV, JSON lines, Foxglove MCAP validated against its schemas.
 mod export;
+// Bytes that do not depend on CPU features.
+mod determinism;
