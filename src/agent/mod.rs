@@ -880,6 +880,121 @@ mod tests {
         );
     }
 
+    use crate::agent::goals::tests::Bits;
+    use crate::rng::StreamId;
+
+    fn agent_with_teacher(system: System) -> Agent<Bits> {
+        let mut a: Agent<Bits> =
+            Agent::new(system, &AgentConfig::default(), [(-1.0, 1.0); 4], [0.01; 4]);
+        // Discover one goal (a change while exploring), then give it two
+        // contexts: 0b01 competent (chi 0.9, a trained right-arm expert) and
+        // the current one 0b10 (chi 0, untrained).
+        let plan = a.begin_trial(0, &mut s(3), &mut s(4), &mut s(5));
+        let ep = a.start_episode(&plan, &[0.0; 4]);
+        assert_eq!(
+            a.finish_trial(&plan, ep, false, Some(&Bits(1))).discovered,
+            Some(0)
+        );
+        a.goals[0].rcf = 0b11;
+        for phi in [0b01u16, 0b10] {
+            let experts = a.new_experts(0, phi);
+            a.goals[0].contexts.insert(
+                phi,
+                ContextEntry {
+                    competence: Competence::default(),
+                    value: 0.0,
+                    selector: [0.0; ARMS],
+                    experts,
+                },
+            );
+        }
+        let teacher_ctx = a.goals[0].contexts.get_mut(&0b01).unwrap();
+        teacher_ctx.competence.chi = 0.9;
+        teacher_ctx.selector = [0.2, 0.8];
+        let t = teacher_ctx.experts[1];
+        let mut p = Expert::new();
+        p.actor_bias = [2.0, -2.0, 1.0, 0.5];
+        p.critic[100] = 0.7;
+        a.experts[t as usize].params = Some(p);
+        a.experts[t as usize].d = 0.6;
+        a
+    }
+
+    fn s(id: u64) -> Stream {
+        let id = match id {
+            3 => StreamId::GoalSelection,
+            4 => StreamId::ExpertSelection,
+            _ => StreamId::Transfer,
+        };
+        Stream::new(1, id)
+    }
+
+    #[test]
+    fn transfer_trains_the_learner_and_copies_the_teacher_on_success() {
+        let mut a = agent_with_teacher(System::CGrail);
+        let (mut g, mut e, mut t, mut n) = (s(3), s(4), s(5), Stream::new(1, StreamId::Noise));
+        // The transfer probability is 0.5: draw until a trial transfers.
+        let plan = loop {
+            let p = a.begin_trial(0b10, &mut g, &mut e, &mut t);
+            if p.teacher.is_some() {
+                break p;
+            }
+        };
+        let (teacher, ctx) = plan.teacher.unwrap();
+        assert_eq!(ctx, 0b01);
+        assert_eq!(plan.arm, 1, "the teacher context's preferred arm moves");
+        assert_eq!(plan.expert, Some(a.goals[0].contexts[&0b10].experts[1]));
+        assert!(
+            (plan.noise_sd - 2.0 * 0.4).abs() < 1e-12,
+            "teacher's own noise"
+        );
+        let mut ep = a.start_episode(&plan, &[0.1, 0.2, 0.3, 0.4]);
+        for k in 0..20 {
+            let _ = a.act(&plan, &mut ep, &mut n);
+            let q = [0.1 + 0.01 * k as f64, 0.2, 0.3, 0.4];
+            a.learn(&plan, &mut ep, &q, StepEvent::None);
+        }
+        // The learner moved toward the teacher's outputs.
+        let l = ep.learner.as_ref().unwrap();
+        assert!(
+            l.actor_bias[0] > 0.0 && l.actor_bias[1] < 0.0,
+            "{:?}",
+            l.actor_bias
+        );
+        assert_ne!(l, a.teacher(teacher));
+        a.learn(&plan, &mut ep, &[0.3, 0.2, 0.3, 0.4], StepEvent::Goal);
+        let end = a.finish_trial(&plan, ep, true, None);
+        assert!(end.copied);
+        let learner = &a.experts[plan.expert.unwrap() as usize];
+        assert_eq!(learner.params.as_ref(), Some(a.teacher(teacher)));
+        // d copied (0.6), then the EMA of this success.
+        assert!((learner.d - (0.6 + 0.0005 * 0.4)).abs() < 1e-15);
+        // The teacher itself was not trained.
+        assert_eq!(a.teacher(teacher).actor_bias, [2.0, -2.0, 1.0, 0.5]);
+    }
+
+    #[test]
+    fn no_transfer_without_the_switch_or_above_the_learning_threshold() {
+        let mut a = agent_with_teacher(System::SmartCBandit);
+        let (mut g, mut e, mut t) = (s(3), s(4), s(5));
+        for _ in 0..50 {
+            assert!(
+                a.begin_trial(0b10, &mut g, &mut e, &mut t)
+                    .teacher
+                    .is_none()
+            );
+        }
+        let mut a = agent_with_teacher(System::CGrail);
+        a.goals[0].contexts.get_mut(&0b10).unwrap().competence.chi = 0.45;
+        for _ in 0..50 {
+            assert!(
+                a.begin_trial(0b10, &mut g, &mut e, &mut t)
+                    .teacher
+                    .is_none()
+            );
+        }
+    }
+
     #[test]
     fn config_defaults_validate_and_bad_values_are_named() {
         AgentConfig::default().validate().unwrap();
