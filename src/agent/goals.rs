@@ -74,6 +74,12 @@ impl<M: GoalImage + Clone> GoalMemory<M> {
     }
 }
 
+impl GoalImage for crate::sim::ChangeMap {
+    fn overlaps(&self, other: &Self) -> bool {
+        crate::sim::ChangeMap::overlaps(self, other)
+    }
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -98,11 +104,5 @@ pub(crate) mod tests {
         assert!(m.matches(0, &Bits(0b0010)));
         assert!(!m.matches(1, &Bits(0b0010)));
         assert!(m.matches(1, &Bits(0b1100)));
-    }
-}
-
-impl GoalImage for crate::sim::ChangeMap {
-    fn overlaps(&self, other: &Self) -> bool {
-        crate::sim::ChangeMap::overlaps(self, other)
     }
 }
