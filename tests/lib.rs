@@ -14,3 +14,7 @@ mod sweep;
 mod export;
 // Bytes that do not depend on CPU features.
 mod determinism;
+// Golden learning curves of the four systems (golden/).
+mod golden;
+// fixtures/: replayed by the test build and the release build; old formats refused.
+mod fixtures;
