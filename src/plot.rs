@@ -69,6 +69,7 @@ pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::
                     ("sans-serif", 20),
                 )
                 .margin(12)
+                .margin_right(28)
                 .x_label_area_size(40)
                 .y_label_area_size(50)
                 .build_cartesian_2d(0u64..max_t, 0.0f64..1.02)
@@ -108,7 +109,7 @@ pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::
             }
             chart
                 .configure_series_labels()
-                .position(SeriesLabelPosition::LowerRight)
+                .position(SeriesLabelPosition::UpperLeft)
                 .background_style(WHITE.mix(0.85))
                 .border_style(BLACK.mix(0.3))
                 .draw()
@@ -180,6 +181,7 @@ pub fn goal_detail_svg(
                 ("sans-serif", 20),
             )
             .margin(12)
+            .margin_right(28)
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d(0u64..max_t, 0.0f64..1.02)
@@ -222,7 +224,7 @@ pub fn goal_detail_svg(
         }
         chart
             .configure_series_labels()
-            .position(SeriesLabelPosition::LowerRight)
+            .position(SeriesLabelPosition::UpperLeft)
             .background_style(WHITE.mix(0.85))
             .border_style(BLACK.mix(0.3))
             .draw()
@@ -238,6 +240,7 @@ pub fn goal_detail_svg(
                 ("sans-serif", 16),
             )
             .margin(12)
+        .margin_right(28)
             .x_label_area_size(35)
             .y_label_area_size(50)
             .build_cartesian_2d(0u64..max_t, (lo - pad)..(hi + pad))

@@ -85,7 +85,7 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
         Format::Csv => print!("{}", summary::to_csv(&s)),
     }
     if let Some(out) = &args.plot {
-        // One panel per system, in order of first appearance.
+        // One panel per system.
         let mut panels: Vec<(String, Vec<Vec<cgrail::metrics::CurvePoint>>)> = Vec::new();
         for (r, run) in recs.iter().zip(&s.runs) {
             let curve = cgrail::metrics::curve(&r.records, s.every);
@@ -94,6 +94,9 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                 None => panels.push((run.system.clone(), vec![curve])),
             }
         }
+        // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit, c-grail.
+        let rank = |name: &str| cgrail::agent::System::ALL.iter().position(|s| s.name() == name);
+        panels.sort_by_key(|(name, _)| rank(name));
         let svg = cgrail::plot::learning_curves_svg(&panels)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
