@@ -95,7 +95,11 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
             }
         }
         // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit, c-grail.
-        let rank = |name: &str| cgrail::agent::System::ALL.iter().position(|s| s.name() == name);
+        let rank = |name: &str| {
+            cgrail::agent::System::ALL
+                .iter()
+                .position(|s| s.name() == name)
+        };
         panels.sort_by_key(|(name, _)| rank(name));
         let svg = cgrail::plot::learning_curves_svg(&panels)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
