@@ -4,6 +4,7 @@
 //! the file. Drawn with `plotters`' SVG backend without a font backend, so
 //! text is emitted as SVG `<text>` and rendered by the viewer.
 
+use plotters::coord::CoordTranslate;
 use plotters::prelude::*;
 
 use crate::experiment::TrialRecord;
@@ -40,6 +41,19 @@ pub fn spread(seeds: &[Vec<CurvePoint>], sphere: usize) -> Vec<(u64, f64, f64, f
 
 fn plot_err<E: std::error::Error + Send + Sync>(e: DrawingAreaErrorKind<E>) -> crate::Error {
     crate::Error::Invalid(format!("plot: {e}"))
+}
+
+/// The legend box of every chart: upper left, clear of rising curves.
+fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+) -> crate::Result<()> {
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::UpperLeft)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK.mix(0.3))
+        .draw()
+        .map_err(plot_err)
 }
 
 /// Fig. 3: one panel per system, each goal's performance over trials, the
@@ -107,13 +121,7 @@ pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::
                         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                     });
             }
-            chart
-                .configure_series_labels()
-                .position(SeriesLabelPosition::UpperLeft)
-                .background_style(WHITE.mix(0.85))
-                .border_style(BLACK.mix(0.3))
-                .draw()
-                .map_err(plot_err)?;
+            draw_legend(&mut chart)?;
         }
         root.present().map_err(plot_err)?;
     }
@@ -222,13 +230,7 @@ pub fn goal_detail_svg(
                     PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
                 });
         }
-        chart
-            .configure_series_labels()
-            .position(SeriesLabelPosition::UpperLeft)
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK.mix(0.3))
-            .draw()
-            .map_err(plot_err)?;
+        draw_legend(&mut chart)?;
 
         let (lo, hi) = im
             .iter()
