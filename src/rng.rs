@@ -113,8 +113,10 @@ impl Stream {
         let u2 = self.uniform();
         let r = libm::sqrt(-2.0 * libm::log(u1));
         let theta = 2.0 * core::f64::consts::PI * u2;
-        self.spare = Some(r * libm::sin(theta));
-        r * libm::cos(theta)
+        // sincos has the bits of sin and cos (tested in `sim::arm`).
+        let (s, c) = libm::sincos(theta);
+        self.spare = Some(r * s);
+        r * c
     }
 
     /// Index drawn with probability proportional to `weights` (non-negative,

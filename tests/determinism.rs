@@ -47,3 +47,43 @@ fn hiding_fma_and_avx2_from_glibc_changes_no_byte() {
         "the recording depends on the CPU's FMA/AVX2 code paths"
     );
 }
+
+/// The experts' dot products run as plain loops, AVX2 or AVX-512 (the
+/// widest the CPU has); `CGRAIL_KERNEL` forces one. Every level this CPU
+/// runs must give the same recording, byte for byte. (On a CPU without
+/// AVX2 all three runs take the plain path.)
+#[test]
+fn every_expert_kernel_gives_the_same_bytes() {
+    let t = TempDir::new("determinism-kernel");
+    let mut files = Vec::new();
+    for level in ["plain", "avx2", "avx512"] {
+        let path = t.path(&format!("{level}.mcap"));
+        let out = cgrail()
+            .args([
+                "record",
+                "--system",
+                "c-transfer",
+                "--seed",
+                "3",
+                "--trials",
+                "150",
+                "-o",
+            ])
+            .arg(&path)
+            .env("CGRAIL_KERNEL", level)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        files.push((level, std::fs::read(&path).unwrap()));
+    }
+    for (level, bytes) in &files[1..] {
+        assert!(
+            bytes == &files[0].1,
+            "the {level} kernel changed the recording"
+        );
+    }
+}

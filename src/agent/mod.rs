@@ -66,7 +66,7 @@ use crate::error::Result;
 use crate::rng::Stream;
 
 use competence::{Competence, ImSignal};
-use expert::{Expert, Forward, JOINTS, Noise, Rbf, UNITS};
+use expert::{Expert, Factors, Forward, JOINTS, Noise, Rbf, UNITS};
 use expert_selector::ARMS;
 use goals::{GoalImage, GoalMemory};
 
@@ -420,8 +420,17 @@ pub enum StepEvent {
 /// The per-trial working state of the moving arm's controller.
 #[derive(Debug, Clone)]
 pub struct Episode {
+    /// Activations at the current state, and their per-joint factors.
     y: Box<[f64; UNITS]>,
+    f: Factors,
+    /// Scratch for the next state's activations.
     y_next: Box<[f64; UNITS]>,
+    /// Activations at the previous state, where the pending update applies.
+    y_prev: Box<[f64; UNITS]>,
+    /// The previous step's TD weight update (critic gain, actor gains), not
+    /// yet added to the weights: it is added in the same pass that reads the
+    /// weights at the next state (see [`Agent::learn`]).
+    pending: Option<(f64, [f64; JOINTS])>,
     /// The trained expert (taken out of its slot for the trial).
     learner: Option<Expert>,
     /// Learner's forward pass at the current state.
@@ -431,6 +440,13 @@ pub struct Episode {
     cmd: [f64; JOINTS],
     noise: Noise,
     sd: f64,
+}
+
+/// Add a pending TD weight update (see [`Agent::learn`]) to `learner`.
+fn flush(learner: &mut Expert, y_prev: &[f64; UNITS], pending: &mut Option<(f64, [f64; JOINTS])>) {
+    if let Some((gc, ga)) = pending.take() {
+        learner.add_weights(y_prev, gc, ga);
+    }
 }
 
 /// What the end of a trial changed (Algorithm 1 l. 35-37 and goal discovery).
@@ -615,7 +631,7 @@ impl<M: GoalImage + Clone> Agent<M> {
     /// Start the trial's movement from `joints` (the moving arm's angles).
     pub fn start_episode(&mut self, plan: &TrialPlan, joints: &[f64; JOINTS]) -> Episode {
         let mut y = Box::new([0.0; UNITS]);
-        self.rbf.encode(joints, &mut y);
+        let f = self.rbf.encode(joints, &mut y);
         let learner = plan
             .expert
             .map(|e| self.experts[e as usize].params.take().unwrap_or_default());
@@ -632,7 +648,10 @@ impl<M: GoalImage + Clone> Agent<M> {
         };
         Episode {
             y,
+            f,
             y_next: Box::new([0.0; UNITS]),
+            y_prev: Box::new([0.0; UNITS]),
+            pending: None,
             learner,
             cur,
             teacher_cur,
@@ -693,6 +712,16 @@ impl<M: GoalImage + Clone> Agent<M> {
 
     /// Algorithm 1 l. 28: train on the transition to `joints_next` with
     /// `event` (TD(0), or the teacher's outputs when transferring).
+    ///
+    /// The TD step needs the critic at the next state with the current
+    /// weights, `V_t(s') = w_t . y'`, before its own update
+    /// `w_{t+1} = w_t + g_t y` is known, and then the forward pass at `s'`
+    /// with `w_{t+1}`. Both come from one pass over the weights: the pass
+    /// adds the previous step's pending update and reads the five rows at
+    /// `y'` (giving `w_t . y'`); the new update is kept pending, and the
+    /// forward pass at `s'` follows from `w_{t+1} . y' = w_t . y' + g_t
+    /// (y . y')`, with `y . y'` from the factors ([`expert::overlap`]). A
+    /// terminal step (and [`Agent::finish_trial`]) adds what is pending.
     pub fn learn(
         &self,
         plan: &TrialPlan,
@@ -707,11 +736,12 @@ impl<M: GoalImage + Clone> Agent<M> {
         let lr_c = self.cfg.critic_lr;
         let lr_a = self.cfg.actor_lr;
         if let Some((t, _)) = plan.teacher {
+            flush(learner, &ep.y_prev, &mut ep.pending);
             let (gc, ga) = transfer::teaching_steps(lr_c, lr_a, &ep.teacher_cur, &ep.cur);
             if terminal {
                 learner.learn(&ep.y, gc, ga);
             } else {
-                self.rbf.encode(joints_next, &mut ep.y_next);
+                ep.f = self.rbf.encode(joints_next, &mut ep.y_next);
                 ep.cur = learner.learn_and_forward(&ep.y, gc, ga, &ep.y_next);
                 ep.teacher_cur = self.teacher(t).forward(&ep.y_next);
                 std::mem::swap(&mut ep.y, &mut ep.y_next);
@@ -720,15 +750,31 @@ impl<M: GoalImage + Clone> Agent<M> {
         }
         let r = self.reward(event);
         if terminal {
+            flush(learner, &ep.y_prev, &mut ep.pending);
             let delta = r - ep.cur.value;
             let ga = Expert::actor_steps(lr_a, delta, &ep.cmd, &ep.cur.action);
             learner.learn(&ep.y, lr_c * delta, ga);
         } else {
-            self.rbf.encode(joints_next, &mut ep.y_next);
-            let v_next = learner.value(&ep.y_next);
+            let f_next = self.rbf.encode(joints_next, &mut ep.y_next);
+            let d = match ep.pending.take() {
+                Some((gc, ga)) => learner.add_weights_and_dot(&ep.y_prev, gc, ga, &ep.y_next),
+                None => learner.dots(&ep.y_next),
+            };
+            let v_next = d[0] + learner.critic_bias;
             let delta = r + self.cfg.discount * v_next - ep.cur.value;
             let ga = Expert::actor_steps(lr_a, delta, &ep.cmd, &ep.cur.action);
-            ep.cur = learner.learn_and_forward(&ep.y, lr_c * delta, ga, &ep.y_next);
+            let gc = lr_c * delta;
+            learner.add_biases(gc, ga);
+            let p = expert::overlap(&ep.f, &f_next);
+            let mut d_new = [d[0] + gc * p; 1 + JOINTS];
+            for j in 0..JOINTS {
+                d_new[1 + j] = d[1 + j] + ga[j] * p;
+            }
+            ep.cur = learner.forward_from(d_new);
+            ep.pending = Some((gc, ga));
+            ep.f = f_next;
+            // y_prev <- y, y <- y_next; the old y_prev becomes scratch.
+            std::mem::swap(&mut ep.y_prev, &mut ep.y);
             std::mem::swap(&mut ep.y, &mut ep.y_next);
         }
     }
@@ -790,6 +836,7 @@ impl<M: GoalImage + Clone> Agent<M> {
                 cfg.expert_value_ema,
             );
             let mut learner = ep.learner.take().unwrap_or_default();
+            flush(&mut learner, &ep.y_prev, &mut ep.pending);
             if let (Some((t, _)), true) = (plan.teacher, success) {
                 transfer::copy(self.teacher(t), &mut learner);
                 self.experts[e as usize].d = self.experts[t as usize].d;

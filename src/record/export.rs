@@ -139,7 +139,7 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
     Ok(rec.trials())
 }
 
-/// A JSON Schema of [`TrialRecord`] as serde_json writes it, from its traced layout.
+/// A JSON Schema of [`TrialRecord`](crate::experiment::TrialRecord) as serde_json writes it, from its traced layout.
 pub fn trial_json_schema() -> Value {
     let reg = schema::trial_layout();
     let mut s = container(&reg, "TrialRecord");

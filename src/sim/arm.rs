@@ -57,7 +57,7 @@ impl DhLink {
     /// `Rz(q + offset) Tz(d) Tx(a) Rx(alpha)`.
     pub fn matrix(&self, q: f64) -> Matrix4<f64> {
         let theta = q + self.offset;
-        let (st, ct) = (libm::sin(theta), libm::cos(theta));
+        let (st, ct) = libm::sincos(theta);
         let (sa, ca) = (self.sin_alpha, self.cos_alpha);
         Matrix4::new(
             ct,
@@ -142,6 +142,54 @@ fn world_from_root() -> Matrix4<f64> {
 
 /// The points of one arm that the touch sensor and the camera need, in the
 /// world frame (metres).
+/// A rigid transform as the top three rows of a 4x4 homogeneous matrix
+/// (the bottom row is `0 0 0 1`). Products sum in index order and leave out
+/// the bottom row's zero terms, which gives the same bits as the full 4x4
+/// product of `nalgebra` (tested), at a third of the work.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Affine([[f64; 4]; 3]);
+
+impl Affine {
+    fn from(m: &Matrix4<f64>) -> Self {
+        let mut a = [[0.0; 4]; 3];
+        for (r, row) in a.iter_mut().enumerate() {
+            for (c, x) in row.iter_mut().enumerate() {
+                *x = m[(r, c)];
+            }
+        }
+        Affine(a)
+    }
+
+    /// `self * b`.
+    fn times(&self, b: &Affine) -> Affine {
+        let (t, b) = (&self.0, &b.0);
+        let mut o = [[0.0; 4]; 3];
+        for r in 0..3 {
+            for c in 0..3 {
+                o[r][c] = (t[r][0] * b[0][c] + t[r][1] * b[1][c]) + t[r][2] * b[2][c];
+            }
+            o[r][3] = ((t[r][0] * b[0][3] + t[r][1] * b[1][3]) + t[r][2] * b[2][3]) + t[r][3];
+        }
+        Affine(o)
+    }
+
+    /// `self * link.matrix(q)`.
+    fn then(&self, link: &DhLink, q: f64) -> Affine {
+        let (st, ct) = libm::sincos(q + link.offset);
+        let (sa, ca) = (link.sin_alpha, link.cos_alpha);
+        let m = Affine([
+            [ct, -st * ca, st * sa, link.a * ct],
+            [st, ct * ca, -ct * sa, link.a * st],
+            [0.0, sa, ca, link.d],
+        ]);
+        self.times(&m)
+    }
+
+    fn origin(&self) -> Point3<f64> {
+        Point3::new(self.0[0][3], self.0[1][3], self.0[2][3])
+    }
+}
+
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ArmPose {
     /// Centre of the shoulder (where the pitch, roll and yaw axes meet).
@@ -185,20 +233,76 @@ impl ArmModel {
 
     /// Forward kinematics for joint angles `q` (radians; not clamped here).
     pub fn pose(&self, q: &[f64; 4]) -> ArmPose {
-        let t1 = self.base * self.links[0].matrix(q[0]);
-        let t2 = t1 * self.links[1].matrix(q[1]);
-        let t3 = t2 * self.links[2].matrix(q[2]);
-        let t4 = t3 * self.links[3].matrix(q[3]);
-        let t5 = t4 * self.forearm;
+        let base = Affine::from(&self.base);
+        let t1 = base.then(&self.links[0], q[0]);
+        let t2 = t1.then(&self.links[1], q[1]);
+        let t3 = t2.then(&self.links[2], q[2]);
+        let t4 = t3.then(&self.links[3], q[3]);
+        let t5 = t4.times(&Affine::from(&self.forearm));
+        let wrist = t5.origin();
+        // The forearm runs along z of the elbow frame (the forearm link's d).
+        let dir = Vector3::new(t4.0[0][2], t4.0[1][2], t4.0[2][2]);
+        ArmPose {
+            shoulder: t2.origin(),
+            elbow: t3.origin(),
+            wrist,
+            scoop: wrist + dir * self.scoop_along_z,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The pose from full `nalgebra` 4x4 products (the reference).
+    fn pose_4x4(m: &ArmModel, q: &[f64; 4]) -> ArmPose {
+        let t1 = m.base * m.links[0].matrix(q[0]);
+        let t2 = t1 * m.links[1].matrix(q[1]);
+        let t3 = t2 * m.links[2].matrix(q[2]);
+        let t4 = t3 * m.links[3].matrix(q[3]);
+        let t5 = t4 * m.forearm;
         let origin = |t: &Matrix4<f64>| Point3::new(t[(0, 3)], t[(1, 3)], t[(2, 3)]);
         let wrist = origin(&t5);
-        // The forearm runs along z of the elbow frame (the forearm link's d).
         let dir = Vector3::new(t4[(0, 2)], t4[(1, 2)], t4[(2, 2)]);
         ArmPose {
             shoulder: origin(&t2),
             elbow: origin(&t3),
             wrist,
-            scoop: wrist + dir * self.scoop_along_z,
+            scoop: wrist + dir * m.scoop_along_z,
+        }
+    }
+
+    #[test]
+    fn affine_pose_has_the_bits_of_the_4x4_products() {
+        let mut x = 12345u64;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for arm in [Arm::Left, Arm::Right] {
+            let m = ArmModel::new(arm, 0.06);
+            for _ in 0..20_000 {
+                let q = [
+                    -1.67 + 1.76 * next(),
+                    2.8 * next(),
+                    -0.65 + 2.4 * next(),
+                    0.1 + 1.75 * next(),
+                ];
+                assert_eq!(m.pose(&q), pose_4x4(&m, &q), "{arm:?} at {q:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn sincos_has_the_bits_of_sin_and_cos() {
+        for i in -200_000..200_000 {
+            let x = i as f64 * 1.37e-4;
+            let (s, c) = libm::sincos(x);
+            assert_eq!(s.to_bits(), libm::sin(x).to_bits(), "sin {x}");
+            assert_eq!(c.to_bits(), libm::cos(x).to_bits(), "cos {x}");
         }
     }
 }
