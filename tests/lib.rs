@@ -18,3 +18,5 @@ mod determinism;
 mod golden;
 // fixtures/: replayed by the test build and the release build; old formats refused.
 mod fixtures;
+// The step loop allocates nothing (a counting allocator).
+mod alloc;
