@@ -337,7 +337,7 @@ impl Expert {
             .chain(std::iter::once(&self.critic_bias))
             .chain(&self.actor)
             .chain(&self.actor_bias);
-        let mut buf = [0u8; 2048];
+        let mut buf = [0u8; 16 * 1024];
         let mut n = 0;
         for v in values {
             buf[n..n + 8].copy_from_slice(&v.to_bits().to_le_bytes());
