@@ -48,42 +48,54 @@ fn hiding_fma_and_avx2_from_glibc_changes_no_byte() {
     );
 }
 
-/// The experts' dot products run as plain loops, AVX2 or AVX-512 (the
-/// widest the CPU has); `CGRAIL_KERNEL` forces one. Every level this CPU
-/// runs must give the same recording, byte for byte. (On a CPU without
-/// AVX2 all three runs take the plain path.)
+/// The experts' dot products run as plain loops, AVX2 + FMA or AVX-512
+/// (AVX2 by default); `CGRAIL_KERNEL` forces one. Every level this CPU runs
+/// must give the same recording, byte for byte, and so must the plain loops
+/// with FMA hidden from glibc (their `f64::mul_add` then runs glibc's
+/// software fma). (On a CPU without AVX2 the runs take the plain path.)
 #[test]
 fn every_expert_kernel_gives_the_same_bytes() {
     let t = TempDir::new("determinism-kernel");
     let mut files = Vec::new();
-    for level in ["plain", "avx2", "avx512"] {
-        let path = t.path(&format!("{level}.mcap"));
-        let out = cgrail()
-            .args([
-                "record",
-                "--system",
-                "c-transfer",
-                "--seed",
-                "3",
-                "--trials",
-                "150",
-                "-o",
-            ])
-            .arg(&path)
-            .env("CGRAIL_KERNEL", level)
-            .output()
-            .unwrap();
+    for (level, tunables) in [
+        ("plain", None),
+        ("avx2", None),
+        ("avx512", None),
+        ("plain", Some("glibc.cpu.hwcaps=-AVX2,-FMA")),
+    ] {
+        let name = match tunables {
+            Some(_) => format!("{level} (FMA hidden from glibc)"),
+            None => level.to_string(),
+        };
+        let path = t.path(&format!("{}.mcap", files.len()));
+        let mut cmd = cgrail();
+        cmd.args([
+            "record",
+            "--system",
+            "c-transfer",
+            "--seed",
+            "3",
+            "--trials",
+            "150",
+            "-o",
+        ])
+        .arg(&path)
+        .env("CGRAIL_KERNEL", level);
+        if let Some(v) = tunables {
+            cmd.env("GLIBC_TUNABLES", v);
+        }
+        let out = cmd.output().unwrap();
         assert!(
             out.status.success(),
             "{}",
             String::from_utf8_lossy(&out.stderr)
         );
-        files.push((level, std::fs::read(&path).unwrap()));
+        files.push((name, std::fs::read(&path).unwrap()));
     }
-    for (level, bytes) in &files[1..] {
+    for (name, bytes) in &files[1..] {
         assert!(
             bytes == &files[0].1,
-            "the {level} kernel changed the recording"
+            "the {name} kernel changed the recording"
         );
     }
 }

@@ -40,9 +40,12 @@
 //!   actor output) has one order: eight lane sums `s_l` over units
 //!   `i = l mod 8` in index order (unit 624 last in `s_0`), folded as
 //!   `t_l = s_l + s_{l+4}` and then `((t0 + t1) + (t2 + t3))`. The
-//!   [`kernel`] runs it as plain loops, with AVX2 (the default when the CPU
-//!   has it) or with AVX-512F; lanes are independent and no multiply-add is
-//!   fused, so the bits do not depend on the compiler or the CPU (tested).
+//!   Every step of a sum, and every weight update `w + g y`, is one fused
+//!   multiply-add (`f64::mul_add`: IEEE 754 fusedMultiplyAdd, rounded once,
+//!   so its result is the same on every CPU, in hardware or not). The
+//!   [`kernel`] runs it as plain loops, with AVX2 + FMA (the default when
+//!   the CPU has them) or with AVX-512F; lanes are independent, so the bits
+//!   do not depend on the compiler or the CPU (tested).
 //! - **Storage.** The critic weights are one flat `Vec<f64>` of 625; the
 //!   actor weights one flat `Vec<f64>` of `4 x 625`, output-major
 //!   (`actor[j * 625 + i]`), so each of the five rows is contiguous.
@@ -370,8 +373,8 @@ pub fn dot(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
 /// `((t0 + t1) + (t2 + t3))`. It is written three times: plain loops (any
 /// CPU), AVX2 (two 4-lane registers per sum) and AVX-512F (one 8-lane
 /// register per sum), AVX2 by default when the CPU has it (see
-/// [`kernel::best`]). Lanes are independent and no multiply-add is fused
-/// (Rust never contracts `a * b + c`), so all three give the same bits
+/// [`kernel::best`]). Every multiply-add is fused (one rounding, as
+/// `f64::mul_add`); lanes are independent, so all three give the same bits
 /// (tested).
 pub mod kernel {
     use super::{JOINTS, UNITS};
@@ -404,10 +407,10 @@ pub mod kernel {
         for b in 0..BLOCKS {
             for l in 0..LANES {
                 let i = LANES * b + l;
-                s[l] += w[i] * y[i];
+                s[l] = w[i].mul_add(y[i], s[l]);
             }
         }
-        s[0] += w[UNITS - 1] * y[UNITS - 1];
+        s[0] = w[UNITS - 1].mul_add(y[UNITS - 1], s[0]);
         fold(s)
     }
 
@@ -427,9 +430,9 @@ pub mod kernel {
             for r in 0..ROWS {
                 for l in 0..LANES {
                     let i = LANES * b + l;
-                    w[r][i] += g[r] * y[i];
+                    w[r][i] = g[r].mul_add(y[i], w[r][i]);
                     if DOT {
-                        s[r][l] += w[r][i] * yn[i];
+                        s[r][l] = w[r][i].mul_add(yn[i], s[r][l]);
                     }
                 }
             }
@@ -449,9 +452,9 @@ pub mod kernel {
     ) {
         let i = UNITS - 1;
         for r in 0..ROWS {
-            w[r][i] += g[r] * y[i];
+            w[r][i] = g[r].mul_add(y[i], w[r][i]);
             if DOT {
-                s[r][0] += w[r][i] * yn[i];
+                s[r][0] = w[r][i].mul_add(yn[i], s[r][0]);
                 dots[r] = fold(s[r]);
             }
         }
@@ -464,7 +467,7 @@ pub mod kernel {
 
         /// Four f64 from `x[i..i + 4]`.
         #[inline]
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         fn load4(x: &[f64; UNITS], i: usize) -> __m256d {
             let x = &x[i..i + 4];
             // SAFETY: `x` holds four f64 (the slice above is bounds-checked).
@@ -472,7 +475,7 @@ pub mod kernel {
         }
 
         #[inline]
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         fn store4(x: &mut [f64; UNITS], i: usize, v: __m256d) {
             let x = &mut x[i..i + 4];
             // SAFETY: `x` holds four f64 (the slice above is bounds-checked).
@@ -480,7 +483,7 @@ pub mod kernel {
         }
 
         #[inline]
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         fn lanes4(lo: __m256d, hi: __m256d) -> [f64; LANES] {
             let mut s = [0.0f64; LANES];
             // SAFETY: `s` holds eight f64.
@@ -491,21 +494,21 @@ pub mod kernel {
             s
         }
 
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         pub fn dot_avx2(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
             let mut lo = _mm256_setzero_pd();
             let mut hi = _mm256_setzero_pd();
             for b in 0..BLOCKS {
                 let i = LANES * b;
-                lo = _mm256_add_pd(lo, _mm256_mul_pd(load4(w, i), load4(y, i)));
-                hi = _mm256_add_pd(hi, _mm256_mul_pd(load4(w, i + 4), load4(y, i + 4)));
+                lo = _mm256_fmadd_pd(load4(w, i), load4(y, i), lo);
+                hi = _mm256_fmadd_pd(load4(w, i + 4), load4(y, i + 4), hi);
             }
             let mut s = lanes4(lo, hi);
-            s[0] += w[UNITS - 1] * y[UNITS - 1];
+            s[0] = w[UNITS - 1].mul_add(y[UNITS - 1], s[0]);
             fold(s)
         }
 
-        #[target_feature(enable = "avx2")]
+        #[target_feature(enable = "avx2,fma")]
         pub fn update_avx2<const DOT: bool>(
             w: [&mut [f64; UNITS]; ROWS],
             g: [f64; ROWS],
@@ -521,13 +524,13 @@ pub mod kernel {
                 let (y0, y1) = (load4(y, i), load4(y, i + 4));
                 let (n0, n1) = (load4(yn, i), load4(yn, i + 4));
                 for r in 0..ROWS {
-                    let w0 = _mm256_add_pd(load4(w[r], i), _mm256_mul_pd(gv[r], y0));
-                    let w1 = _mm256_add_pd(load4(w[r], i + 4), _mm256_mul_pd(gv[r], y1));
+                    let w0 = _mm256_fmadd_pd(gv[r], y0, load4(w[r], i));
+                    let w1 = _mm256_fmadd_pd(gv[r], y1, load4(w[r], i + 4));
                     store4(w[r], i, w0);
                     store4(w[r], i + 4, w1);
                     if DOT {
-                        lo[r] = _mm256_add_pd(lo[r], _mm256_mul_pd(w0, n0));
-                        hi[r] = _mm256_add_pd(hi[r], _mm256_mul_pd(w1, n1));
+                        lo[r] = _mm256_fmadd_pd(w0, n0, lo[r]);
+                        hi[r] = _mm256_fmadd_pd(w1, n1, hi[r]);
                     }
                 }
             }
@@ -540,7 +543,7 @@ pub mod kernel {
 
         /// Eight f64 from `x[i..i + 8]`.
         #[inline]
-        #[target_feature(enable = "avx512f")]
+        #[target_feature(enable = "avx512f,fma")]
         fn load8(x: &[f64; UNITS], i: usize) -> __m512d {
             let x = &x[i..i + 8];
             // SAFETY: `x` holds eight f64 (the slice above is bounds-checked).
@@ -548,7 +551,7 @@ pub mod kernel {
         }
 
         #[inline]
-        #[target_feature(enable = "avx512f")]
+        #[target_feature(enable = "avx512f,fma")]
         fn lanes8(v: __m512d) -> [f64; LANES] {
             let mut s = [0.0f64; LANES];
             // SAFETY: `s` holds eight f64.
@@ -556,19 +559,19 @@ pub mod kernel {
             s
         }
 
-        #[target_feature(enable = "avx512f")]
+        #[target_feature(enable = "avx512f,fma")]
         pub fn dot_avx512(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
             let mut acc = _mm512_setzero_pd();
             for b in 0..BLOCKS {
                 let i = LANES * b;
-                acc = _mm512_add_pd(acc, _mm512_mul_pd(load8(w, i), load8(y, i)));
+                acc = _mm512_fmadd_pd(load8(w, i), load8(y, i), acc);
             }
             let mut s = lanes8(acc);
-            s[0] += w[UNITS - 1] * y[UNITS - 1];
+            s[0] = w[UNITS - 1].mul_add(y[UNITS - 1], s[0]);
             fold(s)
         }
 
-        #[target_feature(enable = "avx512f")]
+        #[target_feature(enable = "avx512f,fma")]
         pub fn update_avx512<const DOT: bool>(
             w: [&mut [f64; UNITS]; ROWS],
             g: [f64; ROWS],
@@ -583,12 +586,12 @@ pub mod kernel {
                 let yv = load8(y, i);
                 let nv = load8(yn, i);
                 for r in 0..ROWS {
-                    let wv = _mm512_add_pd(load8(w[r], i), _mm512_mul_pd(gv[r], yv));
+                    let wv = _mm512_fmadd_pd(gv[r], yv, load8(w[r], i));
                     let row = &mut w[r][i..i + 8];
                     // SAFETY: `row` holds eight f64 (bounds-checked slice).
                     unsafe { _mm512_storeu_pd(row.as_mut_ptr(), wv) };
                     if DOT {
-                        acc[r] = _mm512_add_pd(acc[r], _mm512_mul_pd(wv, nv));
+                        acc[r] = _mm512_fmadd_pd(wv, nv, acc[r]);
                     }
                 }
             }
@@ -608,13 +611,13 @@ pub mod kernel {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f")]
+    #[target_feature(enable = "avx512f,fma")]
     fn outer_avx512(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
         outer_plain(a, b, y)
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx2")]
+    #[target_feature(enable = "avx2,fma")]
     fn outer_avx2(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
         outer_plain(a, b, y)
     }
@@ -654,7 +657,7 @@ pub mod kernel {
         let mut v = vec![Level::Plain];
         #[cfg(target_arch = "x86_64")]
         {
-            if std::is_x86_feature_detected!("avx2") {
+            if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 v.push(Level::Avx2);
             }
             if std::is_x86_feature_detected!("avx512f") {
@@ -853,10 +856,27 @@ mod tests {
         let lane = |l: usize| {
             (0..UNITS)
                 .filter(|i| i % 8 == l)
-                .fold(0.0, |s, i| s + w[i] * y[i])
+                .fold(0.0, |s, i| w[i].mul_add(y[i], s))
         };
         let t: Vec<f64> = (0..4).map(|l| lane(l) + lane(l + 4)).collect();
         (t[0] + t[1]) + (t[2] + t[3])
+    }
+
+    #[test]
+    fn mul_add_is_the_correctly_rounded_fma() {
+        // `f64::mul_add` (hardware FMA here, or the platform's fma) against
+        // libm's software fma: both round once, so the bits must agree.
+        let a = values(7, 20_000);
+        let b = values(8, 20_000);
+        let c = values(9, 20_000);
+        for i in 0..a.len() {
+            let (x, y, z) = (a[i], b[i] * 1e-7, c[i] * libm::exp2((i % 60) as f64 - 30.0));
+            assert_eq!(
+                x.mul_add(y, z).to_bits(),
+                libm::fma(x, y, z).to_bits(),
+                "{x} {y} {z}"
+            );
+        }
     }
 
     #[test]
@@ -902,10 +922,10 @@ mod tests {
                     );
                     // The update is w + g y per unit, whatever the level.
                     for i in 0..UNITS {
-                        assert_eq!(c[i].to_bits(), (critic0[i] + g[0] * y[i]).to_bits());
+                        assert_eq!(c[i].to_bits(), g[0].mul_add(y[i], critic0[i]).to_bits());
                         for j in 0..JOINTS {
                             let k = j * UNITS + i;
-                            assert_eq!(a[k].to_bits(), (actor0[k] + g[1 + j] * y[i]).to_bits());
+                            assert_eq!(a[k].to_bits(), g[1 + j].mul_add(y[i], actor0[k]).to_bits());
                         }
                     }
                     if with_dot {
