@@ -44,7 +44,30 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
     let two = t.path("two");
     let sharded = t.path("sharded");
     assert!(sweep(&one, &["--threads", "1"]).status.success());
-    assert!(sweep(&two, &["--threads", "2"]).status.success());
+    let out = sweep(&two, &["--threads", "2"]);
+    assert!(out.status.success());
+    // The sweep's total of learning steps is the sum over its recordings.
+    let text =
+        String::from_utf8_lossy(&out.stderr).into_owned() + &String::from_utf8_lossy(&out.stdout);
+    let line = text
+        .lines()
+        .find(|l| l.contains("learning steps in"))
+        .expect(&text);
+    let said: u64 = line
+        .split(" learning steps in")
+        .next()
+        .unwrap()
+        .rsplit(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .expect(line);
+    let mut sum = 0u64;
+    for e in std::fs::read_dir(&two).unwrap() {
+        let rec = cgrail::record::read(&e.unwrap().path()).unwrap();
+        sum += rec.records.iter().map(|r| u64::from(r.steps)).sum::<u64>();
+    }
+    assert_eq!(said, sum, "{line}");
     for s in ["0/3", "1/3", "2/3"] {
         let out = sweep(&sharded, &["--shard", s]);
         assert!(

@@ -153,27 +153,25 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         if let Some(b) = &bar {
             b.set_message(format!("{n}/{}", jobs.len()));
         }
-        // Learning steps, for throughput: the sum of every trial's steps.
-        let rec = record::read(&report.output)?;
-        let steps: u64 = rec.records.iter().map(|t| t.steps as u64).sum();
-        Ok((report, steps))
+        Ok(report)
     })?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let secs = started.elapsed().as_secs_f64();
-    let steps: u64 = reports.iter().map(|(_, s)| s).sum();
-    let interrupted = reports.iter().filter(|(r, _)| r.interrupted).count();
-    for (r, s) in &reports {
+    let steps: u64 = reports.iter().map(|r| r.steps).sum();
+    let interrupted = reports.iter().filter(|r| r.interrupted).count();
+    for r in &reports {
         let state = if r.interrupted {
             "interrupted at"
         } else {
             "recorded"
         };
         eprintln!(
-            "  {} {state} {} trials, {s} steps",
+            "  {} {state} {} trials, {} steps",
             r.output.display(),
-            r.trials
+            r.trials,
+            r.steps
         );
     }
     eprintln!(

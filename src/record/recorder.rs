@@ -53,6 +53,8 @@ pub struct RecordReport {
     pub resumed_from: Option<u64>,
     /// Size of the file in bytes.
     pub bytes: u64,
+    /// Learning steps of all its trials.
+    pub steps: u64,
 }
 
 /// The default output name of a run: `{system}-seed{seed}.mcap`.
@@ -103,7 +105,7 @@ pub fn record(
             return Err(e);
         }
     };
-    let trials = w.trials_written();
+    let (trials, steps) = (w.trials_written(), w.steps_written());
     let bytes = close(w, &tmp, &plan.output)?;
     Ok(RecordReport {
         output: plan.output.clone(),
@@ -112,6 +114,7 @@ pub fn record(
         interrupted,
         resumed_from: None,
         bytes,
+        steps,
     })
 }
 
@@ -213,7 +216,7 @@ pub fn resume(
             return Err(e);
         }
     };
-    let trials = w.trials_written();
+    let (trials, steps) = (w.trials_written(), w.steps_written());
     let bytes = close(w, &tmp, &output)?;
     if plan.input != output && plan.input.extension().is_some_and(|e| e == "tmp") {
         let _ = std::fs::remove_file(&plan.input);
@@ -225,6 +228,7 @@ pub fn resume(
         interrupted,
         resumed_from: Some(start),
         bytes,
+        steps,
     })
 }
 

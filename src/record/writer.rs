@@ -36,6 +36,7 @@ pub struct RecordingWriter<W: Write + Seek> {
     path: PathBuf,
     channel: u16,
     next_trial: u64,
+    steps: u64,
     pending_trials: u64,
     pending_steps: u64,
 }
@@ -110,6 +111,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             path: path.to_path_buf(),
             channel,
             next_trial: 0,
+            steps: 0,
             pending_trials: 0,
             pending_steps: 0,
         })
@@ -118,6 +120,11 @@ impl<W: Write + Seek> RecordingWriter<W> {
     /// Trials written so far.
     pub fn trials_written(&self) -> u64 {
         self.next_trial
+    }
+
+    /// Learning steps of the trials written so far.
+    pub fn steps_written(&self) -> u64 {
+        self.steps
     }
 
     /// Append one trial's record (trial indices must run 0, 1, 2, ...).
@@ -141,6 +148,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             .write_to_known_channel(&header, &data)
             .map_err(|e| mcap_err(&self.path, e))?;
         self.next_trial += 1;
+        self.steps += u64::from(record.steps);
         self.pending_trials += 1;
         self.pending_steps += u64::from(record.steps);
         if self.pending_trials >= FLUSH_TRIALS || self.pending_steps >= FLUSH_STEPS {
