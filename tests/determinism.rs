@@ -48,9 +48,9 @@ fn hiding_fma_and_avx2_from_glibc_changes_no_byte() {
     );
 }
 
-/// The experts' dot products run as plain loops, AVX2 + FMA or AVX-512
-/// (AVX2 by default); `CGRAIL_KERNEL` forces one. Every level this CPU runs
-/// must give the same recording, byte for byte, and so must the plain loops
+/// The experts' dot products run as plain loops or with AVX2 + FMA (the
+/// default where the CPU has them); `CGRAIL_KERNEL=plain` forces the plain
+/// loops. Both must give the same recording, byte for byte, and so must the plain loops
 /// with FMA hidden from glibc (their `f64::mul_add` then runs glibc's
 /// software fma). (On a CPU without AVX2 the runs take the plain path.)
 #[test]
@@ -60,7 +60,6 @@ fn every_expert_kernel_gives_the_same_bytes() {
     for (level, tunables) in [
         ("plain", None),
         ("avx2", None),
-        ("avx512", None),
         ("plain", Some("glibc.cpu.hwcaps=-AVX2,-FMA")),
     ] {
         let name = match tunables {

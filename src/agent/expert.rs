@@ -43,9 +43,9 @@
 //!   Every step of a sum, and every weight update `w + g y`, is one fused
 //!   multiply-add (`f64::mul_add`: IEEE 754 fusedMultiplyAdd, rounded once,
 //!   so its result is the same on every CPU, in hardware or not). The
-//!   [`kernel`] runs it as plain loops, with AVX2 + FMA (the default when
-//!   the CPU has them) or with AVX-512F; lanes are independent, so the bits
-//!   do not depend on the compiler or the CPU (tested).
+//!   [`kernel`] runs it as plain loops or, when the CPU has them, with AVX2
+//!   + FMA; lanes are independent, so the bits do not depend on the
+//!   compiler or the CPU (tested).
 //! - **Storage.** The critic weights are one flat `Vec<f64>` of 625; the
 //!   actor weights one flat `Vec<f64>` of `4 x 625`, output-major
 //!   (`actor[j * 625 + i]`), so each of the five rows is contiguous.
@@ -370,12 +370,13 @@ pub fn dot(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
 /// The hot loops. Every dot product over the 625 units has one order (see
 /// the module docs): eight lane sums `s_l` over units `i = l mod 8` in index
 /// order, unit 624 last in `s_0`, folded as `t_l = s_l + s_{l+4}` and then
-/// `((t0 + t1) + (t2 + t3))`. It is written three times: plain loops (any
-/// CPU), AVX2 (two 4-lane registers per sum) and AVX-512F (one 8-lane
-/// register per sum), AVX2 by default when the CPU has it (see
-/// [`kernel::best`]). Every multiply-add is fused (one rounding, as
-/// `f64::mul_add`); lanes are independent, so all three give the same bits
-/// (tested).
+/// `((t0 + t1) + (t2 + t3))`. It is written twice: plain loops (any CPU)
+/// and AVX2 + FMA (two 4-lane registers per sum), the latter when the CPU
+/// has it (see [`kernel::best`]). Every multiply-add is fused (one rounding,
+/// as `f64::mul_add`); lanes are independent, so both give the same bits
+/// (tested). (An AVX-512 version, one 8-lane register per sum, gave the same
+/// bits but whole runs 5% slower on the 2-core Xeon of the README's figures,
+/// so it was left out.)
 pub mod kernel {
     use super::{JOINTS, UNITS};
 
@@ -540,64 +541,6 @@ pub mod kernel {
             }
             finish::<DOT>(w, g, y, yn, s, dots);
         }
-
-        /// Eight f64 from `x[i..i + 8]`.
-        #[inline]
-        #[target_feature(enable = "avx512f,fma")]
-        fn load8(x: &[f64; UNITS], i: usize) -> __m512d {
-            let x = &x[i..i + 8];
-            // SAFETY: `x` holds eight f64 (the slice above is bounds-checked).
-            unsafe { _mm512_loadu_pd(x.as_ptr()) }
-        }
-
-        #[inline]
-        #[target_feature(enable = "avx512f,fma")]
-        fn lanes8(v: __m512d) -> [f64; LANES] {
-            let mut s = [0.0f64; LANES];
-            // SAFETY: `s` holds eight f64.
-            unsafe { _mm512_storeu_pd(s.as_mut_ptr(), v) };
-            s
-        }
-
-        #[target_feature(enable = "avx512f,fma")]
-        pub fn dot_avx512(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
-            let mut acc = _mm512_setzero_pd();
-            for b in 0..BLOCKS {
-                let i = LANES * b;
-                acc = _mm512_fmadd_pd(load8(w, i), load8(y, i), acc);
-            }
-            let mut s = lanes8(acc);
-            s[0] = w[UNITS - 1].mul_add(y[UNITS - 1], s[0]);
-            fold(s)
-        }
-
-        #[target_feature(enable = "avx512f,fma")]
-        pub fn update_avx512<const DOT: bool>(
-            w: [&mut [f64; UNITS]; ROWS],
-            g: [f64; ROWS],
-            y: &[f64; UNITS],
-            yn: &[f64; UNITS],
-            dots: &mut [f64; ROWS],
-        ) {
-            let gv = g.map(|x| _mm512_set1_pd(x));
-            let mut acc = [_mm512_setzero_pd(); ROWS];
-            for b in 0..BLOCKS {
-                let i = LANES * b;
-                let yv = load8(y, i);
-                let nv = load8(yn, i);
-                for r in 0..ROWS {
-                    let wv = _mm512_fmadd_pd(gv[r], yv, load8(w[r], i));
-                    let row = &mut w[r][i..i + 8];
-                    // SAFETY: `row` holds eight f64 (bounds-checked slice).
-                    unsafe { _mm512_storeu_pd(row.as_mut_ptr(), wv) };
-                    if DOT {
-                        acc[r] = _mm512_fmadd_pd(wv, nv, acc[r]);
-                    }
-                }
-            }
-            let s = acc.map(|a| lanes8(a));
-            finish::<DOT>(w, g, y, yn, s, dots);
-        }
     }
 
     /// `y[25 p + q] = a[p] b[q]` (the last step of the RBF encoding).
@@ -611,12 +554,6 @@ pub mod kernel {
     }
 
     #[cfg(target_arch = "x86_64")]
-    #[target_feature(enable = "avx512f,fma")]
-    fn outer_avx512(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
-        outer_plain(a, b, y)
-    }
-
-    #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx2,fma")]
     fn outer_avx2(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
         outer_plain(a, b, y)
@@ -626,9 +563,6 @@ pub mod kernel {
     /// level gives the same bits).
     pub fn outer_at(level: Level, a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
         match level {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `level` was detected on this CPU.
-            Level::Avx512 => unsafe { outer_avx512(a, b, y) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `level` was detected on this CPU.
             Level::Avx2 => unsafe { outer_avx2(a, b, y) },
@@ -648,8 +582,6 @@ pub mod kernel {
         Plain,
         /// AVX2.
         Avx2,
-        /// AVX-512F.
-        Avx512,
     }
 
     /// Every level this CPU can run, widest last.
@@ -660,20 +592,14 @@ pub mod kernel {
             if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
                 v.push(Level::Avx2);
             }
-            if std::is_x86_feature_detected!("avx512f") {
-                v.push(Level::Avx512);
-            }
         }
         v
     }
 
-    /// The level [`dot`], [`update_dot`] and [`outer`] use: AVX2 if the CPU
-    /// has it, else plain loops; or the one named by the environment
-    /// variable `CGRAIL_KERNEL` (`plain`, `avx2`, `avx512`) if the CPU runs
-    /// it. All give the same bits; the variable exists to show that end to
-    /// end and to time them. (AVX-512 is not the default: on the 2-core Xeon
-    /// of the README's figures whole runs were 5% slower with it than with
-    /// AVX2.)
+    /// The level [`dot`], [`update_dot`] and [`outer`] use: AVX2 + FMA if
+    /// the CPU has them, else plain loops; `CGRAIL_KERNEL=plain` forces the
+    /// plain loops. Both give the same bits; the variable exists to show
+    /// that end to end and to time them.
     #[inline]
     pub fn best() -> Level {
         static CHOSEN: std::sync::OnceLock<Level> = std::sync::OnceLock::new();
@@ -682,7 +608,6 @@ pub mod kernel {
             let has = |l| available.contains(&l);
             match std::env::var("CGRAIL_KERNEL").as_deref() {
                 Ok("plain") => Level::Plain,
-                Ok("avx512") if has(Level::Avx512) => Level::Avx512,
                 _ if has(Level::Avx2) => Level::Avx2,
                 _ => Level::Plain,
             }
@@ -692,9 +617,6 @@ pub mod kernel {
     /// `w . y` at `level` (which must be one of [`levels`]).
     pub fn dot_at(level: Level, w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
         match level {
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: `level` was detected on this CPU.
-            Level::Avx512 => unsafe { x86::dot_avx512(w, y) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `level` was detected on this CPU.
             Level::Avx2 => unsafe { x86::dot_avx2(w, y) },
@@ -725,12 +647,6 @@ pub mod kernel {
         match (level, yn) {
             #[cfg(target_arch = "x86_64")]
             // SAFETY: `level` was detected on this CPU.
-            (Level::Avx512, Some(yn)) => unsafe { x86::update_avx512::<true>(w, g, y, yn, dots) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
-            (Level::Avx512, None) => unsafe { x86::update_avx512::<false>(w, g, y, y, dots) },
-            #[cfg(target_arch = "x86_64")]
-            // SAFETY: as above.
             (Level::Avx2, Some(yn)) => unsafe { x86::update_avx2::<true>(w, g, y, yn, dots) },
             #[cfg(target_arch = "x86_64")]
             // SAFETY: as above.
