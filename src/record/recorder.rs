@@ -97,24 +97,16 @@ pub fn record(
     let header = RecordingHeader::new(&plan.spec, plan.checkpoints);
     let mut w = create(&tmp, &header)?;
     let mut budget = Budget::new(header.checkpoints);
-    let interrupted = match drive(exp, &mut w, &header, &mut budget, &[], stop, progress) {
-        Ok(i) => i,
-        Err(e) => {
-            drop(w);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-    };
-    let (trials, steps) = (w.trials_written(), w.steps_written());
-    let bytes = close(w, &tmp, &plan.output)?;
+    let result = drive(exp, &mut w, &header, &mut budget, &[], stop, progress);
+    let done = finish(result, w, &tmp, &plan.output)?;
     Ok(RecordReport {
         output: plan.output.clone(),
-        trials,
+        trials: done.trials,
         requested: plan.spec.trials,
-        interrupted,
+        interrupted: done.interrupted,
         resumed_from: None,
-        bytes,
-        steps,
+        bytes: done.bytes,
+        steps: done.steps,
     })
 }
 
@@ -208,27 +200,47 @@ pub fn resume(
             progress,
         )
     })();
-    let interrupted = match result {
-        Ok(i) => i,
-        Err(e) => {
-            drop(w);
-            let _ = std::fs::remove_file(&tmp);
-            return Err(e);
-        }
-    };
-    let (trials, steps) = (w.trials_written(), w.steps_written());
-    let bytes = close(w, &tmp, &output)?;
+    let done = finish(result, w, &tmp, &output)?;
     if plan.input != output && plan.input.extension().is_some_and(|e| e == "tmp") {
         let _ = std::fs::remove_file(&plan.input);
     }
     Ok(RecordReport {
         output,
-        trials,
+        trials: done.trials,
         requested: header.spec.trials,
-        interrupted,
+        interrupted: done.interrupted,
         resumed_from: Some(start),
-        bytes,
+        bytes: done.bytes,
+        steps: done.steps,
+    })
+}
+
+/// What a finished (or stopped) run left in its file.
+struct Finished {
+    interrupted: bool,
+    trials: u64,
+    steps: u64,
+    bytes: u64,
+}
+
+/// Close the recording of a run that ended with `result` and rename `tmp`
+/// to `output`; on an error remove `tmp` (nothing half-written is left).
+fn finish(result: Result<bool>, w: FileWriter, tmp: &Path, output: &Path) -> Result<Finished> {
+    let interrupted = match result {
+        Ok(i) => i,
+        Err(e) => {
+            drop(w);
+            let _ = std::fs::remove_file(tmp);
+            return Err(e);
+        }
+    };
+    let (trials, steps) = (w.trials_written(), w.steps_written());
+    let bytes = close(w, tmp, output)?;
+    Ok(Finished {
+        interrupted,
+        trials,
         steps,
+        bytes,
     })
 }
 
