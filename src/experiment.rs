@@ -57,6 +57,9 @@ pub struct NewContext {
     pub context: u16,
     /// Ids of the experts created for it (one per arm).
     pub experts: Vec<u32>,
+    /// The context of the same goal whose experts (and expert-selector
+    /// values) initialised them (Algorithm 1 l. 18-19), if any.
+    pub initialised_from: Option<u16>,
 }
 
 /// Transfer learning in this trial (Section III-B7).
@@ -313,6 +316,7 @@ pub fn run_trial<E: Env>(
                 goal: c.goal,
                 context: c.context,
                 experts: c.experts.to_vec(),
+                initialised_from: c.initialised_from,
             })
             .collect(),
         goal_probabilities: plan.goal_probabilities.clone(),

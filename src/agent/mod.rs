@@ -36,7 +36,9 @@
 //!   with two expert ids (one per arm) allocated at once; the experts'
 //!   weights are allocated when first trained (all-zero until then, which is
 //!   what a fresh expert is), so a `c-transfer` run does not hold 3,000 unused
-//!   weight sets.
+//!   weight sets. With transfer on, a new context may instead be initialised
+//!   from a competent context of the same goal (l. 18-19, see
+//!   [`transfer`]).
 //! - **Rewards.** +1 when GM says the pursued goal was achieved, -1 on an
 //!   obstacle, -0.5 when the trial times out, and `agent.reward_other_sphere`
 //!   (default 0: the paper's "0 otherwise") when another sphere is touched;
@@ -373,6 +375,9 @@ pub struct Created {
     pub context: u16,
     /// Its two experts.
     pub experts: [u32; ARMS],
+    /// The competent context of the same goal whose experts initialised
+    /// the new ones (Algorithm 1 l. 18-19), if any.
+    pub initialised_from: Option<u16>,
 }
 
 /// The decisions of the first half of a trial (Algorithm 1 l. 10-22).
@@ -527,12 +532,29 @@ impl<M: GoalImage + Clone> Agent<M> {
             goal_contexts.push(phi);
             if !self.goals[g].contexts.contains_key(&phi) {
                 let experts = self.new_experts(g as u8, phi);
+                let source = if self.switches.transfer {
+                    self.initial_teacher(g, phi, transfer_rng)
+                } else {
+                    None
+                };
+                let mut selector = [0.0; ARMS];
+                if let Some(src) = source {
+                    let from = self.goals[g].contexts[&src].clone();
+                    selector = from.selector;
+                    for arm in 0..ARMS {
+                        let t = from.experts[arm] as usize;
+                        let (params, d) = (self.experts[t].params.clone(), self.experts[t].d);
+                        let slot = &mut self.experts[experts[arm] as usize];
+                        slot.params = params;
+                        slot.d = d;
+                    }
+                }
                 self.goals[g].contexts.insert(
                     phi,
                     ContextEntry {
                         competence: Competence::default(),
                         value: 0.0,
-                        selector: [0.0; ARMS],
+                        selector,
                         experts,
                     },
                 );
@@ -540,6 +562,7 @@ impl<M: GoalImage + Clone> Agent<M> {
                     goal: g as u8,
                     context: phi,
                     experts,
+                    initialised_from: source,
                 });
             }
         }
@@ -611,6 +634,25 @@ impl<M: GoalImage + Clone> Agent<M> {
             expert_probabilities,
             noise_sd,
         }
+    }
+
+    /// Algorithm 1 l. 18-19: with the transfer probability, one of goal
+    /// `g`'s contexts (other than the new `phi`) whose competence is at
+    /// least the transfer threshold, drawn uniformly, to initialise the
+    /// new context's experts; `None` when there is none or the draw says no.
+    fn initial_teacher(&self, g: usize, phi: u16, transfer_rng: &mut Stream) -> Option<u16> {
+        let cands = transfer::candidates(
+            self.goals[g]
+                .contexts
+                .iter()
+                .map(|(&c, e)| (c, e.competence.chi)),
+            phi,
+            self.cfg.transfer_threshold,
+        );
+        if cands.is_empty() || transfer_rng.uniform() >= self.cfg.transfer_probability {
+            return None;
+        }
+        Some(cands[transfer_rng.below(cands.len() as u64) as usize])
     }
 
     fn new_experts(&mut self, goal: u8, context: u16) -> [u32; ARMS] {
@@ -931,8 +973,11 @@ mod tests {
     use crate::rng::StreamId;
 
     fn agent_with_teacher(system: System) -> Agent<Bits> {
-        let mut a: Agent<Bits> =
-            Agent::new(system, &AgentConfig::default(), [(-1.0, 1.0); 4], [0.01; 4]);
+        agent_with_teacher_cfg(system, &AgentConfig::default())
+    }
+
+    fn agent_with_teacher_cfg(system: System, cfg: &AgentConfig) -> Agent<Bits> {
+        let mut a: Agent<Bits> = Agent::new(system, cfg, [(-1.0, 1.0); 4], [0.01; 4]);
         // Discover one goal (a change while exploring), then give it two
         // contexts: 0b01 competent (chi 0.9, a trained right-arm expert) and
         // the current one 0b10 (chi 0, untrained).
@@ -1018,6 +1063,59 @@ mod tests {
         assert!((learner.d - (0.6 + 0.0005 * 0.4)).abs() < 1e-15);
         // The teacher itself was not trained.
         assert_eq!(a.teacher(teacher).actor_bias, [2.0, -2.0, 1.0, 0.5]);
+    }
+
+    #[test]
+    fn a_new_context_is_initialised_from_a_competent_one() {
+        // Algorithm 1 l. 15-19: context 0b11 appears for the first time; the
+        // goal's context 0b01 is competent (chi 0.9 >= 0.7), so with the
+        // transfer probability (here 1) its experts, noise levels and
+        // expert-selector values initialise the new context's.
+        let cfg = AgentConfig {
+            transfer_probability: 1.0,
+            ..Default::default()
+        };
+        let mut a = agent_with_teacher_cfg(System::CGrail, &cfg);
+        let (mut g, mut e, mut t) = (s(3), s(4), s(5));
+        let plan = a.begin_trial(0b11, &mut g, &mut e, &mut t);
+        assert_eq!(plan.created.len(), 1);
+        let c = &plan.created[0];
+        assert_eq!((c.context, c.initialised_from), (0b11, Some(0b01)));
+        let src = a.goals[0].contexts[&0b01].clone();
+        let new = a.goals[0].contexts[&0b11].clone();
+        assert_eq!(new.selector, src.selector);
+        assert_eq!(new.competence, Competence::default(), "chi starts at 0");
+        for arm in 0..ARMS {
+            let (n, t) = (
+                &a.experts[new.experts[arm] as usize],
+                &a.experts[src.experts[arm] as usize],
+            );
+            assert_eq!((&n.params, n.d), (&t.params, t.d), "arm {arm}");
+            assert_eq!((n.goal, n.context, n.arm), (0, 0b11, arm as u8));
+        }
+        assert!(a.experts[new.experts[1] as usize].params.is_some());
+
+        // No competent context (chi below the transfer threshold), no
+        // transfer switch, or a zero probability: the new experts are fresh.
+        let mut a = agent_with_teacher_cfg(System::CGrail, &cfg);
+        a.goals[0].contexts.get_mut(&0b01).unwrap().competence.chi = 0.69;
+        let plan = a.begin_trial(0b11, &mut g, &mut e, &mut t);
+        assert_eq!(plan.created[0].initialised_from, None);
+        let zero = AgentConfig {
+            transfer_probability: 0.0,
+            ..Default::default()
+        };
+        for (system, cfg) in [(System::SmartCBandit, &cfg), (System::CGrail, &zero)] {
+            let mut a = agent_with_teacher_cfg(system, cfg);
+            let plan = a.begin_trial(0b11, &mut g, &mut e, &mut t);
+            assert_eq!(plan.created[0].initialised_from, None, "{system}");
+            let new = &a.goals[0].contexts[&0b11];
+            assert_eq!(new.selector, [0.0; ARMS]);
+            for id in new.experts {
+                assert_eq!(a.experts[id as usize].params, None);
+                assert_eq!(a.experts[id as usize].d, 0.0);
+            }
+        }
     }
 
     #[test]

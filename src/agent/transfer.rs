@@ -34,15 +34,24 @@
 //!   `d` of the teacher are copied into the learner (all of the teacher's
 //!   parameters); the learner's `d` then takes this trial's success like any
 //!   selected expert's.
-//! - **Algorithm 1 l. 18-19** ("with a certain probability, select a policy
-//!   ... with a competence >= transfer threshold" when a new context is
-//!   created) is the same mechanism seen from the new context: a new
-//!   context starts with `chi = 0`, below the learning threshold, so its
-//!   first selections are exactly the trials of Section III-B7 that train
-//!   (and on success initialise by copying) the new policy from a teacher.
-//!   We implement it once, at selection time, as Section III-B7 and the
-//!   appendix describe.
-
+//! - **Algorithm 1 l. 18-19 and Section III-A: initialising a new
+//!   context.** When a context `phi^g_{n+1}` is created for a goal, "with a
+//!   certain probability" (the transfer probability) one of the goal's other
+//!   contexts with competence at least the transfer threshold is drawn
+//!   uniformly (`Transfer` stream, in goal order, before goal selection),
+//!   and "the selected policy is then used to initialize the new policy":
+//!   both of its experts (weights and noise-decrease level `d`) and its
+//!   expert-selector values are copied into the new context's; its
+//!   competence predictor starts at 0 as for any new context. The record's
+//!   `new_contexts[].initialised_from` names the source context. Without a
+//!   competent context (or when the draw says no) the new experts are
+//!   fresh. This is in addition to, not instead of, the teacher trials
+//!   above: a new context starts at `chi = 0`, below the learning
+//!   threshold, so its first selections may also be teacher trials. An
+//!   earlier cgrail reading implemented l. 18-19 only through those trials
+//!   (new experts always fresh), which left a new context no better off
+//!   than in Smart C-Bandit until a teacher trial succeeded.
+//!
 use super::expert::{Expert, Forward, JOINTS};
 
 /// Supervised learning steps of a learner toward a teacher at one state:

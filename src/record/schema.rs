@@ -22,7 +22,7 @@ use crate::experiment::{Outcome, RunSpec, TrialRecord};
 /// The record format version this build writes and reads. Bump it whenever
 /// the layout of anything in the file changes ([`TrialRecord`], metadata
 /// keys, checkpoint framing).
-pub const FORMAT_VERSION: u32 = 1;
+pub const FORMAT_VERSION: u32 = 2;
 
 /// The MCAP header profile of every cgrail recording.
 pub const PROFILE: &str = "cgrail";
