@@ -1118,6 +1118,90 @@ mod tests {
         }
     }
 
+    /// `Agent::learn` keeps each TD update pending and reads the forward
+    /// pass from `w . y' + g (y . y')`; it must follow the textbook order
+    /// (critic at s', update, forward at s') to rounding.
+    #[test]
+    fn one_pass_td_step_follows_the_textbook_order() {
+        let cfg = AgentConfig::default();
+        let mut a = agent_with_teacher_cfg(System::Bandit, &cfg);
+        let (mut g, mut e, mut t, mut n) = (s(3), s(4), s(5), Stream::new(2, StreamId::Noise));
+        let plan = loop {
+            let p = a.begin_trial(0b10, &mut g, &mut e, &mut t);
+            if p.goal == Some(0) && p.expert.is_some() {
+                break p;
+            }
+        };
+        assert!(plan.teacher.is_none());
+        let id = plan.expert.unwrap() as usize;
+        // A trained-looking expert, so that every TD error is non-zero.
+        let mut start = Expert::new();
+        for (i, w) in start.critic.iter_mut().enumerate() {
+            *w = 0.5 * libm::sin(0.37 * i as f64);
+        }
+        for (i, u) in start.actor.iter_mut().enumerate() {
+            *u = 0.8 * libm::cos(0.11 * i as f64);
+        }
+        a.experts[id].params = Some(start.clone());
+        let mut reference = start;
+        let mut q = [0.1, -0.2, 0.3, 0.4];
+        let mut ep = a.start_episode(&plan, &q);
+        let mut y = [0.0; UNITS];
+        a.rbf.encode(&q, &mut y);
+        let mut cur = reference.forward(&y);
+        let close = |x: f64, y: f64| (x - y).abs() <= 1e-12 * (1.0 + y.abs());
+        for k in 0..60 {
+            let _ = a.act(&plan, &mut ep, &mut n);
+            let cmd = ep.cmd;
+            q = [
+                q[0] + 0.01,
+                q[1] - 0.004 * (k % 3) as f64,
+                q[2],
+                q[3] + 0.002,
+            ];
+            let event = if k == 59 {
+                StepEvent::Goal
+            } else {
+                StepEvent::None
+            };
+            a.learn(&plan, &mut ep, &q, event);
+            let mut yn = [0.0; UNITS];
+            a.rbf.encode(&q, &mut yn);
+            let r = a.reward(event);
+            let v_next = if k == 59 { 0.0 } else { reference.value(&yn) };
+            let delta = r + cfg.discount * v_next - cur.value;
+            let ga = Expert::actor_steps(cfg.actor_lr, delta, &cmd, &cur.action);
+            assert!(delta.abs() > 1e-6, "step {k}: the test needs TD errors ({delta})");
+            reference.learn(&y, cfg.critic_lr * delta, ga);
+            if k < 59 {
+                cur = reference.forward(&yn);
+                assert!(
+                    close(ep.cur.value, cur.value),
+                    "step {k}: {} vs {}",
+                    ep.cur.value,
+                    cur.value
+                );
+                for j in 0..JOINTS {
+                    assert!(
+                        close(ep.cur.action[j], cur.action[j]),
+                        "step {k} output {j}"
+                    );
+                }
+                y = yn;
+            }
+        }
+        a.finish_trial(&plan, ep, true, None);
+        let learned = a.experts[id].params.as_ref().unwrap();
+        assert_ne!(learned, &Expert::new(), "the expert was trained");
+        for (x, y) in learned.critic.iter().zip(&reference.critic) {
+            assert!(close(*x, *y), "{x} vs {y}");
+        }
+        for (x, y) in learned.actor.iter().zip(&reference.actor) {
+            assert!(close(*x, *y), "{x} vs {y}");
+        }
+        assert!(close(learned.critic_bias, reference.critic_bias));
+    }
+
     #[test]
     fn no_transfer_without_the_switch_or_above_the_learning_threshold() {
         let mut a = agent_with_teacher(System::SmartCBandit);
