@@ -38,6 +38,7 @@ fn main() {
     let mut explore = [0u32; 3];
     let mut last: Vec<std::collections::VecDeque<bool>> = vec![Default::default(); 8];
     let mut gm_miss = 0u32;
+    let mut obst_steps = [0u32; 4];
     for t in 0..trials {
         let r = exp.step_trial();
         perf.observe(&r);
@@ -52,13 +53,14 @@ fn main() {
             let l = &last[g as usize];
             let rate = l.iter().filter(|&&x| x).count() as f64 / l.len().max(1) as f64;
             println!(
-                "t{t}: rcf goal {g} (sphere {}) += bit {} prior {:.2} success over its last {} attempts {:.2} noise sd {:.2}",
+                "t{t}: rcf goal {g} (sphere {}) += bit {} prior {:.2} success over its last {} attempts {:.2} noise sd {:.2} at step {}",
                 sph[g as usize],
                 b.trailing_zeros(),
                 r.prior,
                 l.len(),
                 rate,
-                r.noise_sd
+                r.noise_sd,
+                r.steps
             );
         }
         match r.goal {
@@ -79,7 +81,15 @@ fn main() {
                     e[1] += 1
                 } else {
                     match r.outcome {
-                        Outcome::Obstacle(_) => e[2] += 1,
+                        Outcome::Obstacle(_) => {
+                            e[2] += 1;
+                            obst_steps[match r.steps {
+                                0..=50 => 0,
+                                51..=100 => 1,
+                                101..=300 => 2,
+                                _ => 3,
+                            }] += 1;
+                        }
                         Outcome::Sphere(_) => e[3] += 1,
                         Outcome::Timeout => e[4] += 1,
                     }
@@ -118,7 +128,19 @@ fn main() {
             explore = [0; 3];
         }
     }
+    println!(
+        "obstacle failures by step: <=50 {}, 51-100 {}, 101-300 {}, >300 {}",
+        obst_steps[0], obst_steps[1], obst_steps[2], obst_steps[3]
+    );
     println!("GM misses (pursued sphere touched, not matched): {gm_miss}");
+    for g in 0..exp.agent().goals().len() {
+        let m = exp.agent().goal_memory().representation(g);
+        let px: Vec<(usize, usize)> = m
+            .active()
+            .map(|i| (i % cgrail::sim::WIDTH, i / cgrail::sim::WIDTH))
+            .collect();
+        println!("goal {g} representation: {} pixels {:?}", px.len(), px);
+    }
     for (g, goal) in exp.agent().goals().iter().enumerate() {
         println!(
             "goal {g} sphere {} rcf {:09b} contexts {}",

@@ -20,7 +20,7 @@
 //!   the context, what the trial changed in the agent
 //!   ([`crate::agent::Agent::hash_trial`]: the trained expert's weights and
 //!   noise level, the pursued goal-context's predictor, value and selector,
-//!   the goal's rcf, the number of goals and experts), and the positions of
+//!   the goal's rcf, the number of goals and experts, the goal memory's size), and the positions of
 //!   every stream. Chained, so a divergence anywhere in the past shows in
 //!   every later digest, at the cost of hashing one expert per trial.
 //! - **Checkpoints** are the postcard encoding of the whole state: trial

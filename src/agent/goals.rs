@@ -12,8 +12,21 @@
 //!
 //! # Design
 //!
-//! - The stored representation is the first change map that discovered the
-//!   goal; it is never averaged or updated (the paper stores it once).
+//! - **Occlusion.** The arm's pixels never count as change (Appendix), and
+//!   the arm is at the sphere when it touches it, so a change map is often
+//!   only part of the sphere, split by the arm's silhouette. Two partial
+//!   views of one sphere can share no pixel (seen in cgrail runs: 2 of 144
+//!   runs stored the left sphere twice, as its left and its right half,
+//!   diagonally adjacent), and GM then missed touches of the pursued goal.
+//!   Two rules make GM and discovery robust to this: (1) "overlap" allows
+//!   one pixel (a changed pixel on or 8-adjacent to the representation:
+//!   [`GoalImage::near`]); in cgrail's camera the spheres' images are at
+//!   least 7 pixels apart, so this never merges two spheres; (2) every
+//!   change map that matches a stored goal is added (union) to its
+//!   representation, which so grows toward the whole sphere and later
+//!   partial views overlap it. A change near no representation is new.
+//!   (Before, the representation was the first change map, never updated,
+//!   and overlap was exact.)
 //! - The memory is generic over [`GoalImage`] so the mechanism can be tested
 //!   on hand-built images; the experiment uses the world's change maps.
 //! - Discovery happens with or without a pursued goal: during free
@@ -27,6 +40,12 @@ use serde::{Deserialize, Serialize};
 pub trait GoalImage {
     /// Do the two images share at least one changed pixel?
     fn overlaps(&self, other: &Self) -> bool;
+    /// Does `other` overlap `self` with a tolerance of one pixel (GM)?
+    fn near(&self, other: &Self) -> bool;
+    /// The image of the pixels changed in either.
+    fn union(&self, other: &Self) -> Self;
+    /// Number of changed pixels (for the state digest).
+    fn size(&self) -> u32;
 }
 
 /// The goal-representation memory: one stored change image per discovered goal.
@@ -57,26 +76,43 @@ impl<M: GoalImage + Clone> GoalMemory<M> {
         &self.reps[g]
     }
 
-    /// GM: 1 (true) if `change` overlaps the representation of goal `g`.
+    /// GM: 1 (true) if `change` overlaps the representation of goal `g`
+    /// (with the one-pixel tolerance, see the module doc).
     pub fn matches(&self, g: usize, change: &M) -> bool {
-        self.reps[g].overlaps(change)
+        self.reps[g].near(change)
     }
 
-    /// GR-M: store `change` as a new goal if it overlaps no stored one;
-    /// returns the new goal's index.
+    /// GR-M: if `change` matches a stored goal, add it to the first such
+    /// goal's representation and return `None`; otherwise store it as a new
+    /// goal and return its index.
     pub fn discover(&mut self, change: &M) -> Option<usize> {
-        if self.reps.iter().any(|r| r.overlaps(change)) {
+        if let Some(r) = self.reps.iter_mut().find(|r| r.near(change)) {
+            *r = r.union(change);
             None
         } else {
             self.reps.push(change.clone());
             Some(self.reps.len() - 1)
         }
     }
+
+    /// Changed pixels over all representations (for the state digest).
+    pub fn total_size(&self) -> u64 {
+        self.reps.iter().map(|r| r.size() as u64).sum()
+    }
 }
 
 impl GoalImage for crate::sim::ChangeMap {
     fn overlaps(&self, other: &Self) -> bool {
         crate::sim::ChangeMap::overlaps(self, other)
+    }
+    fn near(&self, other: &Self) -> bool {
+        crate::sim::ChangeMap::touches(self, other)
+    }
+    fn union(&self, other: &Self) -> Self {
+        crate::sim::ChangeMap::union(self, other)
+    }
+    fn size(&self) -> u32 {
+        self.count()
     }
 }
 
@@ -91,6 +127,16 @@ pub(crate) mod tests {
         fn overlaps(&self, other: &Self) -> bool {
             self.0 & other.0 != 0
         }
+        /// One bit of tolerance on a line of 64 pixels.
+        fn near(&self, other: &Self) -> bool {
+            (self.0 | self.0 << 1 | self.0 >> 1) & other.0 != 0
+        }
+        fn union(&self, other: &Self) -> Self {
+            Bits(self.0 | other.0)
+        }
+        fn size(&self) -> u32 {
+            self.0.count_ones()
+        }
     }
 
     #[test]
@@ -99,10 +145,54 @@ pub(crate) mod tests {
         assert!(m.is_empty());
         assert_eq!(m.discover(&Bits(0b0011)), Some(0));
         assert_eq!(m.discover(&Bits(0b0110)), None, "overlaps goal 0");
-        assert_eq!(m.discover(&Bits(0b1000)), Some(1));
+        assert_eq!(m.representation(0), &Bits(0b0111), "and joins it");
+        assert_eq!(m.discover(&Bits(0b1_0000_0000)), Some(1));
         assert_eq!(m.len(), 2);
         assert!(m.matches(0, &Bits(0b0010)));
         assert!(!m.matches(1, &Bits(0b0010)));
-        assert!(m.matches(1, &Bits(0b1100)));
+        assert!(m.matches(1, &Bits(0b11_0000_0000)));
+    }
+
+    #[test]
+    fn partial_views_of_one_goal_merge_instead_of_becoming_new_goals() {
+        // Goal 0 first seen as its left half (bits 8-10); a later view of its
+        // right half (bits 11-13) shares no bit but is adjacent: it is the
+        // same goal, GM matches it, and it joins the representation, so a
+        // view of the far right alone (bit 13) then overlaps too.
+        let mut m = GoalMemory::default();
+        assert_eq!(m.discover(&Bits(0b111 << 8)), Some(0));
+        assert!(!Bits(0b111 << 8).overlaps(&Bits(0b111 << 11)));
+        assert!(m.matches(0, &Bits(0b111 << 11)));
+        assert_eq!(m.discover(&Bits(0b111 << 11)), None);
+        assert_eq!(m.representation(0), &Bits(0b11_1111 << 8));
+        assert!(m.representation(0).overlaps(&Bits(1 << 13)));
+        assert_eq!(m.total_size(), 6);
+        // Two bits away is another goal.
+        assert!(!m.matches(0, &Bits(1 << 15)));
+        assert_eq!(m.discover(&Bits(1 << 15)), Some(1));
+    }
+
+    #[test]
+    fn change_maps_match_with_one_pixel_of_tolerance() {
+        use crate::sim::{ChangeMap, WIDTH};
+        let px = |pts: &[(usize, usize)]| {
+            ChangeMap::from_pixels(pts.iter().map(|&(x, y)| y * WIDTH + x)).unwrap()
+        };
+        // The left sphere's two halves of the run that stored it twice:
+        // (24, 36) and (25, 37) are diagonal neighbours.
+        let left = px(&[(23, 35), (24, 36), (23, 37)]);
+        let right = px(&[(25, 37), (26, 36), (27, 35)]);
+        assert!(!left.overlaps(&right));
+        assert!(GoalImage::near(&left, &right) && GoalImage::near(&right, &left));
+        let both = GoalImage::union(&left, &right);
+        assert_eq!(both.count(), 6);
+        assert!(both.overlaps(&left) && both.overlaps(&right));
+        // Two pixels apart is not near.
+        let far = px(&[(29, 35)]);
+        assert!(!GoalImage::near(&right, &far) && !GoalImage::near(&far, &right));
+        // Image borders.
+        let corner = px(&[(0, 0)]);
+        assert!(GoalImage::near(&corner, &px(&[(1, 1)])));
+        assert!(!GoalImage::near(&px(&[(WIDTH - 1, 0)]), &px(&[(0, 1)])));
     }
 }

@@ -506,6 +506,11 @@ impl<M: GoalImage + Clone> Agent<M> {
         &self.goals
     }
 
+    /// The goal-representation memory (GR-M).
+    pub fn goal_memory(&self) -> &GoalMemory<M> {
+        &self.memory
+    }
+
     /// All experts.
     pub fn experts(&self) -> &[ExpertSlot] {
         &self.experts
@@ -903,9 +908,10 @@ impl<M: GoalImage + Clone> Agent<M> {
 
     /// Feed what `plan`'s trial changed to the state digest: the trained
     /// expert's weights and d, the pursued goal-context's predictor, value
-    /// and selector, the goal's rcf, and the number of goals and experts.
+    /// and selector, the goal's rcf, and the number of goals and experts, and the size of the goal memory.
     pub fn hash_trial(&self, plan: &TrialPlan, h: &mut blake3::Hasher) {
         h.update(&(self.goals.len() as u64).to_le_bytes());
+        h.update(&self.memory.total_size().to_le_bytes());
         h.update(&(self.experts.len() as u64).to_le_bytes());
         if let (Some(g), Some(e)) = (plan.goal, plan.expert) {
             let slot = &self.experts[e as usize];

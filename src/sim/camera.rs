@@ -217,6 +217,32 @@ impl ChangeMap {
     pub fn overlaps(&self, other: &ChangeMap) -> bool {
         self.words.iter().zip(&other.words).any(|(a, b)| a & b != 0)
     }
+
+    /// Whether some active pixel of `other` is active in `self` or one of
+    /// its eight neighbours is: overlap with a one-pixel tolerance.
+    pub fn touches(&self, other: &ChangeMap) -> bool {
+        other.active().any(|i| {
+            let (x, y) = ((i % WIDTH) as isize, (i / WIDTH) as isize);
+            (-1..=1).any(|dy| {
+                (-1..=1).any(|dx| {
+                    let (u, v) = (x + dx, y + dy);
+                    u >= 0 && v >= 0 && self.is_active_xy(u as usize, v as usize)
+                })
+            })
+        })
+    }
+
+    /// The map of the pixels active in either map.
+    pub fn union(&self, other: &ChangeMap) -> ChangeMap {
+        let words: Vec<u64> = self
+            .words
+            .iter()
+            .zip(&other.words)
+            .map(|(a, b)| a | b)
+            .collect();
+        let count = words.iter().map(|w| w.count_ones()).sum();
+        ChangeMap { words, count }
+    }
 }
 
 /// A screen rectangle of pixels, inclusive (empty when `x0 > x1` or `y0 > y1`).
