@@ -9,7 +9,16 @@
 //! `--trials N`, `--threads N` (0 = all cores), `--config FILE` (TOML),
 //! `--out DIR` (one JSON summary per run; a run whose summary exists is not
 //! run again, so an interrupted sweep resumes), `--every N` (curve spacing,
-//! default 50).
+//! default 50), `--recordings DIR` (read the recordings
+//! `DIR/{system}-seed{seed}.mcap` of a `cgrail sweep` instead of running:
+//! the same table from the same trials, the first `--trials` of each).
+//!
+//! The paper's protocol through one sweep, then its claims table:
+//!
+//! ```sh
+//! cgrail sweep --systems all --seeds 0..10 --trials 50000 -o runs/full
+//! cargo run --release --example claims -- --recordings runs/full
+//! ```
 //!
 //! Each run is summarised while it runs (no records are kept): the learning
 //! curve per target sphere from [`cgrail::metrics::Performance`], the total
@@ -65,6 +74,7 @@ struct Args {
     config: cgrail::Config,
     out: PathBuf,
     every: u64,
+    recordings: Option<PathBuf>,
 }
 
 fn parse() -> cgrail::Result<Args> {
@@ -76,6 +86,7 @@ fn parse() -> cgrail::Result<Args> {
         config: Default::default(),
         out: PathBuf::from("runs/claims"),
         every: 50,
+        recordings: None,
     };
     let argv: Vec<String> = std::env::args().skip(1).collect();
     let mut i = 0;
@@ -92,6 +103,7 @@ fn parse() -> cgrail::Result<Args> {
             "--every" => a.every = v.parse().map_err(|e| bad(format!("--every {v}: {e}")))?,
             "--config" => a.config = cgrail::Config::from_toml_file(std::path::Path::new(v))?,
             "--out" => a.out = PathBuf::from(v),
+            "--recordings" => a.recordings = Some(PathBuf::from(v)),
             other => {
                 return Err(bad(format!(
                     "unknown option {other}: see the doc comment of examples/claims.rs"
@@ -103,7 +115,104 @@ fn parse() -> cgrail::Result<Args> {
     Ok(a)
 }
 
+/// Folds one run's records, in trial order, into its summary.
+struct Summariser {
+    s: RunSummary,
+    perf: Performance,
+    goal_sphere: Vec<u8>,
+    contexts_per_goal: Vec<u32>,
+}
+
+impl Summariser {
+    fn new(system: System, seed: u64, trials: u64, every: u64) -> Self {
+        Summariser {
+            s: RunSummary {
+                system,
+                seed,
+                trials,
+                every,
+                curve: Vec::new(),
+                contexts_total: 0,
+                contexts_per_sphere: [0; SPHERES],
+                goals: 0,
+                rcf_events: Vec::new(),
+                transfers: 0,
+                copies: 0,
+                steps: 0,
+                seconds: 0.0,
+            },
+            perf: Performance::new(),
+            goal_sphere: Vec::new(),
+            contexts_per_goal: Vec::new(),
+        }
+    }
+
+    fn observe(&mut self, r: &cgrail::experiment::TrialRecord) {
+        let s = &mut self.s;
+        self.perf.observe(r);
+        for &(g, sph) in &r.discovered_goals {
+            if self.goal_sphere.len() <= g as usize {
+                self.goal_sphere.resize(g as usize + 1, u8::MAX);
+            }
+            self.goal_sphere[g as usize] = sph;
+        }
+        for nc in &r.new_contexts {
+            if self.contexts_per_goal.len() <= nc.goal as usize {
+                self.contexts_per_goal.resize(nc.goal as usize + 1, 0);
+            }
+            self.contexts_per_goal[nc.goal as usize] += 1;
+        }
+        for &(g, bits) in &r.rcf_added {
+            let sph = self.goal_sphere.get(g as usize).copied().unwrap_or(u8::MAX);
+            s.rcf_events.push((r.trial, sph, bits));
+        }
+        if let Some(tr) = &r.transfer {
+            s.transfers += 1;
+            s.copies += tr.copied as u64;
+        }
+        s.steps += r.steps as u64;
+        if (r.trial + 1) % s.every == 0 {
+            s.curve.push(self.perf.values());
+        }
+        s.contexts_total = r.contexts_total;
+        s.goals = self.goal_sphere.len() as u32;
+    }
+
+    /// The summary; goal-contexts per sphere from the records' new contexts.
+    fn finish(mut self, seconds: f64) -> RunSummary {
+        for (g, &n) in self.contexts_per_goal.iter().enumerate() {
+            if let Some(&sph) = self.goal_sphere.get(g)
+                && (sph as usize) < SPHERES
+            {
+                self.s.contexts_per_sphere[sph as usize] += n;
+            }
+        }
+        self.s.seconds = seconds;
+        self.s
+    }
+}
+
 fn run_one(a: &Args, system: System, seed: u64) -> cgrail::Result<RunSummary> {
+    if let Some(dir) = &a.recordings {
+        let path = dir.join(format!("{}-seed{}.mcap", system.name(), seed));
+        let rec = cgrail::record::read(&path)?;
+        if let Some(d) = &rec.damage {
+            return Err(cgrail::Error::Invalid(format!("{}: {d:?}", path.display())));
+        }
+        let trials = rec.records.len() as u64;
+        if trials < a.trials {
+            return Err(cgrail::Error::Invalid(format!(
+                "{} holds {trials} trials, fewer than --trials {}",
+                path.display(),
+                a.trials
+            )));
+        }
+        let mut sum = Summariser::new(system, seed, a.trials, a.every);
+        for r in &rec.records[..a.trials as usize] {
+            sum.observe(r);
+        }
+        return Ok(sum.finish(0.0));
+    }
     let path = a.out.join(format!("{}-seed{}.json", system.name(), seed));
     if let Ok(text) = std::fs::read_to_string(&path)
         && let Ok(s) = serde_json::from_str::<RunSummary>(&text)
@@ -120,58 +229,20 @@ fn run_one(a: &Args, system: System, seed: u64) -> cgrail::Result<RunSummary> {
     };
     let t0 = std::time::Instant::now();
     let mut exp = Experiment::new(&spec)?;
-    let mut perf = Performance::new();
-    let mut goal_sphere: Vec<u8> = Vec::new();
-    let mut s = RunSummary {
-        system,
-        seed,
-        trials: a.trials,
-        every: a.every,
-        curve: Vec::new(),
-        contexts_total: 0,
-        contexts_per_sphere: [0; SPHERES],
-        goals: 0,
-        rcf_events: Vec::new(),
-        transfers: 0,
-        copies: 0,
-        steps: 0,
-        seconds: 0.0,
-    };
-    for t in 0..a.trials {
-        let r = exp.step_trial();
-        perf.observe(&r);
-        for &(g, sph) in &r.discovered_goals {
-            if goal_sphere.len() <= g as usize {
-                goal_sphere.resize(g as usize + 1, u8::MAX);
-            }
-            goal_sphere[g as usize] = sph;
-        }
-        for &(g, bits) in &r.rcf_added {
-            s.rcf_events.push((
-                t,
-                goal_sphere.get(g as usize).copied().unwrap_or(u8::MAX),
-                bits,
-            ));
-        }
-        if let Some(tr) = &r.transfer {
-            s.transfers += 1;
-            s.copies += tr.copied as u64;
-        }
-        s.steps += r.steps as u64;
-        if (t + 1) % a.every == 0 {
-            s.curve.push(perf.values());
-        }
-        s.contexts_total = r.contexts_total;
+    let mut sum = Summariser::new(system, seed, a.trials, a.every);
+    for _ in 0..a.trials {
+        sum.observe(&exp.step_trial());
     }
+    // The goal-contexts counted from the records are the agent's.
     for (g, goal) in exp.agent().goals().iter().enumerate() {
-        if let Some(&sph) = goal_sphere.get(g)
-            && (sph as usize) < SPHERES
-        {
-            s.contexts_per_sphere[sph as usize] += goal.contexts.len() as u32;
-        }
+        let counted = sum.contexts_per_goal.get(g).copied().unwrap_or(0);
+        assert_eq!(
+            counted as usize,
+            goal.contexts.len(),
+            "goal {g}: contexts in records vs agent"
+        );
     }
-    s.goals = exp.agent().goals().len() as u32;
-    s.seconds = t0.elapsed().as_secs_f64();
+    let s = sum.finish(t0.elapsed().as_secs_f64());
     std::fs::create_dir_all(&a.out).map_err(|e| cgrail::Error::io(&a.out, e))?;
     let text = serde_json::to_string(&s).expect("summary serialises");
     std::fs::write(&path, text).map_err(|e| cgrail::Error::io(&path, e))?;
@@ -258,17 +329,29 @@ fn real_main() -> cgrail::Result<()> {
     let wall = t0.elapsed().as_secs_f64();
     let steps: u64 = runs.iter().map(|r| r.steps).sum();
     let cpu: f64 = runs.iter().map(|r| r.seconds).sum();
-    println!(
-        "{} runs x {} trials, {} seeds ({:?}); {} learning steps; wall {:.0} s ({} threads); {:.0} steps/s per run-thread\n",
-        runs.len(),
-        a.trials,
-        a.seeds.end - a.seeds.start,
-        a.seeds,
-        steps,
-        wall,
-        a.threads,
-        steps as f64 / cpu
-    );
+    if let Some(dir) = &a.recordings {
+        println!(
+            "{} runs x {} trials, {} seeds ({:?}); {} learning steps; read from the recordings in {}\n",
+            runs.len(),
+            a.trials,
+            a.seeds.end - a.seeds.start,
+            a.seeds,
+            steps,
+            dir.display()
+        );
+    } else {
+        println!(
+            "{} runs x {} trials, {} seeds ({:?}); {} learning steps; wall {:.0} s ({} threads); {:.0} steps/s per run-thread\n",
+            runs.len(),
+            a.trials,
+            a.seeds.end - a.seeds.start,
+            a.seeds,
+            steps,
+            wall,
+            a.threads,
+            steps as f64 / cpu
+        );
+    }
     let by = |s: System| runs.iter().filter(|r| r.system == s).collect::<Vec<_>>();
     let every = a.every;
     let at = |c: &[[f64; SPHERES]], trial: u64| c[((trial / every) as usize).clamp(1, c.len()) - 1];

@@ -1177,7 +1177,10 @@ mod tests {
             let v_next = if k == 59 { 0.0 } else { reference.value(&yn) };
             let delta = r + cfg.discount * v_next - cur.value;
             let ga = Expert::actor_steps(cfg.actor_lr, delta, &cmd, &cur.action);
-            assert!(delta.abs() > 1e-6, "step {k}: the test needs TD errors ({delta})");
+            assert!(
+                delta.abs() > 1e-6,
+                "step {k}: the test needs TD errors ({delta})"
+            );
             reference.learn(&y, cfg.critic_lr * delta, ga);
             if k < 59 {
                 cur = reference.forward(&yn);
