@@ -538,7 +538,7 @@ impl<M: GoalImage + Clone> Agent<M> {
             if !self.goals[g].contexts.contains_key(&phi) {
                 let experts = self.new_experts(g as u8, phi);
                 let source = if self.switches.transfer {
-                    self.initial_teacher(g, phi, transfer_rng)
+                    self.competent_context(g, phi, transfer_rng)
                 } else {
                     None
                 };
@@ -599,25 +599,17 @@ impl<M: GoalImage + Clone> Agent<M> {
             expert_selector::probabilities(&entry.selector, self.cfg.expert_tau);
 
         let mut teacher = None;
-        if self.switches.transfer && prior < self.cfg.learning_threshold {
-            let cands = transfer::candidates(
-                self.goals[g]
-                    .contexts
-                    .iter()
-                    .map(|(&c, e)| (c, e.competence.chi)),
-                phi,
-                self.cfg.transfer_threshold,
-            );
-            if !cands.is_empty() && transfer_rng.uniform() < self.cfg.transfer_probability {
-                let c = cands[transfer_rng.below(cands.len() as u64) as usize];
-                let te = &self.goals[g].contexts[&c];
-                let arm = if te.selector[1] > te.selector[0] {
-                    1
-                } else {
-                    0
-                };
-                teacher = Some((te.experts[arm], c, arm as u8));
-            }
+        if self.switches.transfer
+            && prior < self.cfg.learning_threshold
+            && let Some(c) = self.competent_context(g, phi, transfer_rng)
+        {
+            let te = &self.goals[g].contexts[&c];
+            let arm = if te.selector[1] > te.selector[0] {
+                1
+            } else {
+                0
+            };
+            teacher = Some((te.experts[arm], c, arm as u8));
         }
         let arm = match teacher {
             Some((_, _, arm)) => arm,
@@ -641,11 +633,12 @@ impl<M: GoalImage + Clone> Agent<M> {
         }
     }
 
-    /// Algorithm 1 l. 18-19: with the transfer probability, one of goal
-    /// `g`'s contexts (other than the new `phi`) whose competence is at
-    /// least the transfer threshold, drawn uniformly, to initialise the
-    /// new context's experts; `None` when there is none or the draw says no.
-    fn initial_teacher(&self, g: usize, phi: u16, transfer_rng: &mut Stream) -> Option<u16> {
+    /// With the transfer probability, one of goal `g`'s contexts (other
+    /// than `phi`) whose competence is at least the transfer threshold,
+    /// drawn uniformly; `None` when there is none or the draw says no. The
+    /// teacher of a transfer trial (Section III-B7) and the context a new
+    /// one is initialised from (Algorithm 1 l. 18-19).
+    fn competent_context(&self, g: usize, phi: u16, transfer_rng: &mut Stream) -> Option<u16> {
         let cands = transfer::candidates(
             self.goals[g]
                 .contexts
