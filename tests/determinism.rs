@@ -6,91 +6,77 @@
 //! `f64::exp` makes this test fail on an x86-64 CPU with FMA. On a CPU
 //! without those features both runs take the same code path.)
 
+use std::path::Path;
+
 use crate::util::{TempDir, cgrail};
+
+/// The bytes of `cgrail record ARGS -o PATH` run with the environment `env`.
+fn record_with_env(path: &Path, args: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
+    let mut cmd = cgrail();
+    cmd.arg("record").args(args).arg("-o").arg(path);
+    for (k, v) in env {
+        cmd.env(k, v);
+    }
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    std::fs::read(path).unwrap()
+}
+
+const NO_FMA: (&str, &str) = ("GLIBC_TUNABLES", "glibc.cpu.hwcaps=-AVX2,-FMA");
 
 #[test]
 fn hiding_fma_and_avx2_from_glibc_changes_no_byte() {
     let t = TempDir::new("determinism-fma");
-    let mut files = Vec::new();
-    for (name, tunables) in [
-        ("plain.mcap", None),
-        ("no-fma.mcap", Some("glibc.cpu.hwcaps=-AVX2,-FMA")),
-    ] {
-        let path = t.path(name);
-        let mut cmd = cgrail();
-        cmd.args([
-            "record",
-            "--system",
-            "c-grail",
-            "--seed",
-            "5",
-            "--trials",
-            "120",
-            "--checkpoint-every",
-            "50",
-            "-o",
-        ])
-        .arg(&path);
-        if let Some(v) = tunables {
-            cmd.env("GLIBC_TUNABLES", v);
-        }
-        let out = cmd.output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        files.push(std::fs::read(&path).unwrap());
-    }
+    let args = [
+        "--system",
+        "c-grail",
+        "--seed",
+        "5",
+        "--trials",
+        "120",
+        "--checkpoint-every",
+        "50",
+    ];
+    let plain = record_with_env(&t.path("plain.mcap"), &args, &[]);
+    let no_fma = record_with_env(&t.path("no-fma.mcap"), &args, &[NO_FMA]);
     assert!(
-        files[0] == files[1],
+        plain == no_fma,
         "the recording depends on the CPU's FMA/AVX2 code paths"
     );
 }
 
 /// The experts' dot products run as plain loops or with AVX2 + FMA (the
 /// default where the CPU has them); `CGRAIL_KERNEL=plain` forces the plain
-/// loops. Both must give the same recording, byte for byte, and so must the plain loops
-/// with FMA hidden from glibc (their `f64::mul_add` then runs glibc's
-/// software fma). (On a CPU without AVX2 the runs take the plain path.)
+/// loops. Both must give the same recording, byte for byte, and so must the
+/// plain loops with FMA hidden from glibc (their `f64::mul_add` then runs
+/// glibc's software fma). (On a CPU without AVX2 the runs take the plain
+/// path.)
 #[test]
 fn every_expert_kernel_gives_the_same_bytes() {
     let t = TempDir::new("determinism-kernel");
-    let mut files = Vec::new();
-    for (level, tunables) in [
-        ("plain", None),
-        ("avx2", None),
-        ("plain", Some("glibc.cpu.hwcaps=-AVX2,-FMA")),
-    ] {
-        let name = match tunables {
-            Some(_) => format!("{level} (FMA hidden from glibc)"),
-            None => level.to_string(),
-        };
-        let path = t.path(&format!("{}.mcap", files.len()));
-        let mut cmd = cgrail();
-        cmd.args([
-            "record",
-            "--system",
-            "c-transfer",
-            "--seed",
-            "3",
-            "--trials",
-            "150",
-            "-o",
-        ])
-        .arg(&path)
-        .env("CGRAIL_KERNEL", level);
-        if let Some(v) = tunables {
-            cmd.env("GLIBC_TUNABLES", v);
-        }
-        let out = cmd.output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        files.push((name, std::fs::read(&path).unwrap()));
-    }
+    let args = ["--system", "c-transfer", "--seed", "3", "--trials", "150"];
+    let runs: [(&str, &[(&str, &str)]); 3] = [
+        ("plain", &[("CGRAIL_KERNEL", "plain")]),
+        ("avx2", &[("CGRAIL_KERNEL", "avx2")]),
+        (
+            "plain (FMA hidden from glibc)",
+            &[("CGRAIL_KERNEL", "plain"), NO_FMA],
+        ),
+    ];
+    let files: Vec<_> = runs
+        .iter()
+        .enumerate()
+        .map(|(i, (name, env))| {
+            (
+                name,
+                record_with_env(&t.path(&format!("{i}.mcap")), &args, env),
+            )
+        })
+        .collect();
     for (name, bytes) in &files[1..] {
         assert!(
             bytes == &files[0].1,
