@@ -4,26 +4,21 @@
 
 use std::collections::BTreeMap;
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{TempDir, cgrail, succeed};
 
 fn record(t: &TempDir, trials: u32) -> std::path::PathBuf {
     let path = t.path("run.mcap");
-    let out = cgrail()
-        .args([
-            "record",
-            "--trials",
-            &trials.to_string(),
-            "--checkpoint-every",
-            "20",
-            "-o",
-        ])
-        .arg(&path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .args([
+                "record",
+                "--trials",
+                &trials.to_string(),
+                "--checkpoint-every",
+                "20",
+                "-o",
+            ])
+            .arg(&path),
     );
     path
 }
@@ -33,17 +28,12 @@ fn csv_and_jsonl_have_one_row_per_trial_with_the_documented_columns() {
     let t = TempDir::new("export-csv");
     let run = record(&t, 30);
     let csv = t.path("run.csv");
-    let out = cgrail()
-        .arg("export")
-        .arg(&run)
-        .args(["--format", "csv", "-o"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .arg("export")
+            .arg(&run)
+            .args(["--format", "csv", "-o"])
+            .arg(&csv),
     );
     let text = std::fs::read_to_string(&csv).unwrap();
     let mut lines = text.lines();
@@ -63,17 +53,12 @@ fn csv_and_jsonl_have_one_row_per_trial_with_the_documented_columns() {
     }
 
     let jsonl = t.path("run.jsonl");
-    let out = cgrail()
-        .arg("export")
-        .arg(&run)
-        .args(["--format", "jsonl", "-o"])
-        .arg(&jsonl)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .arg("export")
+            .arg(&run)
+            .args(["--format", "jsonl", "-o"])
+            .arg(&jsonl),
     );
     let text = std::fs::read_to_string(&jsonl).unwrap();
     let objs: Vec<serde_json::Value> = text
@@ -117,17 +102,12 @@ fn foxglove_export_validates_against_its_schemas() {
     let t = TempDir::new("export-foxglove");
     let run = record(&t, 45);
     let view = t.path("view.mcap");
-    let out = cgrail()
-        .arg("export")
-        .arg(&run)
-        .args(["--trajectories", "3,44", "--trajectories-every", "25", "-o"])
-        .arg(&view)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .arg("export")
+            .arg(&run)
+            .args(["--trajectories", "3,44", "--trajectories-every", "25", "-o"])
+            .arg(&view),
     );
 
     let recording = cgrail::record::read(&run).unwrap();

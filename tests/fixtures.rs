@@ -8,7 +8,7 @@
 
 use std::path::PathBuf;
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{TempDir, cgrail, succeed};
 
 fn fixtures() -> Vec<PathBuf> {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures");
@@ -68,16 +68,11 @@ fn fixtures_replay_exactly_with_the_release_build() {
 
 #[test]
 fn fixtures_summarize_without_warnings() {
-    let out = cgrail()
-        .arg("summarize")
-        .args(fixtures())
-        .args(["--format", "json"])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    let out = succeed(
+        cgrail()
+            .arg("summarize")
+            .args(fixtures())
+            .args(["--format", "json"]),
     );
     let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
     let runs = v["runs"].as_array().unwrap();

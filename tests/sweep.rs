@@ -1,7 +1,7 @@
 //! `cgrail sweep`: recordings identical whatever the thread count or shard,
 //! and identical to `cgrail record` of the same job.
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{TempDir, cgrail, succeed};
 
 fn sweep(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
@@ -91,17 +91,12 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
 
     // The same job through `cgrail record` gives the same bytes.
     let single = t.path("single.mcap");
-    let out = cgrail()
-        .args([
-            "record", "--system", "c-grail", "--seed", "1", "--trials", "25",
-        ])
-        .args(["--checkpoint-every", "10", "-o", single.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .args([
+                "record", "--system", "c-grail", "--seed", "1", "--trials", "25",
+            ])
+            .args(["--checkpoint-every", "10", "-o", single.to_str().unwrap()]),
     );
     assert!(std::fs::read(&single).unwrap() == a[3].1);
 
@@ -164,17 +159,12 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
     assert!(plot.contains("bandit (2 seeds)") && plot.contains("c-grail (2 seeds)"));
 
     let detail = t.path("fig9.svg");
-    let out = cgrail()
-        .arg("summarize")
-        .arg(one.join("c-grail-seed0.mcap"))
-        .args(["--goal", "centre", "--detail-plot"])
-        .arg(&detail)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    succeed(
+        cgrail()
+            .arg("summarize")
+            .arg(one.join("c-grail-seed0.mcap"))
+            .args(["--goal", "centre", "--detail-plot"])
+            .arg(&detail),
     );
     let plot = std::fs::read_to_string(&detail).unwrap();
     assert!(

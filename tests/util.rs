@@ -13,6 +13,17 @@ pub fn cgrail() -> Command {
     c
 }
 
+/// Run `cmd` and insist that it succeeds (its stderr is the message if not).
+pub fn succeed(cmd: &mut Command) -> std::process::Output {
+    let out = cmd.output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
+}
+
 /// A fresh temporary directory for one test, removed on drop.
 pub struct TempDir(pub PathBuf);
 
