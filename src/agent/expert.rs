@@ -239,7 +239,8 @@ impl Expert {
     /// (biases untouched).
     pub fn add_weights(&mut self, y: &[f64; UNITS], gc: f64, ga: [f64; JOINTS]) {
         let mut dots = [0.0; 1 + JOINTS];
-        kernel::update_dot(
+        kernel::update_at(
+            kernel::best(),
             &mut self.critic,
             &mut self.actor,
             gc,
@@ -260,7 +261,8 @@ impl Expert {
         y_next: &[f64; UNITS],
     ) -> [f64; 1 + JOINTS] {
         let mut dots = [0.0; 1 + JOINTS];
-        kernel::update_dot(
+        kernel::update_at(
+            kernel::best(),
             &mut self.critic,
             &mut self.actor,
             gc,
@@ -596,7 +598,7 @@ pub mod kernel {
         v
     }
 
-    /// The level [`dot`], [`update_dot`] and [`outer`] use: AVX2 + FMA if
+    /// The level [`dot`], [`outer`] and the experts' updates use: AVX2 + FMA if
     /// the CPU has them, else plain loops; `CGRAIL_KERNEL=plain` forces the
     /// plain loops. Both give the same bits; the variable exists to show
     /// that end to end and to time them.
@@ -654,19 +656,6 @@ pub mod kernel {
             (_, Some(yn)) => update_plain::<true>(w, g, y, yn, dots),
             (_, None) => update_plain::<false>(w, g, y, y, dots),
         }
-    }
-
-    /// [`update_at`] at [`best`].
-    pub fn update_dot(
-        critic: &mut [f64],
-        actor: &mut [f64],
-        gc: f64,
-        ga: [f64; JOINTS],
-        y: &[f64; UNITS],
-        yn: Option<&[f64; UNITS]>,
-        dots: &mut [f64; ROWS],
-    ) {
-        update_at(best(), critic, actor, gc, ga, y, yn, dots)
     }
 }
 
