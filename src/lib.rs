@@ -18,6 +18,7 @@ pub mod experiment;
 pub mod export;
 pub mod metrics;
 pub mod plot;
+pub mod probe;
 pub mod record;
 pub mod replay;
 pub mod rng;

@@ -24,6 +24,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Summarize(args) => cli::summarize::run(args),
         cli::Command::Export(args) => cli::export::run(args),
         cli::Command::Sweep(args) => cli::sweep::run(args),
+        cli::Command::Probe(args) => cli::probe::run(args),
     }
 }
 

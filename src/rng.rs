@@ -39,6 +39,8 @@ pub enum StreamId {
     World = 6,
     /// Reproducible statistics in `summarize` (bootstrap resampling).
     Statistics = 7,
+    /// `cgrail probe`'s rollouts (never used by an experiment).
+    Probe = 8,
 }
 
 /// One named stream: a ChaCha8 generator plus the spare Gaussian sample.

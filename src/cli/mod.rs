@@ -7,6 +7,7 @@ use clap::{Parser, Subcommand};
 
 pub mod diff;
 pub mod export;
+pub mod probe;
 pub mod record;
 pub mod replay;
 pub mod summarize;
@@ -76,6 +77,17 @@ pub enum Command {
     /// file). The copy is for viewing: replay, diff and summarize read the
     /// original.
     Export(export::ExportArgs),
+    /// Measure a world's properties P1-P4 in seconds, without training (exit 1 with --check if one fails).
+    ///
+    /// Random exploration of each arm (an untrained expert's noise) and
+    /// constant-command reaches on a grid, each rollout evaluated exactly in
+    /// all 512 contexts at once: how often exploration touches each sphere
+    /// and plate, b(c) (the best reach of each sphere when its own plates
+    /// are in setting c), B (the best single reach over the 8 settings),
+    /// which plate ends the failures and where misses end. P1 no retreat,
+    /// P2 every context easy for some arm, P3 no one reach serves all, P4
+    /// parsimony: see README, "Designing a world".
+    Probe(probe::ProbeArgs),
     /// Record many (system, seed) runs in parallel, optionally one shard of them.
     Sweep(sweep::SweepArgs),
 }
