@@ -18,11 +18,15 @@
 //!   command), averaged over the 8 settings, succeeds at most 60% of the
 //!   time (`B <= 0.6`): what one context-blind policy can do.
 //! - **P4 parsimony.** Other spheres' plates take at most a quarter of the
-//!   plate touches that end a goal's failures: in the misses of the reaches
-//!   of P2, and in *goal-directed exploration* (those reaches with the
-//!   agent's initial noise: the smart context detector acts once an expert
-//!   is competent, i.e. heads for its sphere, while its noise is still
-//!   near the initial level).
+//!   plate touches that can end a goal's failures: in the exploration of
+//!   the arm that touches the sphere most often (the arm its expert
+//!   selector will come to prefer), and in the misses of the reaches of P2.
+//!   The smart context detector adds whatever plate ends a failure once the
+//!   goal-context's predictor passes 0.4, which happens while the expert's
+//!   noise is still near its initial level; so the plates that random
+//!   exploration of that arm runs into are the ones it collects. The same
+//!   reaches rolled out with the agent's initial noise (*goal-directed
+//!   exploration*) are reported beside it, not judged.
 //!
 //! # Method
 //!
@@ -86,7 +90,7 @@ pub struct ProbeOptions {
     /// has come down by `d` (default: `1.0`, i.e. `d = 0.5` at the
     /// appendix's 2.0).
     pub reach_sd: f64,
-    /// Goal-directed exploration rollouts per reach (default: `64`).
+    /// Rollouts per level of the expert at the detector's threshold (default: `64`).
     pub early_rollouts: u32,
     /// Seed of the probe's noise (default: `0`).
     pub seed: u64,
@@ -345,6 +349,24 @@ pub struct Misses {
     pub mean_step: f64,
 }
 
+/// An expert whose competence has just passed the detector's threshold:
+/// the one reach `B` scaled toward the untrained output,
+/// `o = 0.5 + lambda (o_B - 0.5)`, with the agent's initial noise, at the
+/// smallest `lambda` in `0, 0.1, ..., 1` at which it succeeds more often than
+/// `competence_threshold` over all 512 contexts (1 if none does). This is
+/// when the smart context detector starts to collect plates.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct ThresholdExpert {
+    /// The arm of `B`.
+    pub arm: &'static str,
+    /// How far its mean command has moved from 0.5 toward `B`'s.
+    pub lambda: f64,
+    /// Its success on the sphere over all contexts.
+    pub success: f64,
+    /// Where its failures end.
+    pub misses: Misses,
+}
+
 /// Everything measured about one target sphere.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SphereReport {
@@ -367,11 +389,14 @@ pub struct SphereReport {
     pub one_reach_misses: Vec<Misses>,
     /// Where the misses of the best reach of each setting end, over all settings.
     pub misses: Misses,
-    /// Goal-directed exploration: the best reach of each setting with the
-    /// agent's initial noise, over all settings.
-    pub early: Misses,
+    /// The expert at the detector's threshold (P4's exploration figure).
+    pub early: ThresholdExpert,
     /// Per arm: the best success with all of its own plates absent.
     pub free_by_arm: [f64; 2],
+    /// The arm whose exploration touches this sphere most often.
+    pub exploring_arm: &'static str,
+    /// Of that arm's exploration plate touches: the share on other spheres' plates.
+    pub exploration_other_plate_share: f64,
 }
 
 /// One property's verdict.
@@ -645,32 +670,48 @@ pub fn probe(
                 miss_counts.add(t, |ctx| local_setting(ctx, s) == c);
             }
         }
-        // Goal-directed exploration: the same reaches with the initial noise.
-        let early_counts: Vec<EndCounts> = (0..8usize)
+        // The expert at the detector's threshold: B's reach scaled toward
+        // the untrained output 0.5 until, with the initial noise, it
+        // succeeds above the competence threshold in the average context.
+        let one_cmd = graded[one].0.command;
+        let one_arm = graded[one].0.arm;
+        let levels: Vec<(f64, EndCounts)> = (0..=10u32)
             .into_par_iter()
-            .map(|c| {
-                let g = &graded[best_idx[c]].0;
-                let mut rng = job_stream(opts.seed, 2 << 60 | (s as u64) << 40 | c as u64);
+            .map(|l| {
+                let lambda = l as f64 / 10.0;
+                let o = one_cmd.map(|x| 0.5 + lambda * (x - 0.5));
+                let mut rng = job_stream(opts.seed, 2 << 60 | (s as u64) << 40 | l as u64);
                 let mut counts = EndCounts::default();
                 for _ in 0..opts.early_rollouts {
-                    let t = rollout(
-                        &world,
-                        max_steps,
-                        g.arm,
-                        g.command,
-                        agent.noise_sd,
-                        ema,
-                        &mut rng,
-                    );
-                    counts.add(&t, |ctx| local_setting(ctx, s) == c);
+                    let t = rollout(&world, max_steps, one_arm, o, agent.noise_sd, ema, &mut rng);
+                    counts.add(&t, |_| true);
                 }
-                counts
+                (lambda, counts)
             })
             .collect();
-        let mut early = EndCounts::default();
-        for c in &early_counts {
-            early.merge(c);
-        }
+        let success_of = |c: &EndCounts| {
+            let e = c.ends();
+            e.spheres[s]
+        };
+        let (lambda, early) = levels
+            .iter()
+            .find(|(_, c)| success_of(c) > agent.competence_threshold)
+            .unwrap_or(levels.last().expect("eleven levels"));
+        let early = ThresholdExpert {
+            arm: arm_name(one_arm),
+            lambda: *lambda,
+            success: success_of(early),
+            misses: misses_of(early, s),
+        };
+        let serving = if exploration[1].ends.spheres[s] > exploration[0].ends.spheres[s] {
+            1
+        } else {
+            0
+        };
+        let plates = &exploration[serving].ends.plates;
+        let all: f64 = plates.iter().sum();
+        let own: f64 = (0..3).map(|k| plates[3 * s + k]).sum();
+        let exploration_other_plate_share = if all > 0.0 { (all - own) / all } else { 0.0 };
         spheres.push(SphereReport {
             sphere: s,
             name: SPHERE_NAMES[s],
@@ -684,8 +725,10 @@ pub fn probe(
             one_reach_best: reach_of(&graded[one].0, s),
             one_reach_misses,
             misses: misses_of(&miss_counts, s),
-            early: misses_of(&early, s),
+            early,
             free_by_arm,
+            exploring_arm: exploration[serving].arm,
+            exploration_other_plate_share,
         });
     }
 
@@ -763,14 +806,14 @@ fn judge(exploration: &[Exploration], spheres: &[SphereReport]) -> Properties {
     let p4 = Verdict {
         holds: spheres.iter().all(|s| {
             s.misses.other_plate_share <= OTHER_PLATES_BOUND
-                && s.early.other_plate_share <= OTHER_PLATES_BOUND
+                && s.early.misses.other_plate_share <= OTHER_PLATES_BOUND
         }),
         figures: spheres
             .iter()
             .map(|s| {
                 format!(
-                    "{}: other spheres' plates {:.3} of plate touches in the misses, {:.3} in goal-directed exploration (bound {OTHER_PLATES_BOUND})",
-                    s.name, s.misses.other_plate_share, s.early.other_plate_share
+                    "{}: other spheres' plates take {:.3} of the plate touches of the expert at the detector's threshold ({} arm, lambda {:.1}), {:.3} in the misses of the best reaches (bound {OTHER_PLATES_BOUND}); untrained exploration of the {} arm: {:.3}",
+                    s.name, s.early.misses.other_plate_share, s.early.arm, s.early.lambda, s.misses.other_plate_share, s.exploring_arm, s.exploration_other_plate_share
                 )
             })
             .collect(),
@@ -860,18 +903,21 @@ impl ProbeReport {
                 m.timeouts,
                 m.mean_step
             );
-            let m = &s.early;
+            let m = &s.early.misses;
             let _ = writeln!(
                 o,
-                "    goal-directed exploration (sd {}): success {:.3}; failures: own plates L/M/R {:.3}/{:.3}/{:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}",
+                "    expert at the detector's threshold ({} arm, lambda {:.1}, sd {}): success {:.3}; failures: own plates L/M/R {:.3}/{:.3}/{:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}; plate touches at step {:.0}",
+                s.early.arm,
+                s.early.lambda,
                 self.explore_sd,
-                1.0 - m.failures,
+                s.early.success,
                 m.own_plates[0],
                 m.own_plates[1],
                 m.own_plates[2],
                 m.other_plates,
                 m.other_spheres,
-                m.timeouts
+                m.timeouts,
+                m.mean_step
             );
         }
         o

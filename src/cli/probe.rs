@@ -51,7 +51,7 @@ pub struct ProbeArgs {
     #[arg(long, value_name = "SD", default_value_t = ProbeOptions::default().reach_sd)]
     pub reach_sd: f64,
 
-    /// Goal-directed exploration rollouts per best reach (at the agent's noise_sd).
+    /// Rollouts per level of the expert at the detector's threshold (at the agent's noise_sd).
     #[arg(long, value_name = "N", default_value_t = ProbeOptions::default().early_rollouts)]
     pub early: u32,
 
