@@ -18,15 +18,16 @@
 //!   command), averaged over the 8 settings, succeeds at most 60% of the
 //!   time (`B <= 0.6`): what one context-blind policy can do.
 //! - **P4 parsimony.** Other spheres' plates take at most a quarter of the
-//!   plate touches that can end a goal's failures: in the exploration of
-//!   the arm that touches the sphere most often (the arm its expert
-//!   selector will come to prefer), and in the misses of the reaches of P2.
-//!   The smart context detector adds whatever plate ends a failure once the
-//!   goal-context's predictor passes 0.4, which happens while the expert's
-//!   noise is still near its initial level; so the plates that random
-//!   exploration of that arm runs into are the ones it collects. The same
-//!   reaches rolled out with the agent's initial noise (*goal-directed
-//!   exploration*) are reported beside it, not judged.
+//!   plate touches that can end a goal's failures, in three places: the
+//!   untrained exploration of the arm that touches the sphere most often
+//!   (the arm its expert selector comes to prefer); the *expert at the
+//!   detector's threshold* ([`ThresholdExpert`]: the smart context detector
+//!   adds whatever plate ends a failure once the goal-context's predictor
+//!   passes 0.4, which happens while the expert's noise is still near its
+//!   initial level); and the misses of the reaches of P2. The screens of the
+//!   world issue showed the threshold expert alone misses collection that
+//!   happens earlier: worlds where it passed still gathered 64-78
+//!   goal-contexts, and there the untrained exploration's share was 0.3-0.4.
 //!
 //! # Method
 //!
@@ -807,13 +808,14 @@ fn judge(exploration: &[Exploration], spheres: &[SphereReport]) -> Properties {
         holds: spheres.iter().all(|s| {
             s.misses.other_plate_share <= OTHER_PLATES_BOUND
                 && s.early.misses.other_plate_share <= OTHER_PLATES_BOUND
+                && s.exploration_other_plate_share <= OTHER_PLATES_BOUND
         }),
         figures: spheres
             .iter()
             .map(|s| {
                 format!(
-                    "{}: other spheres' plates take {:.3} of the plate touches of the expert at the detector's threshold ({} arm, lambda {:.1}), {:.3} in the misses of the best reaches (bound {OTHER_PLATES_BOUND}); untrained exploration of the {} arm: {:.3}",
-                    s.name, s.early.misses.other_plate_share, s.early.arm, s.early.lambda, s.misses.other_plate_share, s.exploring_arm, s.exploration_other_plate_share
+                    "{}: other spheres' plates take {:.3} of the plate touches in the {} arm's exploration, {:.3} of the expert at the detector's threshold ({} arm, lambda {:.1}), {:.3} in the misses of the best reaches (bound {OTHER_PLATES_BOUND} each)",
+                    s.name, s.exploration_other_plate_share, s.exploring_arm, s.early.misses.other_plate_share, s.early.arm, s.early.lambda, s.misses.other_plate_share
                 )
             })
             .collect(),
