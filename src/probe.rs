@@ -368,6 +368,45 @@ pub struct ThresholdExpert {
     pub misses: Misses,
 }
 
+impl Misses {
+    /// The failures' ends, one phrase.
+    pub fn describe(&self) -> String {
+        format!(
+            "own plates L/M/R {:.3}/{:.3}/{:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}; plate touches at step {:.0}",
+            self.own_plates[0],
+            self.own_plates[1],
+            self.own_plates[2],
+            self.other_plates,
+            self.other_spheres,
+            self.timeouts,
+            self.mean_step
+        )
+    }
+
+    /// What ends most of the failures ("none" without failures).
+    pub fn worst(&self) -> &'static str {
+        if self.failures == 0.0 {
+            return "none";
+        }
+        let mut best = ("time-out", self.timeouts);
+        for (k, name) in ["own left plate", "own middle plate", "own right plate"]
+            .into_iter()
+            .enumerate()
+        {
+            if self.own_plates[k] > best.1 {
+                best = (name, self.own_plates[k]);
+            }
+        }
+        if self.other_plates > best.1 {
+            best = ("other spheres' plates", self.other_plates);
+        }
+        if self.other_spheres > best.1 {
+            best = ("another sphere", self.other_spheres);
+        }
+        best.0
+    }
+}
+
 /// Everything measured about one target sphere.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct SphereReport {
@@ -892,34 +931,27 @@ impl ProbeReport {
                     r.success[c]
                 );
             }
-            let m = &s.misses;
+            let ends: Vec<String> = s
+                .one_reach_misses
+                .iter()
+                .enumerate()
+                .map(|(c, m)| format!("c={c} fails {:.2}: {}", m.failures, m.worst()))
+                .collect();
+            let _ = writeln!(o, "    what ends B's failures: {}", ends.join("; "));
             let _ = writeln!(
                 o,
-                "    misses of the best reaches ({:.3} of trials): own plates L/M/R {:.3}/{:.3}/{:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}; plate touches at step {:.0}",
-                m.failures,
-                m.own_plates[0],
-                m.own_plates[1],
-                m.own_plates[2],
-                m.other_plates,
-                m.other_spheres,
-                m.timeouts,
-                m.mean_step
+                "    misses of the best reaches ({:.3} of trials): {}",
+                s.misses.failures,
+                s.misses.describe()
             );
-            let m = &s.early.misses;
             let _ = writeln!(
                 o,
-                "    expert at the detector's threshold ({} arm, lambda {:.1}, sd {}): success {:.3}; failures: own plates L/M/R {:.3}/{:.3}/{:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}; plate touches at step {:.0}",
+                "    expert at the detector's threshold ({} arm, lambda {:.1}, sd {}): success {:.3}; failures: {}",
                 s.early.arm,
                 s.early.lambda,
                 self.explore_sd,
                 s.early.success,
-                m.own_plates[0],
-                m.own_plates[1],
-                m.own_plates[2],
-                m.other_plates,
-                m.other_spheres,
-                m.timeouts,
-                m.mean_step
+                s.early.misses.describe()
             );
         }
         o

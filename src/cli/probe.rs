@@ -10,7 +10,7 @@ use cgrail::probe::{self, ProbeOptions};
 pub enum ProbeFormat {
     /// The verdicts and figures for a person.
     Text,
-    /// One JSON object, `{"format": "cgrail-probe/1", ...}` (README, "Output formats").
+    /// One JSON object, `{"format": "cgrail-probe/1", ...}` (README, "Designing a world").
     Json,
 }
 
