@@ -6,6 +6,11 @@
 //! exactly once. Each job's recording is a pure function of (cgrail version,
 //! config, system, seed, trials): the thread count only changes how many run
 //! at the same time, never their bytes.
+//!
+//! [`sbatch_script`] writes the Slurm array job of a sweep: one task per
+//! recording (or fewer, each taking every N-th job), each running
+//! `cgrail sweep --shard I/N --skip-existing`, so submitting the same script
+//! again finishes a cut or cancelled sweep.
 
 use std::path::{Path, PathBuf};
 
@@ -137,9 +142,255 @@ where
         .collect()
 }
 
+/// A Slurm array job for one sweep: what [`sbatch_script`] needs.
+///
+/// Paths must be absolute (the job runs in whatever directory Slurm starts
+/// it in).
+#[derive(Debug, Clone, PartialEq)]
+pub struct SbatchPlan {
+    /// The `cgrail` binary the tasks run.
+    pub binary: PathBuf,
+    /// Systems, in sweep order.
+    pub systems: Vec<System>,
+    /// Seeds.
+    pub seeds: std::ops::Range<u64>,
+    /// Trials per recording.
+    pub trials: u64,
+    /// The TOML config every run uses, if any.
+    pub config: Option<PathBuf>,
+    /// The sweep's directory: recordings and the tasks' logs.
+    pub output: PathBuf,
+    /// `--checkpoint-every`.
+    pub checkpoint_every: u64,
+    /// `--checkpoint-budget`, in megabytes.
+    pub checkpoint_budget_mb: u64,
+    /// Array tasks (`None`: one per recording; more than the recordings are
+    /// cut down to one per recording).
+    pub tasks: Option<usize>,
+}
+
+/// The time bound of one recording in `--time`, per trial: about 15 times
+/// what a trial takes on one core of a 2020s machine (well under 1.5 ms over
+/// 50,000 trials), so a slow or busy node does not get its task killed.
+pub const SBATCH_MS_PER_TRIAL: u64 = 20;
+
+/// The least `--time` of a task, in minutes (start-up, small sweeps).
+pub const SBATCH_MIN_MINUTES: u64 = 10;
+
+/// `--time` of a task that records `recordings` recordings of `trials`
+/// trials one after the other: [`SBATCH_MS_PER_TRIAL`] per trial, rounded
+/// up to whole minutes, at least [`SBATCH_MIN_MINUTES`]. Formatted as Slurm
+/// reads it (`H:MM:SS`, or `D-HH:MM:SS` from one day on).
+pub fn sbatch_time(recordings: u64, trials: u64) -> String {
+    let ms = recordings
+        .saturating_mul(trials)
+        .saturating_mul(SBATCH_MS_PER_TRIAL);
+    let minutes = ms.div_ceil(60_000).max(SBATCH_MIN_MINUTES);
+    let (days, hours, mins) = (minutes / 1440, minutes / 60 % 24, minutes % 60);
+    if days > 0 {
+        format!("{days}-{hours:02}:{mins:02}:00")
+    } else {
+        format!("{hours}:{mins:02}:00")
+    }
+}
+
+/// Quote `s` for bash when it holds anything but plain path characters.
+fn shell_quote(s: &str) -> String {
+    let plain = !s.is_empty()
+        && s.chars()
+            .all(|c| c.is_ascii_alphanumeric() || "_-./,:=+@%".contains(c));
+    if plain {
+        s.to_string()
+    } else {
+        format!("'{}'", s.replace('\'', "'\\''"))
+    }
+}
+
+/// The text of the Slurm array-job script that runs the sweep of `plan`.
+///
+/// Task `I` of `N` runs `cgrail sweep ... --shard I/N --skip-existing
+/// --threads 1`: the recordings are those of the local sweep, byte for byte,
+/// and a resubmission runs only the missing ones (resuming a task's cut
+/// `.tmp` file). `N` is written into the command rather than read from
+/// `SLURM_ARRAY_TASK_COUNT`, so `sbatch --array=3,7 FILE` reruns just those
+/// tasks. Logs go to `OUTPUT/slurm-<job>_<task>.log`.
+pub fn sbatch_script(plan: &SbatchPlan) -> Result<String> {
+    for (what, p) in [
+        ("binary", Some(&plan.binary)),
+        ("output directory", Some(&plan.output)),
+        ("config", plan.config.as_ref()),
+    ] {
+        if let Some(p) = p.filter(|p| !p.is_absolute()) {
+            return Err(Error::Invalid(format!(
+                "the sweep's {what} {} is not an absolute path; a Slurm task starts in another directory",
+                p.display()
+            )));
+        }
+    }
+    let out = plan.output.to_str().ok_or_else(|| {
+        Error::Invalid(format!(
+            "output directory {} is not UTF-8",
+            plan.output.display()
+        ))
+    })?;
+    if out.chars().any(char::is_whitespace) {
+        return Err(Error::Invalid(format!(
+            "output directory '{out}' contains white space, which an #SBATCH --output line cannot hold: choose a directory without spaces"
+        )));
+    }
+    let all = jobs(&plan.systems, plan.seeds.clone(), None);
+    if all.is_empty() {
+        return Err(Error::Invalid("the sweep has no jobs".into()));
+    }
+    let tasks = plan.tasks.unwrap_or(all.len()).min(all.len());
+    if tasks == 0 {
+        return Err(Error::Invalid(
+            "--tasks 0: an array job needs at least one task".into(),
+        ));
+    }
+    let per_task = all.len().div_ceil(tasks) as u64;
+    let systems: Vec<&str> = plan.systems.iter().map(|s| s.name()).collect();
+    let mut cmd = vec![
+        shell_quote(&plan.binary.to_string_lossy()),
+        "sweep".into(),
+        "--systems".into(),
+        systems.join(","),
+        "--seeds".into(),
+        format!("{}..{}", plan.seeds.start, plan.seeds.end),
+        "--trials".into(),
+        plan.trials.to_string(),
+    ];
+    if let Some(c) = &plan.config {
+        cmd.push("--config".into());
+        cmd.push(shell_quote(&c.to_string_lossy()));
+    }
+    cmd.extend([
+        "--checkpoint-every".into(),
+        plan.checkpoint_every.to_string(),
+        "--checkpoint-budget".into(),
+        plan.checkpoint_budget_mb.to_string(),
+        "-o".into(),
+        shell_quote(out),
+        "--threads".into(),
+        "1".into(),
+        "--skip-existing".into(),
+        "--shard".into(),
+        format!("\"$SLURM_ARRAY_TASK_ID/{tasks}\""),
+    ]);
+    let log = Path::new(&out.replace('%', "%%")).join("slurm-%A_%a.log");
+    Ok(format!(
+        "#!/bin/bash
+# Slurm array job written by `cgrail sweep --sbatch` (cgrail {version}).
+# {n} recordings: systems {systems}, seeds {seeds}, {trials} trials each.
+# Task I of {tasks} records jobs I, I+{tasks}, ... of the sweep, skipping those done.
+# Run:      sbatch --wait THIS_FILE && cgrail summarize {out}
+# Cut or cancelled? Submit it again: only missing recordings run.
+#SBATCH --job-name=cgrail-sweep
+#SBATCH --array=0-{last}
+#SBATCH --cpus-per-task=1
+#SBATCH --time={time}
+#SBATCH --output={log}
+set -euo pipefail
+exec {cmd}
+",
+        version = env!("CARGO_PKG_VERSION"),
+        n = all.len(),
+        systems = systems.join(","),
+        seeds = format_args!("{}..{}", plan.seeds.start, plan.seeds.end),
+        trials = plan.trials,
+        last = tasks - 1,
+        time = sbatch_time(per_task, plan.trials),
+        log = log.display(),
+        cmd = cmd.join(" "),
+    ))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn plan() -> SbatchPlan {
+        SbatchPlan {
+            binary: "/opt/cgrail/bin/cgrail".into(),
+            systems: vec![System::Bandit, System::CGrail],
+            seeds: 0..3,
+            trials: 300,
+            config: Some("/home/me/my world.toml".into()),
+            output: "/scratch/runs".into(),
+            checkpoint_every: 100,
+            checkpoint_budget_mb: 64,
+            tasks: None,
+        }
+    }
+
+    #[test]
+    fn sbatch_time_is_generous_per_trial_with_a_minimum() {
+        assert_eq!(sbatch_time(1, 300), "0:10:00");
+        // 50,000 trials x 20 ms = 1000 s: 17 minutes, rounded up.
+        assert_eq!(sbatch_time(1, 50_000), "0:17:00");
+        assert_eq!(sbatch_time(4, 50_000), "1:07:00");
+        assert_eq!(sbatch_time(100, 50_000), "1-03:47:00");
+    }
+
+    #[test]
+    fn sbatch_script_runs_one_shard_per_task_of_exactly_this_sweep() {
+        let s = sbatch_script(&plan()).unwrap();
+        assert!(s.starts_with("#!/bin/bash\n"), "{s}");
+        for line in [
+            "#SBATCH --array=0-5",
+            "#SBATCH --cpus-per-task=1",
+            "#SBATCH --time=0:10:00",
+            "#SBATCH --output=/scratch/runs/slurm-%A_%a.log",
+            "exec /opt/cgrail/bin/cgrail sweep --systems bandit,c-grail --seeds 0..3 --trials 300 \
+             --config '/home/me/my world.toml' --checkpoint-every 100 --checkpoint-budget 64 \
+             -o /scratch/runs --threads 1 --skip-existing --shard \"$SLURM_ARRAY_TASK_ID/6\"",
+        ] {
+            let line = line.split_whitespace().collect::<Vec<_>>().join(" ");
+            assert!(s.lines().any(|l| l == line), "no line {line:?} in\n{s}");
+        }
+        // Two tasks: each records 3 of the 6 recordings, and gets the time for 3.
+        let s = sbatch_script(&SbatchPlan {
+            tasks: Some(2),
+            trials: 50_000,
+            ..plan()
+        })
+        .unwrap();
+        assert!(s.contains("#SBATCH --array=0-1\n"), "{s}");
+        assert!(s.contains("#SBATCH --time=0:50:00\n"), "{s}");
+        assert!(s.contains("--shard \"$SLURM_ARRAY_TASK_ID/2\"\n"), "{s}");
+        // More tasks than recordings: one per recording.
+        let s = sbatch_script(&SbatchPlan {
+            tasks: Some(100),
+            ..plan()
+        })
+        .unwrap();
+        assert!(s.contains("#SBATCH --array=0-5\n"), "{s}");
+    }
+
+    #[test]
+    fn sbatch_script_refuses_relative_paths_spaces_and_no_tasks() {
+        let e = sbatch_script(&SbatchPlan {
+            output: "runs".into(),
+            ..plan()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("runs is not an absolute path"), "{e}");
+        let e = sbatch_script(&SbatchPlan {
+            output: "/scratch/my runs".into(),
+            ..plan()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("white space"), "{e}");
+        let e = sbatch_script(&SbatchPlan {
+            tasks: Some(0),
+            ..plan()
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("--tasks 0"), "{e}");
+    }
 
     #[test]
     fn shards_partition_the_sweep() {

@@ -19,13 +19,22 @@ use cgrail::sweep::{self, Shard};
 /// numbered systems-major (bandit seeds 0..N, then c-transfer, ...);
 /// `--shard I/N` runs the jobs whose number is I modulo N, so N array tasks
 /// on a cluster cover the sweep exactly once (see README, "Sweeps on a
-/// cluster"). Ctrl-C finishes the running trials and leaves resumable files.
+/// cluster"). Ctrl-C (or SIGTERM, as from `scancel`) finishes the running
+/// trials and leaves resumable `.tmp` files, which `--skip-existing` resumes.
+///
+/// `--sbatch FILE` writes, and does not submit, the Slurm array job of this
+/// sweep: one task per recording (or `--tasks N`), each running
+/// `cgrail sweep --shard I/N --skip-existing --threads 1` with this binary,
+/// these options and the absolute output directory (created if missing).
+/// `--time` is 20 ms per trial of the recordings of one task, at least 10
+/// minutes.
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
 Examples:
   cgrail sweep --systems all --seeds 0..10 --trials 50000 -o runs/   # the paper's protocol
   cgrail sweep --systems c-grail,bandit --seeds 0..=4 -o runs/ --threads 1
   cgrail sweep --seeds 0..10 -o runs/ --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT
+  cgrail sweep --systems all --seeds 0..10 -o runs/ --sbatch sweep.sh && sbatch --wait sweep.sh
   cgrail summarize runs/*.mcap")]
 pub struct SweepArgs {
     /// Systems to run: `all`, or names separated by commas.
@@ -60,9 +69,19 @@ pub struct SweepArgs {
     #[arg(long, conflicts_with = "skip_existing")]
     pub force: bool,
 
-    /// Keep recordings that already exist and run only the missing ones.
+    /// Keep recordings that already exist and run only the missing ones
+    /// (a cut one's `.tmp` file is resumed, not started over).
     #[arg(long)]
     pub skip_existing: bool,
+
+    /// Write a Slurm array-job script for this sweep to FILE (`-`: print it)
+    /// instead of running anything; submit it with `sbatch --wait FILE`.
+    #[arg(long, value_name = "FILE", conflicts_with_all = ["shard", "force"])]
+    pub sbatch: Option<PathBuf>,
+
+    /// Array tasks of the --sbatch script (default: one per recording).
+    #[arg(long, value_name = "N", requires = "sbatch")]
+    pub tasks: Option<usize>,
 
     /// Trials between two whole-state checkpoints in each recording (0: none).
     #[arg(long, value_name = "N", default_value_t = CheckpointPolicy::default().every)]
@@ -86,6 +105,9 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     config.validate()?;
     std::fs::create_dir_all(&args.output).map_err(|e| cgrail::Error::io(&args.output, e))?;
+    if let Some(file) = &args.sbatch {
+        return write_sbatch(&args, file, systems, seeds);
+    }
     let mut jobs = sweep::jobs(&systems, seeds, shard);
     if args.skip_existing {
         jobs.retain(|j| !sweep::job_path(&args.output, j).exists());
@@ -142,13 +164,24 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             },
         };
         let mut last = 0;
-        let report = record::record(&plan, &STOP, &mut |d, _| {
+        let mut progress = |d, _| {
             done_trials.fetch_add(d - last, Ordering::Relaxed);
             if let Some(b) = &bar {
                 b.inc(d - last);
             }
             last = d;
-        })?;
+        };
+        let report = if args.skip_existing && resumable(&plan)? {
+            let resume = record::ResumePlan {
+                input: record::recorder::temp_path(&plan.output),
+                output: Some(plan.output.clone()),
+                trials: None,
+                force: false,
+            };
+            record::resume(&resume, &STOP, &mut progress)?
+        } else {
+            record::record(&plan, &STOP, &mut progress)?
+        };
         let n = done_jobs.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(b) = &bar {
             b.set_message(format!("{n}/{}", jobs.len()));
@@ -186,6 +219,72 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             "cgrail: {interrupted} recording(s) interrupted: `cgrail sweep ... --skip-existing` runs the missing ones; `cgrail record --resume FILE.tmp` completes a cut one"
         );
         return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Whether `plan`'s recording has a cut `.tmp` file of this very run to
+/// resume. An unreadable or complete one (cut before its header, or killed
+/// before its rename) is removed, so the run starts over; one of another run
+/// is an error.
+fn resumable(plan: &RecordPlan) -> cgrail::Result<bool> {
+    let tmp = record::recorder::temp_path(&plan.output);
+    if !tmp.exists() {
+        return Ok(false);
+    }
+    let old = match record::read(&tmp) {
+        Ok(old) if !old.is_complete() => old,
+        // Cut before its header, or killed between closing and renaming.
+        _ => {
+            std::fs::remove_file(&tmp).map_err(|e| cgrail::Error::io(&tmp, e))?;
+            return Ok(false);
+        }
+    };
+    if old.header.spec != plan.spec || old.header.checkpoints != plan.checkpoints {
+        return Err(cgrail::Error::Invalid(format!(
+            "{} is a cut recording of another run (other trials, config or checkpoints): \
+             finish it with `cgrail record --resume {}`, or remove it",
+            tmp.display(),
+            tmp.display()
+        )));
+    }
+    Ok(true)
+}
+
+/// `--sbatch FILE`: write the array job of this sweep and run nothing.
+fn write_sbatch(
+    args: &SweepArgs,
+    file: &std::path::Path,
+    systems: Vec<cgrail::agent::System>,
+    seeds: std::ops::Range<u64>,
+) -> anyhow::Result<ExitCode> {
+    let absolute =
+        |p: &std::path::Path| std::fs::canonicalize(p).map_err(|e| cgrail::Error::io(p, e));
+    let binary = std::env::current_exe().map_err(|e| {
+        anyhow::anyhow!("cannot find the path of this cgrail binary for the script: {e}")
+    })?;
+    let plan = sweep::SbatchPlan {
+        binary,
+        systems,
+        seeds,
+        trials: args.trials,
+        config: args.config.as_deref().map(absolute).transpose()?,
+        output: absolute(&args.output)?,
+        checkpoint_every: args.checkpoint_every,
+        checkpoint_budget_mb: args.checkpoint_budget,
+        tasks: args.tasks,
+    };
+    let script = sweep::sbatch_script(&plan)?;
+    if file.as_os_str() == "-" {
+        print!("{script}");
+    } else {
+        std::fs::write(file, &script).map_err(|e| cgrail::Error::io(file, e))?;
+        eprintln!(
+            "cgrail: wrote {} (nothing submitted): `sbatch --wait {}` runs it, then `cgrail summarize {}`",
+            file.display(),
+            file.display(),
+            plan.output.display()
+        );
     }
     Ok(ExitCode::SUCCESS)
 }
