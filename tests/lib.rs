@@ -10,6 +10,8 @@ mod record;
 mod world;
 // `sweep`: byte-identical across thread counts and shards.
 mod sweep;
+// `sweep --sbatch` on a real one-node Slurm cluster (.ci/slurm-up).
+mod slurm;
 // `export`: CSV, JSON lines, Foxglove MCAP validated against its schemas.
 mod export;
 // Bytes that do not depend on CPU features.

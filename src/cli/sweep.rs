@@ -20,7 +20,7 @@ use cgrail::sweep::{self, Shard};
 /// `--shard I/N` runs the jobs whose number is I modulo N, so N array tasks
 /// on a cluster cover the sweep exactly once (see README, "Sweeps on a
 /// cluster"). Ctrl-C (or SIGTERM, as from `scancel`) finishes the running
-/// trials and leaves resumable `.tmp` files, which `--skip-existing` resumes.
+/// trials and leaves resumable files, which `--skip-existing` resumes.
 ///
 /// `--sbatch FILE` writes, and does not submit, the Slurm array job of this
 /// sweep: one task per recording (or `--tasks N`), each running
@@ -69,8 +69,8 @@ pub struct SweepArgs {
     #[arg(long, conflicts_with = "skip_existing")]
     pub force: bool,
 
-    /// Keep recordings that already exist and run only the missing ones
-    /// (a cut one's `.tmp` file is resumed, not started over).
+    /// Keep complete recordings, resume cut or interrupted ones (and their
+    /// `.tmp` files), run the missing ones.
     #[arg(long)]
     pub skip_existing: bool,
 
@@ -109,8 +109,34 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         return write_sbatch(&args, file, systems, seeds);
     }
     let mut jobs = sweep::jobs(&systems, seeds, shard);
+    let plan_of = |job: &sweep::Job| RecordPlan {
+        spec: RunSpec {
+            system: job.system,
+            seed: job.seed,
+            trials: args.trials,
+            config: config.clone(),
+        },
+        output: sweep::job_path(&args.output, job),
+        force: args.force,
+        checkpoints: CheckpointPolicy {
+            every: args.checkpoint_every,
+            budget_bytes: args.checkpoint_budget.saturating_mul(1_000_000),
+        },
+    };
+    let mut resume_from = std::collections::HashMap::new();
     if args.skip_existing {
-        jobs.retain(|j| !sweep::job_path(&args.output, j).exists());
+        let mut todo = Vec::new();
+        for j in jobs {
+            match existing(&plan_of(&j))? {
+                Existing::Complete => {}
+                Existing::Missing => todo.push(j),
+                Existing::Cut(p) => {
+                    resume_from.insert(j.index, p);
+                    todo.push(j);
+                }
+            }
+        }
+        jobs = todo;
     } else if !args.force {
         let existing: Vec<String> = jobs
             .iter()
@@ -149,20 +175,10 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     });
     let started = Instant::now();
     let reports = sweep::run_parallel(&jobs, args.threads, |job| {
-        let plan = RecordPlan {
-            spec: RunSpec {
-                system: job.system,
-                seed: job.seed,
-                trials: args.trials,
-                config: config.clone(),
-            },
-            output: sweep::job_path(&args.output, job),
-            force: args.force,
-            checkpoints: CheckpointPolicy {
-                every: args.checkpoint_every,
-                budget_bytes: args.checkpoint_budget.saturating_mul(1_000_000),
-            },
-        };
+        if STOP.load(Ordering::SeqCst) {
+            return Ok(None); // stopped before this job started
+        }
+        let plan = plan_of(job);
         let mut last = 0;
         let mut progress = |d, _| {
             done_trials.fetch_add(d - last, Ordering::Relaxed);
@@ -171,9 +187,9 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             }
             last = d;
         };
-        let report = if args.skip_existing && resumable(&plan)? {
+        let report = if let Some(input) = resume_from.get(&job.index) {
             let resume = record::ResumePlan {
-                input: record::recorder::temp_path(&plan.output),
+                input: input.clone(),
                 output: Some(plan.output.clone()),
                 trials: None,
                 force: false,
@@ -186,8 +202,10 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         if let Some(b) = &bar {
             b.set_message(format!("{n}/{}", jobs.len()));
         }
-        Ok(report)
+        Ok(Some(report))
     })?;
+    let not_started = reports.iter().filter(|r| r.is_none()).count();
+    let reports: Vec<_> = reports.into_iter().flatten().collect();
     if let Some(b) = bar {
         b.finish_and_clear();
     }
@@ -214,41 +232,65 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         done_trials.load(Ordering::Relaxed),
         steps as f64 / secs.max(1e-9)
     );
-    if interrupted > 0 {
+    if interrupted + not_started > 0 {
         eprintln!(
-            "cgrail: {interrupted} recording(s) interrupted: `cgrail sweep ... --skip-existing` runs the missing ones; `cgrail record --resume FILE.tmp` completes a cut one"
+            "cgrail: {interrupted} recording(s) interrupted, {not_started} not started: `cgrail sweep ... --skip-existing` resumes the cut ones and runs the missing ones"
         );
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Whether `plan`'s recording has a cut `.tmp` file of this very run to
-/// resume. An unreadable or complete one (cut before its header, or killed
-/// before its rename) is removed, so the run starts over; one of another run
-/// is an error.
-fn resumable(plan: &RecordPlan) -> cgrail::Result<bool> {
-    let tmp = record::recorder::temp_path(&plan.output);
-    if !tmp.exists() {
-        return Ok(false);
-    }
-    let old = match record::read(&tmp) {
-        Ok(old) if !old.is_complete() => old,
-        // Cut before its header, or killed between closing and renaming.
-        _ => {
-            std::fs::remove_file(&tmp).map_err(|e| cgrail::Error::io(&tmp, e))?;
-            return Ok(false);
+/// What `--skip-existing` finds of one job's recording.
+enum Existing {
+    /// A complete recording: nothing to do.
+    Complete,
+    /// Nothing usable: record it.
+    Missing,
+    /// A cut or interrupted recording of this very run: resume this file.
+    Cut(PathBuf),
+}
+
+/// Look at `plan`'s output and its `.tmp` file. An interrupted recording
+/// (renamed into place by Ctrl-C or SIGTERM) or a cut `.tmp` (SIGKILL) of the
+/// same run is resumed; a `.tmp` with no readable header, or one complete but
+/// never renamed, is removed and the run starts over; a recording of another
+/// run (other trials, config or checkpoints) is an error.
+fn existing(plan: &RecordPlan) -> cgrail::Result<Existing> {
+    let same = |old: &record::Recording, path: &std::path::Path| {
+        if old.header.spec == plan.spec && old.header.checkpoints == plan.checkpoints {
+            Ok(())
+        } else {
+            Err(cgrail::Error::Invalid(format!(
+                "{} is a recording of another run (other trials, config or checkpoints) \
+                 than this sweep's: remove it, or pass --force to replace it",
+                path.display()
+            )))
         }
     };
-    if old.header.spec != plan.spec || old.header.checkpoints != plan.checkpoints {
-        return Err(cgrail::Error::Invalid(format!(
-            "{} is a cut recording of another run (other trials, config or checkpoints): \
-             finish it with `cgrail record --resume {}`, or remove it",
-            tmp.display(),
-            tmp.display()
-        )));
+    if plan.output.exists() {
+        let old = record::read(&plan.output)?;
+        same(&old, &plan.output)?;
+        return Ok(if old.is_complete() {
+            Existing::Complete
+        } else {
+            Existing::Cut(plan.output.clone())
+        });
     }
-    Ok(true)
+    let tmp = record::recorder::temp_path(&plan.output);
+    if !tmp.exists() {
+        return Ok(Existing::Missing);
+    }
+    match record::read(&tmp) {
+        Ok(old) if !old.is_complete() => {
+            same(&old, &tmp)?;
+            Ok(Existing::Cut(tmp))
+        }
+        _ => {
+            std::fs::remove_file(&tmp).map_err(|e| cgrail::Error::io(&tmp, e))?;
+            Ok(Existing::Missing)
+        }
+    }
 }
 
 /// `--sbatch FILE`: write the array job of this sweep and run nothing.
