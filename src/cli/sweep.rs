@@ -123,7 +123,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             budget_bytes: args.checkpoint_budget.saturating_mul(1_000_000),
         },
     };
-    let mut resume_from = std::collections::HashMap::new();
+    let mut resume_from = std::collections::BTreeMap::new();
     if args.skip_existing {
         let mut todo = Vec::new();
         for j in jobs {
