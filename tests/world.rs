@@ -269,6 +269,41 @@ fn steps_are_clamped_to_max_delta_and_joint_limits() {
 }
 
 #[test]
+fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
+    let mut cfg = WorldConfig::default();
+    cfg.joint_delta_scale = [1.0, 0.5, 2.0, 0.25];
+    let mut w = World::new(&cfg).unwrap();
+    let md = w.max_delta();
+    for j in 0..4 {
+        let want = (0.75 * cfg.joint_delta_scale[j]).to_radians();
+        assert_eq!(md[j], want, "joint {j}");
+    }
+    let q0 = w.joints(Arm::Left);
+    w.step(Arm::Left, [1.0; 4]);
+    let q1 = w.joints(Arm::Left);
+    for j in 0..4 {
+        assert!(
+            (q1[j] - q0[j] - md[j]).abs() < 1e-15,
+            "joint {j}: {q0:?} -> {q1:?}"
+        );
+    }
+    // The default (all ones) is the scalar range exactly, and a config
+    // leaves the field out, so configs written before it read the same.
+    assert_eq!(world().max_delta(), [0.75f64.to_radians(); 4]);
+    let text = ::cgrail::Config::default().to_toml();
+    assert!(!text.contains("joint_delta_scale"), "{text}");
+    let scaled = ::cgrail::Config {
+        world: cfg.clone(),
+        ..Default::default()
+    };
+    let back: ::cgrail::Config = toml::from_str(&scaled.to_toml()).unwrap();
+    assert_eq!(back.world.joint_delta_scale, cfg.joint_delta_scale);
+    cfg.joint_delta_scale[2] = 0.0;
+    let e = World::new(&cfg).unwrap_err().to_string();
+    assert!(e.contains("world.joint_delta_scale[2]"), "{e}");
+}
+
+#[test]
 fn reset_restores_the_start_posture_and_unlights_spheres() {
     let mut w = world();
     let plan = plan_reach(&w, Arm::Left, 1, 0, &PlanOptions::default()).unwrap();
@@ -956,7 +991,7 @@ fn bad_world_config_names_the_field() {
         &|c| c.sphere_centres[0] = [0.19, 0.05, -0.09],
         "world.start_posture_deg",
     );
-    let text = cgrail::Config::default().to_toml();
+    let text = ::cgrail::Config::default().to_toml();
     let back = cgrail::Config::from_toml_str(&text, std::path::Path::new("x.toml")).unwrap();
     assert_eq!(back.world, WorldConfig::default());
 }

@@ -114,6 +114,12 @@ pub struct WorldConfig {
     /// moves ~5 mm a step, so the direct reach takes 26–29 steps and a
     /// detour 80–130 (default: `0.75`).
     pub max_delta_deg: f64,
+    /// Per-joint scale of `max_delta_deg` (shoulder pitch, roll, yaw,
+    /// elbow): joint `j` moves at most `max_delta_deg * joint_delta_scale[j]`
+    /// a step. The paper remaps the commands "into a movement range specific
+    /// for each joint" without giving the ranges (default: `[1.0, 1.0, 1.0, 1.0]`).
+    #[serde(skip_serializing_if = "is_unit_scale")]
+    pub joint_delta_scale: [f64; 4],
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
     /// iCub's (default: `[-95.5, 0.0, -37.0, 5.5]`).
     pub joint_min_deg: [f64; 4],
@@ -167,6 +173,7 @@ impl Default for WorldConfig {
         WorldConfig {
             max_steps: 800,
             max_delta_deg: 0.75,
+            joint_delta_scale: [1.0; 4],
             joint_min_deg: [-95.5, 0.0, -37.0, 5.5],
             joint_max_deg: [5.0, 160.8, 100.0, 106.0],
             start_posture_deg: [-10.0, 10.0, 40.0, 50.0],
@@ -198,6 +205,12 @@ impl WorldConfig {
         check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)?;
         check_range("world.max_delta_deg", self.max_delta_deg, 1e-6, 45.0)?;
         for j in 0..4 {
+            check_range(
+                &format!("world.joint_delta_scale[{j}]"),
+                self.joint_delta_scale[j],
+                1e-3,
+                10.0,
+            )?;
             check_range(
                 &format!("world.joint_min_deg[{j}]"),
                 self.joint_min_deg[j],
@@ -304,6 +317,12 @@ impl WorldConfig {
     }
 }
 
+/// Serde: leave the per-joint scale out of a config while it is all ones,
+/// so configs (and recordings) written before it existed read the same.
+fn is_unit_scale(s: &[f64; 4]) -> bool {
+    *s == [1.0; 4]
+}
+
 /// What one step did.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StepResult {
@@ -349,7 +368,9 @@ impl World {
             scene,
             camera,
             limits,
-            max_delta: [cfg.max_delta_deg.to_radians(); 4],
+            max_delta: std::array::from_fn(|j| {
+                (cfg.max_delta_deg * cfg.joint_delta_scale[j]).to_radians()
+            }),
             start,
             q: [start; 2],
             poses,
