@@ -14,6 +14,7 @@ pub mod agent;
 pub mod config;
 pub mod diff;
 pub mod error;
+pub mod eval;
 pub mod experiment;
 pub mod export;
 pub mod metrics;

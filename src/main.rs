@@ -25,6 +25,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Export(args) => cli::export::run(args),
         cli::Command::Sweep(args) => cli::sweep::run(args),
         cli::Command::Probe(args) => cli::probe::run(args),
+        cli::Command::Eval(args) => cli::eval::run(args),
     }
 }
 

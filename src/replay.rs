@@ -152,3 +152,33 @@ pub fn describe(r: &TrialRecord) -> String {
         r.steps
     )
 }
+
+/// The experiment of `rec` (read from `path`) after exactly `at` trials:
+/// restored from the latest checkpoint at or before `at` and re-executed
+/// from there, every trial checked against the recording as [`replay`]
+/// does; a divergence is an error naming the trial and field.
+pub fn experiment_at(rec: &crate::record::Recording, path: &Path, at: u64) -> Result<Experiment> {
+    let n = rec.trials();
+    if at > n {
+        return Err(Error::Invalid(format!(
+            "--at {at}: {} holds only {n} trials (0..={n})",
+            path.display()
+        )));
+    }
+    let (mut exp, _) = start(rec, path, at)?;
+    while exp.next_trial_index() < at {
+        let replayed = exp.step_trial();
+        let t = replayed.trial as usize;
+        if let Some(field) = first_field_difference(&rec.records[t], &replayed) {
+            return Err(Error::Invalid(format!(
+                "{} does not re-execute: trial {t} differs at {} (recorded {}, now {}); \
+                 this cgrail's dynamics differ from the recording's (`cgrail replay` shows more)",
+                path.display(),
+                field.path,
+                field.a,
+                field.b
+            )));
+        }
+    }
+    Ok(exp)
+}

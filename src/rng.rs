@@ -41,6 +41,8 @@ pub enum StreamId {
     Statistics = 7,
     /// `cgrail probe`'s rollouts (never used by an experiment).
     Probe = 8,
+    /// `cgrail eval`'s episodes (never used by an experiment).
+    Eval = 9,
 }
 
 /// One named stream: a ChaCha8 generator plus the spare Gaussian sample.

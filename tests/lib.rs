@@ -20,6 +20,8 @@ mod determinism;
 mod golden;
 // fixtures/: replayed by the test build and the release build; old formats refused.
 mod fixtures;
+// `eval`: a scripted agent's blocked reach, threads, nothing changed, CLI.
+mod eval;
 // `probe`: traces agree with World::step in every context; P1-P4 judged.
 mod probe;
 // The step loop allocates nothing (a counting allocator).

@@ -491,6 +491,52 @@ impl<M: GoalImage + Clone> Agent<M> {
         }
     }
 
+    /// Add a goal by hand: its change-map `image`, its relevant features
+    /// `rcf`, and its goal-contexts, each with the expert-selector values and
+    /// one expert per arm (`None`: untrained). Returns the goal's index. For
+    /// tests and tools that need an agent with known skills (e.g. `eval`'s
+    /// tests); a run never calls it.
+    pub fn add_scripted_goal(
+        &mut self,
+        image: M,
+        rcf: u16,
+        contexts: Vec<(u16, [f64; ARMS], [Option<Expert>; ARMS])>,
+    ) -> usize
+    where
+        M: GoalImage + Clone,
+    {
+        self.memory.push(image);
+        let g = self.goals.len();
+        let mut map = BTreeMap::new();
+        for (phi, selector, experts) in contexts {
+            let ids = self.new_experts(g as u8, phi);
+            for (arm, e) in experts.into_iter().enumerate() {
+                self.experts[ids[arm] as usize].params = e;
+            }
+            map.insert(
+                phi,
+                ContextEntry {
+                    competence: Competence::default(),
+                    value: 0.0,
+                    selector,
+                    experts: ids,
+                },
+            );
+        }
+        self.goals.push(Goal { rcf, contexts: map });
+        g
+    }
+
+    /// The RBF encoding of the experts' input.
+    pub fn rbf(&self) -> &Rbf {
+        &self.rbf
+    }
+
+    /// The agent's parameters.
+    pub fn config(&self) -> &AgentConfig {
+        &self.cfg
+    }
+
     /// Rebuild what a checkpoint does not store (the RBF grid).
     pub fn after_restore(&mut self) {
         self.rbf = Rbf::new(self.limits);

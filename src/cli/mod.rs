@@ -6,6 +6,7 @@ pub mod scene;
 use clap::{Parser, Subcommand};
 
 pub mod diff;
+pub mod eval;
 pub mod export;
 pub mod probe;
 pub mod record;
@@ -77,6 +78,18 @@ pub enum Command {
     /// file). The copy is for viewing: replay, diff and summarize read the
     /// original.
     Export(export::ExportArgs),
+    /// Evaluate a recorded agent: every discovered goal in all 512 contexts, no learning.
+    ///
+    /// Restores the agent after --at trials (re-executing from the nearest
+    /// checkpoint and checking every trial against the recording, as replay
+    /// does), or at every checkpoint, then runs --episodes episodes of each
+    /// goal in each context exactly as a trial would choose its
+    /// goal-context and expert (greedy over the expert-selector values),
+    /// with the experts' own noise or none, from a random stream of its own.
+    /// Reports per goal the success over all contexts (the honest metric),
+    /// per setting of the target's own obstacles, per context, how failures
+    /// end and the mean steps to success. The recording is only read.
+    Eval(eval::EvalArgs),
     /// Measure a world's properties P1-P4 in seconds, without training (exit 1 with --check if one fails).
     ///
     /// Random exploration of each arm (an untrained expert's noise) and

@@ -1,0 +1,120 @@
+//! `cgrail eval`: arguments -> [`cgrail::eval::EvalPlan`], report.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgrail::eval::{self, EvalNoise, EvalOptions, EvalPlan};
+
+/// Output formats of `cgrail eval`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum EvalFormat {
+    /// Per goal, for a person.
+    Text,
+    /// One JSON object `{"format": "cgrail-eval/1", ...}` (README, "Output formats").
+    Json,
+    /// One row per (evaluated state, goal, context): `trials,goal,sphere,context,success`.
+    Csv,
+}
+
+/// The noise of the evaluated experts.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum NoiseArg {
+    /// Each expert's own noise level, as in a trial.
+    Agent,
+    /// No noise: the actor output alone.
+    None,
+}
+
+/// Arguments of `cgrail eval` (the help text is on [`super::Command::Eval`]).
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Examples:
+  cgrail eval c-grail-seed0.mcap                       # the agent at the end of the recording
+  cgrail eval run.mcap --at 10000 --plot eval.svg      # after 10,000 trials, with the heatmap
+  cgrail eval run.mcap --checkpoints --format csv -o eval.csv
+  cgrail eval run.mcap --noise none --format json | jq '.evaluations[0].goals[].success_all'")]
+pub struct EvalArgs {
+    /// The recording.
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+
+    /// Evaluate the agent after this many trials [default: all the recording holds].
+    #[arg(long, value_name = "TRIAL", conflicts_with = "checkpoints")]
+    pub at: Option<u64>,
+
+    /// Evaluate at every checkpoint of the recording and at its end.
+    #[arg(long)]
+    pub checkpoints: bool,
+
+    /// Episodes per goal and context.
+    #[arg(long, value_name = "K", default_value_t = EvalOptions::default().episodes)]
+    pub episodes: u32,
+
+    /// Exploration noise of the evaluated experts.
+    #[arg(long, value_enum, default_value_t = NoiseArg::Agent)]
+    pub noise: NoiseArg,
+
+    /// Worker threads (0: one per core); the result does not depend on it.
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = EvalFormat::Text)]
+    pub format: EvalFormat,
+
+    /// Write the report here instead of standard output.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: Option<PathBuf>,
+
+    /// Also draw the heatmap of the last evaluated state as SVG.
+    #[arg(long, value_name = "FILE.svg")]
+    pub plot: Option<PathBuf>,
+}
+
+/// Run `cgrail eval`.
+pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
+    let plan = EvalPlan {
+        path: args.file.clone(),
+        at: args.at,
+        checkpoints: args.checkpoints,
+        options: EvalOptions {
+            episodes: args.episodes,
+            noise: match args.noise {
+                NoiseArg::Agent => EvalNoise::Agent,
+                NoiseArg::None => EvalNoise::None,
+            },
+        },
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(args.threads)
+        .build()
+        .map_err(|e| anyhow::anyhow!("cannot start {} worker threads: {e}", args.threads))?;
+    let report = pool.install(|| eval::run(&plan))?;
+    let text = match args.format {
+        EvalFormat::Text => report
+            .evaluations
+            .iter()
+            .map(|e| e.to_text())
+            .collect::<String>(),
+        EvalFormat::Json => {
+            serde_json::to_string_pretty(&report).expect("an eval report serialises") + "\n"
+        }
+        EvalFormat::Csv => {
+            let mut s = format!("{}\n", eval::CSV_HEADER);
+            for e in &report.evaluations {
+                e.csv_rows(&mut s);
+            }
+            s
+        }
+    };
+    match &args.output {
+        Some(path) => std::fs::write(path, text).map_err(|e| cgrail::Error::io(path, e))?,
+        None => print!("{text}"),
+    }
+    if let (Some(path), Some(last)) = (&args.plot, report.evaluations.last()) {
+        let svg = cgrail::plot::eval_heatmap_svg(last)?;
+        std::fs::write(path, svg).map_err(|e| cgrail::Error::io(path, e))?;
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,462 @@
+//! `cgrail eval`: what a trained agent can really do, in all 512 contexts.
+//!
+//! The paper's metric ([`crate::metrics`]: success over the last 30
+//! attempts at a goal in a context, averaged over contexts) lags, is noisy,
+//! and averages only the contexts the agent met. An evaluation instead tries
+//! every discovered goal in every one of the 512 contexts, `episodes` times,
+//! with the agent acting as a trial of Algorithm 1 would and learning
+//! nothing:
+//!
+//! - **Goal-context** by the agent's own context matching: `phi = x & rcf^g`
+//!   (Eq. 6). A goal-context the agent has never created (a trial would
+//!   create it now, blank or as a copy) is evaluated with blank experts
+//!   (actor output 0.5) and counted in `unseen_contexts`.
+//! - **Expert** greedy over the expert-selector values (ties: the left
+//!   arm), instead of the softmax draw; no teacher.
+//! - **Noise** `agent`: the expert's own level `noise_sd (1 - d_e)` through
+//!   the agent's EMA (Eq. 14-15); `none`: the actor output alone.
+//! - **Success** is goal matching (GM) of the change map with the goal's
+//!   representation, as in a trial; any touch ends the episode.
+//!
+//! Nothing of the agent changes (it is borrowed immutably). Noise comes from
+//! the [`StreamId::Eval`] stream, one stream per (goal, context) seeded from
+//! the run's seed and that pair, so the recording's streams are untouched
+//! and the result does not depend on the thread count.
+
+use serde::Serialize;
+
+use crate::agent::Agent;
+use crate::agent::expert::{Expert, JOINTS, Noise, UNITS, to_delta};
+use crate::error::{Error, Result};
+use crate::rng::{Stream, StreamId};
+use crate::sim::{Arm, ChangeMap, N_CONTEXTS, N_OBSTACLES, N_SPHERES, Touch, World, WorldConfig};
+
+/// The format tag of the JSON output.
+pub const FORMAT: &str = "cgrail-eval/1";
+
+/// Which exploration noise the evaluated experts act with.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EvalNoise {
+    /// Each expert's own noise level, as in a trial.
+    Agent,
+    /// No noise: the actor output alone (deterministic).
+    None,
+}
+
+/// How to evaluate.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalOptions {
+    /// Episodes per (goal, context) (default: `10`).
+    pub episodes: u32,
+    /// The noise (default: [`EvalNoise::Agent`]).
+    pub noise: EvalNoise,
+}
+
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            episodes: 10,
+            noise: EvalNoise::Agent,
+        }
+    }
+}
+
+/// How a goal's failed episodes end, as shares of all its episodes.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Failures {
+    /// On each obstacle.
+    pub plates: [f64; N_OBSTACLES],
+    /// On the target sphere's own three obstacles.
+    pub own_plates: f64,
+    /// On other spheres' obstacles.
+    pub other_plates: f64,
+    /// On another sphere (or a touch the goal's representation does not match).
+    pub other_spheres: f64,
+    /// At the step limit.
+    pub timeouts: f64,
+}
+
+/// One goal's evaluation.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct GoalEval {
+    /// The goal's index.
+    pub goal: usize,
+    /// The sphere it stands for (from the recording's discovery records), if known.
+    pub sphere: Option<u8>,
+    /// Its name (`left`, `centre`, `right`, or `goal N`).
+    pub name: String,
+    /// Its relevant contextual features rcf^g.
+    pub rcf: u16,
+    /// Success over all 512 contexts (the honest metric).
+    pub success_all: f64,
+    /// Success per setting of the target's own three obstacles (bit k =
+    /// obstacle k of the sphere present), each over the 64 settings of the
+    /// others; empty when the sphere is unknown.
+    pub success_own: Vec<f64>,
+    /// Success in each context 0..512.
+    pub by_context: Vec<f64>,
+    /// How the failures end.
+    pub failures: Failures,
+    /// Mean steps of the successful episodes (`null` without one).
+    pub mean_steps_to_success: Option<f64>,
+    /// Contexts whose goal-context the agent has never created.
+    pub unseen_contexts: u32,
+}
+
+/// The evaluation of one agent state.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Evaluation {
+    /// Trials the agent had learned from.
+    pub trials: u64,
+    /// One entry per discovered goal.
+    pub goals: Vec<GoalEval>,
+}
+
+#[derive(Default, Clone, Copy)]
+struct Counts {
+    success: u32,
+    steps_success: u64,
+    plates: [u32; N_OBSTACLES],
+    other: u32,
+    timeouts: u32,
+}
+
+fn sphere_name(sphere: Option<u8>, goal: usize) -> String {
+    match sphere {
+        Some(s) if (s as usize) < N_SPHERES => crate::probe::SPHERE_NAMES[s as usize].to_string(),
+        _ => format!("goal {goal}"),
+    }
+}
+
+/// Evaluate `agent` (after `trials` trials) in the world of `world_cfg`.
+/// `seed` is the run's seed (the eval stream is derived from it) and
+/// `spheres[g]` the sphere goal `g` stands for, where known.
+pub fn evaluate(
+    agent: &Agent<ChangeMap>,
+    world_cfg: &WorldConfig,
+    seed: u64,
+    trials: u64,
+    spheres: &[Option<u8>],
+    opts: &EvalOptions,
+) -> Result<Evaluation> {
+    use rayon::prelude::*;
+    if opts.episodes == 0 || opts.episodes > 100_000 {
+        return Err(Error::Invalid(format!(
+            "--episodes {} is out of range: give 1..=100000",
+            opts.episodes
+        )));
+    }
+    let world = World::new(world_cfg)?;
+    let n_goals = agent.goals().len();
+    let jobs: Vec<(usize, u16)> = (0..n_goals)
+        .flat_map(|g| (0..N_CONTEXTS as u16).map(move |x| (g, x)))
+        .collect();
+    let blank = Expert::new();
+    let counts: Vec<(Counts, bool)> = jobs
+        .par_iter()
+        .map(|&(g, x)| {
+            let job = (g as u64) << 16 | x as u64;
+            let mut rng = Stream::new(
+                seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ job.wrapping_add(1),
+                StreamId::Eval,
+            );
+            run_pair(
+                agent,
+                &world,
+                world_cfg.max_steps,
+                g,
+                x,
+                &blank,
+                opts,
+                &mut rng,
+            )
+        })
+        .collect();
+    let mut goals = Vec::with_capacity(n_goals);
+    for g in 0..n_goals {
+        let sphere = spheres.get(g).copied().flatten();
+        let pairs = &counts[g * N_CONTEXTS..(g + 1) * N_CONTEXTS];
+        let k = opts.episodes as f64;
+        let by_context: Vec<f64> = pairs.iter().map(|(c, _)| c.success as f64 / k).collect();
+        let total = k * N_CONTEXTS as f64;
+        let mut sum = Counts::default();
+        for (c, _) in pairs {
+            sum.success += c.success;
+            sum.steps_success += c.steps_success;
+            for i in 0..N_OBSTACLES {
+                sum.plates[i] += c.plates[i];
+            }
+            sum.other += c.other;
+            sum.timeouts += c.timeouts;
+        }
+        let own = |i: usize| sphere.is_some_and(|s| i / 3 == s as usize);
+        let plates = sum.plates.map(|c| c as f64 / total);
+        let failures = Failures {
+            plates,
+            own_plates: (0..N_OBSTACLES)
+                .filter(|&i| own(i))
+                .map(|i| plates[i])
+                .sum(),
+            other_plates: (0..N_OBSTACLES)
+                .filter(|&i| !own(i))
+                .map(|i| plates[i])
+                .sum(),
+            other_spheres: sum.other as f64 / total,
+            timeouts: sum.timeouts as f64 / total,
+        };
+        let success_own = match sphere {
+            Some(s) if (s as usize) < N_SPHERES => (0..8)
+                .map(|c| {
+                    let (mut acc, mut n) = (0.0, 0.0);
+                    for (x, v) in by_context.iter().enumerate() {
+                        if crate::probe::local_setting(x as u16, s as usize) == c {
+                            acc += v;
+                            n += 1.0;
+                        }
+                    }
+                    acc / n
+                })
+                .collect(),
+            _ => Vec::new(),
+        };
+        goals.push(GoalEval {
+            goal: g,
+            sphere,
+            name: sphere_name(sphere, g),
+            rcf: agent.goals()[g].rcf,
+            success_all: sum.success as f64 / total,
+            success_own,
+            by_context,
+            failures,
+            mean_steps_to_success: (sum.success > 0)
+                .then(|| sum.steps_success as f64 / sum.success as f64),
+            unseen_contexts: pairs.iter().filter(|(_, unseen)| *unseen).count() as u32,
+        });
+    }
+    Ok(Evaluation { trials, goals })
+}
+
+/// Run the episodes of goal `g` in context `x`; also says whether the
+/// goal-context is unseen.
+#[allow(clippy::too_many_arguments)]
+fn run_pair(
+    agent: &Agent<ChangeMap>,
+    world: &World,
+    max_steps: u32,
+    g: usize,
+    x: u16,
+    blank: &Expert,
+    opts: &EvalOptions,
+    rng: &mut Stream,
+) -> (Counts, bool) {
+    let goal = &agent.goals()[g];
+    let phi = crate::agent::context::goal_context(x, goal.rcf);
+    let entry = goal.contexts.get(&phi);
+    let (arm, expert, d) = match entry {
+        Some(e) => {
+            let arm = usize::from(e.selector[1] > e.selector[0]);
+            let slot = &agent.experts()[e.experts[arm] as usize];
+            (arm, slot.params.as_ref().unwrap_or(blank), slot.d)
+        }
+        None => (0, blank, 0.0),
+    };
+    let cfg = agent.config();
+    let sd = match opts.noise {
+        EvalNoise::Agent => cfg.noise_sd * (1.0 - d),
+        EvalNoise::None => 0.0,
+    };
+    let arm_w = if arm == 0 { Arm::Left } else { Arm::Right };
+    let mut w = world.clone();
+    let md = w.max_delta();
+    let memory = agent.goal_memory();
+    let mut y = Box::new([0.0; UNITS]);
+    let mut c = Counts::default();
+    for _ in 0..opts.episodes {
+        w.reset(x);
+        agent.rbf().encode(&w.joints(arm_w), &mut y);
+        let mut out: [f64; JOINTS] = expert.forward(&y).action;
+        let mut noise = Noise::default();
+        let mut ended = false;
+        for step in 1..=max_steps {
+            if sd > 0.0 {
+                let z = [rng.normal(), rng.normal(), rng.normal(), rng.normal()];
+                noise.advance(sd, cfg.noise_ema, z);
+            }
+            let delta = to_delta(&noise.apply(&out), &md);
+            let r = w.step(arm_w, delta);
+            if r.change.as_ref().is_some_and(|m| memory.matches(g, m)) {
+                c.success += 1;
+                c.steps_success += step as u64;
+                ended = true;
+                break;
+            }
+            match r.touch {
+                Some(Touch::Obstacle(i)) => {
+                    c.plates[i as usize] += 1;
+                    ended = true;
+                    break;
+                }
+                Some(Touch::Sphere(_)) => {
+                    c.other += 1;
+                    ended = true;
+                    break;
+                }
+                None => {}
+            }
+            agent.rbf().encode(&w.joints(arm_w), &mut y);
+            out = expert.forward(&y).action;
+        }
+        if !ended {
+            c.timeouts += 1;
+        }
+    }
+    (c, entry.is_none())
+}
+
+/// The goal each goal index stands for, from a recording's discovery records.
+pub fn goal_spheres(records: &[crate::experiment::TrialRecord]) -> Vec<Option<u8>> {
+    let mut out: Vec<Option<u8>> = Vec::new();
+    for r in records {
+        for &(g, s) in &r.discovered_goals {
+            let g = g as usize;
+            if out.len() <= g {
+                out.resize(g + 1, None);
+            }
+            out[g] = (s != u8::MAX).then_some(s);
+        }
+    }
+    out
+}
+
+impl Evaluation {
+    /// A person's reading.
+    pub fn to_text(&self) -> String {
+        use std::fmt::Write;
+        let mut o = String::new();
+        let _ = writeln!(o, "after {} trials:", self.trials);
+        for g in &self.goals {
+            let f = &g.failures;
+            let _ = writeln!(
+                o,
+                "  {} (goal {}, rcf {:09b}): success {:.3} over all 512 contexts{}; failures: own plates {:.3}, other plates {:.3}, other spheres {:.3}, time-outs {:.3}; {} steps to success; {} contexts unseen",
+                g.name,
+                g.goal,
+                g.rcf,
+                g.success_all,
+                if g.success_own.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        ", per own-obstacle setting {}",
+                        g.success_own
+                            .iter()
+                            .map(|v| format!("{v:.2}"))
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    )
+                },
+                f.own_plates,
+                f.other_plates,
+                f.other_spheres,
+                f.timeouts,
+                g.mean_steps_to_success
+                    .map_or("no".to_string(), |s| format!("{s:.0}")),
+                g.unseen_contexts
+            );
+        }
+        o
+    }
+
+    /// CSV rows (no header): `trials,goal,sphere,context,success`.
+    pub fn csv_rows(&self, out: &mut String) {
+        use std::fmt::Write;
+        for g in &self.goals {
+            for (x, v) in g.by_context.iter().enumerate() {
+                let _ = writeln!(
+                    out,
+                    "{},{},{},{},{}",
+                    self.trials,
+                    g.goal,
+                    g.sphere.map_or(String::new(), |s| s.to_string()),
+                    x,
+                    v
+                );
+            }
+        }
+    }
+}
+
+/// The CSV header of [`Evaluation::csv_rows`].
+pub const CSV_HEADER: &str = "trials,goal,sphere,context,success";
+
+/// What `cgrail eval` does with a recording.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EvalPlan {
+    /// The recording.
+    pub path: std::path::PathBuf,
+    /// Evaluate after this many trials (default: all the recording holds).
+    pub at: Option<u64>,
+    /// Evaluate at every checkpoint of the recording and at its end instead.
+    pub checkpoints: bool,
+    /// Episodes and noise.
+    pub options: EvalOptions,
+}
+
+/// The evaluations of one recording (`--format json`).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct EvalReport {
+    /// `"cgrail-eval/1"`.
+    pub format: &'static str,
+    /// The recording.
+    pub file: String,
+    /// Its system.
+    pub system: String,
+    /// Its seed.
+    pub seed: u64,
+    /// The options used.
+    pub options: EvalOptions,
+    /// One evaluation per evaluated state, in trial order.
+    pub evaluations: Vec<Evaluation>,
+}
+
+/// Restore the agent(s) the plan asks for from the recording and evaluate
+/// each. The recording is only read.
+pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
+    let rec = crate::record::read(&plan.path)?;
+    let spec = rec.header.spec.clone();
+    let spheres = goal_spheres(&rec.records);
+    let n = rec.trials();
+    let mut ats: Vec<u64> = if plan.checkpoints {
+        rec.checkpoints
+            .iter()
+            .map(|c| c.trials)
+            .filter(|&t| t > 0)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    ats.push(plan.at.unwrap_or(n));
+    ats.sort_unstable();
+    ats.dedup();
+    let mut evaluations = Vec::with_capacity(ats.len());
+    for at in ats {
+        let exp = crate::replay::experiment_at(&rec, &plan.path, at)?;
+        evaluations.push(evaluate(
+            exp.agent(),
+            &spec.config.world,
+            spec.seed,
+            at,
+            &spheres,
+            &plan.options,
+        )?);
+    }
+    Ok(EvalReport {
+        format: FORMAT,
+        file: plan.path.display().to_string(),
+        system: spec.system.name().to_string(),
+        seed: spec.seed,
+        options: plan.options.clone(),
+        evaluations,
+    })
+}
