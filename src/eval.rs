@@ -460,3 +460,26 @@ pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
         evaluations,
     })
 }
+
+impl EvalReport {
+    /// The eval learning curve: per evaluated state, each target sphere's
+    /// success over all 512 contexts (0 for a sphere no goal stands for
+    /// yet: an undiscovered goal cannot be pursued).
+    pub fn curve(&self) -> Vec<crate::metrics::CurvePoint> {
+        self.evaluations
+            .iter()
+            .map(|e| {
+                let mut perf = [0.0f64; N_SPHERES];
+                for g in &e.goals {
+                    if let Some(s) = g.sphere.filter(|&s| (s as usize) < N_SPHERES) {
+                        perf[s as usize] = perf[s as usize].max(g.success_all);
+                    }
+                }
+                crate::metrics::CurvePoint {
+                    trials: e.trials,
+                    perf,
+                }
+            })
+            .collect()
+    }
+}

@@ -59,8 +59,13 @@ fn draw_legend<'a, DB: DrawingBackend + 'a, CT: CoordTranslate>(
 /// Fig. 3: one panel per system, each goal's performance over trials, the
 /// mean over seeds as a line and the min..max over seeds shaded.
 ///
-/// `panels` is `(title, curves of each seed)`.
-pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::Result<String> {
+/// `panels` is `(title, curves of each seed)`. `evals`, if not empty, holds
+/// per panel the eval curves of its seeds (`cgrail eval --checkpoints`),
+/// drawn dashed (mean over seeds) beside the online metric.
+pub fn learning_curves_svg(
+    panels: &[(String, Vec<Vec<CurvePoint>>)],
+    evals: &[Vec<Vec<CurvePoint>>],
+) -> crate::Result<String> {
     let mut svg = String::new();
     {
         let cols = if panels.len() > 1 { 2 } else { 1 };
@@ -69,7 +74,7 @@ pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::
             .into_drawing_area();
         root.fill(&WHITE).map_err(plot_err)?;
         let areas = root.split_evenly((rows, cols));
-        for (area, (title, seeds)) in areas.iter().zip(panels) {
+        for (k, (area, (title, seeds))) in areas.iter().zip(panels).enumerate() {
             let max_t = seeds
                 .iter()
                 .filter_map(|c| c.last())
@@ -119,6 +124,27 @@ pub fn learning_curves_svg(panels: &[(String, Vec<Vec<CurvePoint>>)]) -> crate::
                     .label(GOAL_NAMES[s])
                     .legend(move |(x, y)| {
                         PathElement::new(vec![(x, y), (x + 18, y)], colour.stroke_width(2))
+                    });
+                if let Some(ev) = evals.get(k).filter(|e| !e.is_empty()) {
+                    let mean = spread(ev, s);
+                    chart
+                        .draw_series(DashedLineSeries::new(
+                            mean.iter().map(|&(t, m, _, _)| (t, m)),
+                            6,
+                            4,
+                            colour.stroke_width(2),
+                        ))
+                        .map_err(plot_err)?;
+                }
+            }
+            if evals.get(k).is_some_and(|e| !e.is_empty()) {
+                // One legend entry for the dashed eval curves.
+                chart
+                    .draw_series(std::iter::empty::<PathElement<(u64, f64)>>())
+                    .map_err(plot_err)?
+                    .label("dashed: eval, all 512 contexts")
+                    .legend(|(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 18, y)], BLACK.mix(0.6).stroke_width(1))
                     });
             }
             draw_legend(&mut chart)?;

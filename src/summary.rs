@@ -104,6 +104,11 @@ pub struct RunSummary {
     pub learning_steps: u64,
     /// The performance curve, every [`Summary::every`] trials.
     pub curve: Vec<CurvePoint>,
+    /// With `summarize --eval`: the eval curve (`cgrail eval
+    /// --checkpoints`: each sphere's success over all 512 contexts at every
+    /// checkpoint and the end); absent otherwise.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub eval: Option<Vec<CurvePoint>>,
 }
 
 /// Mean and spread of one quantity over runs.
@@ -335,6 +340,7 @@ fn run_summary(rec: &Recording, every: u64) -> RunSummary {
         transfers_copied: copied,
         learning_steps: steps,
         curve: sample(&fine, every),
+        eval: None,
     }
 }
 
@@ -439,6 +445,16 @@ pub fn to_text(s: &Summary) -> String {
         );
         if let Some(w) = &r.warning {
             o += &format!("  warning: {w}\n");
+        }
+        if let Some(ev) = &r.eval {
+            o += "  eval (success over all 512 contexts, L/C/R):";
+            for p in ev {
+                o += &format!(
+                    " {}: {:.2}/{:.2}/{:.2};",
+                    p.trials, p.perf[0], p.perf[1], p.perf[2]
+                );
+            }
+            o += "\n";
         }
         o += &format!(
             "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",

@@ -172,18 +172,25 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
             .arg(&f),
     );
     let before = std::fs::read(&f).unwrap();
-    let run = |threads: &str, extra: &[&str]| {
+    let run = |threads: &str, episodes: &str, extra: &[&str]| {
         let out = succeed(
             cgrail()
                 .arg("eval")
                 .arg(&f)
-                .args(["--episodes", "2", "--format", "json", "--threads", threads])
+                .args([
+                    "--episodes",
+                    episodes,
+                    "--format",
+                    "json",
+                    "--threads",
+                    threads,
+                ])
                 .args(extra),
         );
         String::from_utf8(out.stdout).unwrap()
     };
-    let one = run("1", &[]);
-    assert_eq!(one, run("2", &[]));
+    let one = run("1", "2", &[]);
+    assert_eq!(one, run("2", "2", &[]));
     let j: serde_json::Value = serde_json::from_str(&one).unwrap();
     assert_eq!(j["format"], "cgrail-eval/1");
     let evals = j["evaluations"].as_array().unwrap();
@@ -197,7 +204,7 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
         assert!((0.0..=1.0).contains(&s));
     }
     // At every checkpoint (500, 1000) and the end.
-    let cps: serde_json::Value = serde_json::from_str(&run("2", &["--checkpoints"])).unwrap();
+    let cps: serde_json::Value = serde_json::from_str(&run("2", "1", &["--checkpoints"])).unwrap();
     let trials: Vec<u64> = cps["evaluations"]
         .as_array()
         .unwrap()
@@ -247,6 +254,51 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     assert_eq!(lines.next(), Some(eval::CSV_HEADER));
     assert_eq!(lines.count(), 512 * goals.len());
     assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    // summarize --eval: the eval curve at the checkpoints and the end,
+    // the same numbers as eval --checkpoints, and drawn in --plot.
+    let fig = dir.path("fig.svg");
+    let sum = succeed(
+        cgrail()
+            .args([
+                "summarize",
+                "--format",
+                "json",
+                "--eval",
+                "--eval-episodes",
+                "1",
+                "--plot",
+            ])
+            .arg(&fig)
+            .arg(&f),
+    );
+    let sum: serde_json::Value = serde_json::from_slice(&sum.stdout).unwrap();
+    let ev = sum["runs"][0]["eval"].as_array().unwrap();
+    let at: Vec<u64> = ev.iter().map(|p| p["trials"].as_u64().unwrap()).collect();
+    assert_eq!(at, vec![500, 1000, 1500]);
+    let full = eval::run(&EvalPlan {
+        path: f.clone(),
+        at: None,
+        checkpoints: true,
+        options: EvalOptions {
+            episodes: 1,
+            noise: EvalNoise::Agent,
+        },
+    })
+    .unwrap();
+    for (p, q) in ev.iter().zip(full.curve()) {
+        for s in 0..3 {
+            assert_eq!(p["perf"][s].as_f64().unwrap(), q.perf[s]);
+        }
+    }
+    assert!(
+        std::fs::read_to_string(&fig)
+            .unwrap()
+            .contains("dashed: eval")
+    );
+    // Without --eval the summary has no eval field (the format is unchanged).
+    let plain = succeed(cgrail().args(["summarize", "--format", "json"]).arg(&f));
+    let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
+    assert!(plain["runs"][0].get("eval").is_none());
     // Bad input: exit 2 naming the problem.
     let bad = cgrail()
         .arg("eval")

@@ -50,6 +50,17 @@ pub struct SummarizeArgs {
     #[arg(long, value_name = "FILE.svg")]
     pub detail_plot: Option<PathBuf>,
 
+    /// Also evaluate every file's agent at each of its checkpoints and its
+    /// end (`cgrail eval --checkpoints`, --eval-episodes per goal and
+    /// context, the agent's noise): prints the eval curve beside the online one and
+    /// draws it dashed in --plot.
+    #[arg(long)]
+    pub eval: bool,
+
+    /// Episodes per goal and context of --eval.
+    #[arg(long, value_name = "K", default_value_t = cgrail::eval::EvalOptions::default().episodes, requires = "eval")]
+    pub eval_episodes: u32,
+
     /// The goal --detail-plot draws, by target sphere.
     #[arg(long, value_enum, default_value_t = Sphere::Left, requires = "detail_plot")]
     pub goal: Sphere,
@@ -78,7 +89,24 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
             eprintln!("cgrail: warning: {w}");
         }
     }
-    let s = summary::summarize(&recs, args.every)?;
+    let mut s = summary::summarize(&recs, args.every)?;
+    let mut evals: Vec<Vec<cgrail::metrics::CurvePoint>> = Vec::new();
+    if args.eval {
+        for (f, run) in files.iter().zip(s.runs.iter_mut()) {
+            let plan = cgrail::eval::EvalPlan {
+                path: f.clone(),
+                at: None,
+                checkpoints: true,
+                options: cgrail::eval::EvalOptions {
+                    episodes: args.eval_episodes,
+                    ..Default::default()
+                },
+            };
+            let curve = cgrail::eval::run(&plan)?.curve();
+            run.eval = Some(curve.clone());
+            evals.push(curve);
+        }
+    }
     match args.format {
         Format::Text => print!("{}", summary::to_text(&s)),
         Format::Json => println!("{}", summary::to_json(&s)),
@@ -87,11 +115,20 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
     if let Some(out) = &args.plot {
         // One panel per system.
         let mut panels: Vec<(String, Vec<Vec<cgrail::metrics::CurvePoint>>)> = Vec::new();
-        for (r, run) in recs.iter().zip(&s.runs) {
+        let mut panel_evals: Vec<Vec<Vec<cgrail::metrics::CurvePoint>>> = Vec::new();
+        for (i, (r, run)) in recs.iter().zip(&s.runs).enumerate() {
             let curve = cgrail::metrics::curve(&r.records, s.every);
-            match panels.iter_mut().find(|(t, _)| *t == run.system) {
-                Some((_, c)) => c.push(curve),
-                None => panels.push((run.system.clone(), vec![curve])),
+            let k = match panels.iter().position(|(t, _)| *t == run.system) {
+                Some(k) => k,
+                None => {
+                    panels.push((run.system.clone(), Vec::new()));
+                    panel_evals.push(Vec::new());
+                    panels.len() - 1
+                }
+            };
+            panels[k].1.push(curve);
+            if let Some(e) = evals.get(i) {
+                panel_evals[k].push(e.clone());
             }
         }
         // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit, c-grail.
@@ -100,8 +137,11 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                 .iter()
                 .position(|s| s.name() == name)
         };
-        panels.sort_by_key(|(name, _)| rank(name));
-        let svg = cgrail::plot::learning_curves_svg(&panels)?;
+        let mut order: Vec<usize> = (0..panels.len()).collect();
+        order.sort_by_key(|&k| rank(&panels[k].0));
+        let panels: Vec<_> = order.iter().map(|&k| panels[k].clone()).collect();
+        let panel_evals: Vec<_> = order.iter().map(|&k| panel_evals[k].clone()).collect();
+        let svg = cgrail::plot::learning_curves_svg(&panels, &panel_evals)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
     if let Some(out) = &args.detail_plot {
