@@ -84,3 +84,58 @@ fn every_expert_kernel_gives_the_same_bytes() {
         );
     }
 }
+
+/// `cgrail eval` and `cgrail probe` print the same bytes with FMA and AVX2
+/// hidden from glibc and with the plain expert kernel.
+#[test]
+fn eval_and_probe_do_not_depend_on_cpu_features() {
+    let t = TempDir::new("determinism-eval");
+    let f = t.path("run.mcap");
+    record_with_env(
+        &f,
+        &["--system", "c-grail", "--seed", "2", "--trials", "300"],
+        &[],
+    );
+    let run = |args: &[&str], env: &[(&str, &str)]| {
+        let mut cmd = cgrail();
+        cmd.args(args);
+        for (k, v) in env {
+            cmd.env(k, v);
+        }
+        let out = cmd.output().unwrap();
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out.stdout
+    };
+    let path = f.to_str().unwrap();
+    let eval = ["eval", path, "--episodes", "2", "--format", "json"];
+    let probe = [
+        "probe",
+        "--explore",
+        "200",
+        "--grid",
+        "3",
+        "--rollouts",
+        "2",
+        "--early",
+        "8",
+        "--format",
+        "json",
+    ];
+    for args in [&eval[..], &probe[..]] {
+        let plain = run(args, &[]);
+        assert!(
+            plain == run(args, &[NO_FMA]),
+            "{} depends on glibc's FMA paths",
+            args[0]
+        );
+        assert!(
+            plain == run(args, &[("CGRAIL_KERNEL", "plain"), NO_FMA]),
+            "{} depends on the expert kernel",
+            args[0]
+        );
+    }
+}
