@@ -346,7 +346,7 @@ pub struct Misses {
     pub timeouts: f64,
     /// Of the plate touches: share on other spheres' plates (P4's figure).
     pub other_plate_share: f64,
-    /// Mean step at which a failure ends.
+    /// Mean step of the failures that end on a plate (0 without one).
     pub mean_step: f64,
 }
 
@@ -559,8 +559,6 @@ fn misses_of(c: &EndCounts, s: usize) -> Misses {
         .filter(|&x| x != s)
         .map(|x| c.spheres[x])
         .sum();
-    // Mean step of failures: plates' steps plus other spheres' steps are
-    // not kept apart in the counts, so use the plate mean for plate ends.
     Misses {
         failures: fail as f64 / pairs.max(1) as f64,
         own_plates: own.map(|x| x as f64 / f),
