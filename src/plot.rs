@@ -328,14 +328,22 @@ mod tests {
     #[test]
     fn learning_curves_have_one_panel_per_system_and_a_legend() {
         let seeds: Vec<Vec<CurvePoint>> = (0..3).map(|s| curve(&synthetic(s), 100)).collect();
-        let svg =
-            learning_curves_svg(&[("c-grail".into(), seeds.clone()), ("bandit".into(), seeds)])
-                .unwrap();
+        let panels = [
+            ("c-grail".into(), seeds.clone()),
+            ("bandit".into(), seeds.clone()),
+        ];
+        let svg = learning_curves_svg(&panels, &[]).unwrap();
         assert!(svg.starts_with("<svg"));
         assert!(svg.contains("c-grail (3 seeds)") && svg.contains("bandit (3 seeds)"));
         assert_eq!(svg.matches("goal 2 (centre sphere)").count(), 2);
         // One mean line per goal per panel.
-        assert!(svg.matches("<polyline").count() >= 6);
+        let lines = svg.matches("<polyline").count();
+        assert!(lines >= 6);
+        assert!(!svg.contains("dashed: eval"));
+        // Eval curves for the first panel only: three more lines and one legend entry.
+        let with_eval = learning_curves_svg(&panels, &[seeds, Vec::new()]).unwrap();
+        assert_eq!(with_eval.matches("dashed: eval").count(), 1);
+        assert!(with_eval.matches("<polyline").count() >= lines + 3);
     }
 
     #[test]
