@@ -304,6 +304,53 @@ fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
 }
 
 #[test]
+fn per_sphere_obstacle_fields_place_each_spheres_plates() {
+    let mut cfg = WorldConfig::default();
+    // Not given: the shared pattern, and configs leave the fields out.
+    let text = ::cgrail::Config::default().to_toml();
+    assert!(!text.contains("sphere_obstacle"), "{text}");
+    let shared = Scene::new(&cfg);
+    let mut offsets = [cfg.obstacle_offsets; 3];
+    let mut halves = [cfg.obstacle_half_extents; 3];
+    // The same values per sphere give the same scene.
+    cfg.sphere_obstacle_offsets = Some(offsets);
+    cfg.sphere_obstacle_half_extents = Some(halves);
+    assert_eq!(Scene::new(&cfg).obstacles, shared.obstacles);
+    // One sphere's plate moved and resized: only that obstacle changes.
+    offsets[1][1] = [-0.03, 0.0, -0.05];
+    halves[1][1] = [0.02, 0.02, 0.004];
+    cfg.sphere_obstacle_offsets = Some(offsets);
+    cfg.sphere_obstacle_half_extents = Some(halves);
+    let scene = Scene::new(&cfg);
+    for i in 0..N_OBSTACLES {
+        if i == obstacle_index(1, 1) {
+            let want = scene.spheres[1] + Vector3::new(-0.03, 0.0, -0.05);
+            assert_eq!(scene.obstacles[i].centre, want);
+            assert_eq!(scene.obstacles[i].half, Vector3::new(0.02, 0.02, 0.004));
+        } else {
+            assert_eq!(scene.obstacles[i], shared.obstacles[i], "obstacle {i}");
+        }
+    }
+    World::new(&cfg).unwrap();
+    // It round-trips through a config file.
+    let c = ::cgrail::Config {
+        world: cfg.clone(),
+        ..Default::default()
+    };
+    let back: ::cgrail::Config = toml::from_str(&c.to_toml()).unwrap();
+    assert_eq!(back.world, cfg);
+    // A plate inside its sphere is refused, naming the per-sphere field.
+    offsets[2][0] = [0.0, 0.0, 0.0];
+    cfg.sphere_obstacle_offsets = Some(offsets);
+    let e = World::new(&cfg).unwrap_err().to_string();
+    assert!(e.contains("world.sphere_obstacle_offsets[2][0]"), "{e}");
+    offsets[2][0] = [0.0, 0.0, 9.0];
+    cfg.sphere_obstacle_offsets = Some(offsets);
+    let e = World::new(&cfg).unwrap_err().to_string();
+    assert!(e.contains("world.sphere_obstacle_offsets[2][0][2]"), "{e}");
+}
+
+#[test]
 fn reset_restores_the_start_posture_and_unlights_spheres() {
     let mut w = world();
     let plan = plan_reach(&w, Arm::Left, 1, 0, &PlanOptions::default()).unwrap();

@@ -156,6 +156,16 @@ pub struct WorldConfig {
     /// find a sphere
     /// (default: `[[0.02, 0.004, 0.02], [0.04, 0.015, 0.004], [0.02, 0.004, 0.02]]`).
     pub obstacle_half_extents: [[f64; 3]; 3],
+    /// Per-sphere obstacle placement, replacing `obstacle_offsets` for
+    /// every sphere when given: `[t][k]` is the offset of obstacle `k` of
+    /// sphere `t` from that sphere's centre (default: not given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sphere_obstacle_offsets: Option<[[[f64; 3]; 3]; 3]>,
+    /// Per-sphere obstacle sizes, replacing `obstacle_half_extents` for
+    /// every sphere when given: `[t][k]` are the half extents of obstacle
+    /// `k` of sphere `t` (default: not given).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sphere_obstacle_half_extents: Option<[[[f64; 3]; 3]; 3]>,
     /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
     pub camera_position: [f64; 3],
     /// The point the camera looks at (default: `[0.28, 0.0, 0.06]`).
@@ -191,6 +201,8 @@ impl Default for WorldConfig {
                 [0.04, 0.015, 0.004],
                 [0.02, 0.004, 0.02],
             ],
+            sphere_obstacle_offsets: None,
+            sphere_obstacle_half_extents: None,
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
             camera_fov_deg: 50.0,
@@ -200,6 +212,20 @@ impl Default for WorldConfig {
 }
 
 impl WorldConfig {
+    /// Offset (from its sphere's centre) and half extents of obstacle `k`
+    /// of sphere `t`: the per-sphere fields where given, else the shared ones.
+    pub fn obstacle_geometry(&self, t: usize, k: usize) -> ([f64; 3], [f64; 3]) {
+        let o = match &self.sphere_obstacle_offsets {
+            Some(per) => per[t][k],
+            None => self.obstacle_offsets[k],
+        };
+        let h = match &self.sphere_obstacle_half_extents {
+            Some(per) => per[t][k],
+            None => self.obstacle_half_extents[k],
+        };
+        (o, h)
+    }
+
     /// Check every field; the error names the first bad field and its range.
     pub fn validate(&self) -> Result<()> {
         check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)?;
@@ -240,6 +266,34 @@ impl WorldConfig {
             for (i, v) in arr.iter().enumerate() {
                 for (a, x) in v.iter().enumerate() {
                     check_range(&format!("world.{name}[{i}][{a}]"), *x, -2.0, 2.0)?;
+                }
+            }
+        }
+        if let Some(per) = &self.sphere_obstacle_offsets {
+            for (t, ks) in per.iter().enumerate() {
+                for (k, v) in ks.iter().enumerate() {
+                    for (a, x) in v.iter().enumerate() {
+                        check_range(
+                            &format!("world.sphere_obstacle_offsets[{t}][{k}][{a}]"),
+                            *x,
+                            -2.0,
+                            2.0,
+                        )?;
+                    }
+                }
+            }
+        }
+        if let Some(per) = &self.sphere_obstacle_half_extents {
+            for (t, ks) in per.iter().enumerate() {
+                for (k, v) in ks.iter().enumerate() {
+                    for (a, x) in v.iter().enumerate() {
+                        check_range(
+                            &format!("world.sphere_obstacle_half_extents[{t}][{k}][{a}]"),
+                            *x,
+                            1e-3,
+                            0.5,
+                        )?;
+                    }
                 }
             }
         }
@@ -292,9 +346,19 @@ impl WorldConfig {
                 let outside = rel.abs() - o.half;
                 let gap = outside.map(|v| v.max(0.0)).norm();
                 if gap <= self.sphere_radius {
+                    let (field, value) = match &self.sphere_obstacle_offsets {
+                        Some(per) => (
+                            format!("world.sphere_obstacle_offsets[{}][{}]", i / 3, i % 3),
+                            format!("{:?}", per[i / 3][i % 3]),
+                        ),
+                        None => (
+                            format!("world.obstacle_offsets[{}]", i % 3),
+                            format!("{:?}", self.obstacle_offsets[i % 3]),
+                        ),
+                    };
                     return Err(Error::config(
-                        &format!("world.obstacle_offsets[{}]", i % 3),
-                        format!("{:?}", self.obstacle_offsets[i % 3]),
+                        &field,
+                        value,
                         format!("offsets that keep obstacle {i} clear of sphere {s}"),
                     ));
                 }

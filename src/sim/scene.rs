@@ -6,7 +6,9 @@
 //! - Obstacle `3 t + k` belongs to target `t` (0 left, 1 centre, 2 right
 //!   sphere) and sits at the sphere's centre plus
 //!   [`WorldConfig::obstacle_offsets`](super::WorldConfig::obstacle_offsets)`[k]`
-//!   (`k`: 0 left of it, 1 middle, 2 right of it). Boxes are axis-aligned.
+//!   (`k`: 0 left of it, 1 middle, 2 right of it), or at the per-sphere
+//!   offset `sphere_obstacle_offsets[t][k]` where that field is given
+//!   ([`WorldConfig::obstacle_geometry`](super::WorldConfig::obstacle_geometry)). Boxes are axis-aligned.
 //! - Touch is a parry3d-f64 intersection test between the sensor ball and
 //!   each *present* object (`Ball`–`Ball` for spheres, a point projection on
 //!   the `Cuboid` for boxes), each pruned first by a bounding-sphere test so
@@ -112,8 +114,7 @@ impl Scene {
         let spheres = cfg.sphere_centres.map(p);
         let obstacles: [BoxObstacle; N_OBSTACLES] = std::array::from_fn(|i| {
             let (t, k) = (i / 3, i % 3);
-            let o = cfg.obstacle_offsets[k];
-            let h = cfg.obstacle_half_extents[k];
+            let (o, h) = cfg.obstacle_geometry(t, k);
             BoxObstacle {
                 centre: spheres[t] + Vector3::new(o[0], o[1], o[2]),
                 half: Vector3::new(h[0], h[1], h[2]),
