@@ -157,10 +157,7 @@ pub fn evaluate(
         .par_iter()
         .map(|&(g, x)| {
             let job = (g as u64) << 16 | x as u64;
-            let mut rng = Stream::new(
-                seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ job.wrapping_add(1),
-                StreamId::Eval,
-            );
+            let mut rng = Stream::for_job(seed, StreamId::Eval, job);
             run_pair(
                 agent,
                 &world,

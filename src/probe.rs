@@ -499,11 +499,7 @@ fn arm_name(arm: Arm) -> &'static str {
 }
 
 fn job_stream(seed: u64, job: u64) -> Stream {
-    // Distinct seeds per job: a fixed odd multiplier keeps them apart.
-    Stream::new(
-        seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ job.wrapping_add(1),
-        StreamId::Probe,
-    )
+    Stream::for_job(seed, StreamId::Probe, job)
 }
 
 fn grid_command(grid: u32, index: u32) -> [f64; JOINTS] {

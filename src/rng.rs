@@ -70,6 +70,17 @@ impl Stream {
     }
 
     /// A stream restored to `state`.
+    /// Stream `id` of job `job` of a tool's parallel work (`probe`, `eval`):
+    /// seeded from `seed` and the job's index, so each job's draws are the
+    /// same whatever thread runs it. The seed is
+    /// `seed * 0x9e3779b97f4a7c15 ^ (job + 1)` (wrapping).
+    pub fn for_job(seed: u64, id: StreamId, job: u64) -> Self {
+        Stream::new(
+            seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ job.wrapping_add(1),
+            id,
+        )
+    }
+
     pub fn restore(seed: u64, id: StreamId, state: StreamState) -> Self {
         let mut s = Stream::new(seed, id);
         s.rng.set_word_pos(state.word_pos);

@@ -10,10 +10,11 @@ use std::path::Path;
 
 use crate::util::{TempDir, cgrail};
 
-/// The bytes of `cgrail record ARGS -o PATH` run with the environment `env`.
-fn record_with_env(path: &Path, args: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
+/// The standard output of `cgrail ARGS` run with the environment `env`
+/// (which must succeed).
+fn run_with_env(args: &[&std::ffi::OsStr], env: &[(&str, &str)]) -> Vec<u8> {
     let mut cmd = cgrail();
-    cmd.arg("record").args(args).arg("-o").arg(path);
+    cmd.args(args);
     for (k, v) in env {
         cmd.env(k, v);
     }
@@ -23,6 +24,15 @@ fn record_with_env(path: &Path, args: &[&str], env: &[(&str, &str)]) -> Vec<u8> 
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
+    out.stdout
+}
+
+/// The bytes of `cgrail record ARGS -o PATH` run with the environment `env`.
+fn record_with_env(path: &Path, args: &[&str], env: &[(&str, &str)]) -> Vec<u8> {
+    let mut all: Vec<&std::ffi::OsStr> = vec!["record".as_ref()];
+    all.extend(args.iter().map(|a| std::ffi::OsStr::new(*a)));
+    all.extend(["-o".as_ref(), path.as_os_str()]);
+    run_with_env(&all, env);
     std::fs::read(path).unwrap()
 }
 
