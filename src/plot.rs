@@ -289,6 +289,66 @@ pub fn goal_detail_svg(
     Ok(svg)
 }
 
+/// The eval heatmap: per goal, its success in each of the 8 settings of
+/// its target's own three obstacles (rows, bit k = obstacle k present) by
+/// each of the 64 settings of the other six (columns, in index order of
+/// the remaining bits); dark = fails, light = succeeds.
+pub fn eval_heatmap_svg(eval: &crate::eval::Evaluation) -> crate::Result<String> {
+    let mut svg = String::new();
+    {
+        let panels = eval.goals.len().max(1);
+        let root =
+            SVGBackend::with_string(&mut svg, (760, 230 * panels as u32)).into_drawing_area();
+        root.fill(&WHITE).map_err(plot_err)?;
+        for (area, g) in root.split_evenly((panels, 1)).iter().zip(&eval.goals) {
+            let s = g.sphere.map(|s| s as usize).unwrap_or(0).min(SPHERES - 1);
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!(
+                        "{} after {} trials: success {:.2} over all 512 contexts",
+                        g.name, eval.trials, g.success_all
+                    ),
+                    ("sans-serif", 15),
+                )
+                .margin(8)
+                .x_label_area_size(30)
+                .y_label_area_size(60)
+                .build_cartesian_2d(0u32..64u32, 0u32..8u32)
+                .map_err(plot_err)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("setting of the other six obstacles")
+                .y_desc("own obstacles")
+                .y_label_formatter(&|c| {
+                    if *c < 8 {
+                        format!("{c:03b}")
+                    } else {
+                        String::new()
+                    }
+                })
+                .y_labels(8)
+                .draw()
+                .map_err(plot_err)?;
+            let cells = g.by_context.iter().enumerate().map(|(x, &v)| {
+                let x = x as u16;
+                let own = crate::probe::local_setting(x, s) as u32;
+                let rest = (x & 0x1ff) & !(0b111 << (3 * s));
+                let other =
+                    ((rest & ((1 << (3 * s)) - 1)) | (rest >> (3 * s + 3) << (3 * s))) as u32;
+                let shade = (40.0 + 215.0 * v) as u8;
+                Rectangle::new(
+                    [(other, own), (other + 1, own + 1)],
+                    RGBColor(shade, shade, (shade as f64 * 0.6 + 100.0) as u8).filled(),
+                )
+            });
+            chart.draw_series(cells).map_err(plot_err)?;
+        }
+        root.present().map_err(plot_err)?;
+    }
+    Ok(svg)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -370,64 +430,4 @@ mod tests {
         assert!(svg.contains("obstacles L,M,R = 0,0,0"));
         assert!(svg.contains("intrinsic motivation"));
     }
-}
-
-/// The eval heatmap: per goal, its success in each of the 8 settings of
-/// its target's own three obstacles (rows, bit k = obstacle k present) by
-/// each of the 64 settings of the other six (columns, in index order of
-/// the remaining bits); dark = fails, light = succeeds.
-pub fn eval_heatmap_svg(eval: &crate::eval::Evaluation) -> crate::Result<String> {
-    let mut svg = String::new();
-    {
-        let panels = eval.goals.len().max(1);
-        let root =
-            SVGBackend::with_string(&mut svg, (760, 230 * panels as u32)).into_drawing_area();
-        root.fill(&WHITE).map_err(plot_err)?;
-        for (area, g) in root.split_evenly((panels, 1)).iter().zip(&eval.goals) {
-            let s = g.sphere.map(|s| s as usize).unwrap_or(0).min(SPHERES - 1);
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!(
-                        "{} after {} trials: success {:.2} over all 512 contexts",
-                        g.name, eval.trials, g.success_all
-                    ),
-                    ("sans-serif", 15),
-                )
-                .margin(8)
-                .x_label_area_size(30)
-                .y_label_area_size(60)
-                .build_cartesian_2d(0u32..64u32, 0u32..8u32)
-                .map_err(plot_err)?;
-            chart
-                .configure_mesh()
-                .disable_mesh()
-                .x_desc("setting of the other six obstacles")
-                .y_desc("own obstacles")
-                .y_label_formatter(&|c| {
-                    if *c < 8 {
-                        format!("{c:03b}")
-                    } else {
-                        String::new()
-                    }
-                })
-                .y_labels(8)
-                .draw()
-                .map_err(plot_err)?;
-            let cells = g.by_context.iter().enumerate().map(|(x, &v)| {
-                let x = x as u16;
-                let own = crate::probe::local_setting(x, s) as u32;
-                let rest = (x & 0x1ff) & !(0b111 << (3 * s));
-                let other =
-                    ((rest & ((1 << (3 * s)) - 1)) | (rest >> (3 * s + 3) << (3 * s))) as u32;
-                let shade = (40.0 + 215.0 * v) as u8;
-                Rectangle::new(
-                    [(other, own), (other + 1, own + 1)],
-                    RGBColor(shade, shade, (shade as f64 * 0.6 + 100.0) as u8).filled(),
-                )
-            });
-            chart.draw_series(cells).map_err(plot_err)?;
-        }
-        root.present().map_err(plot_err)?;
-    }
-    Ok(svg)
 }

@@ -13,10 +13,10 @@ use crate::util::{TempDir, cgrail, succeed};
 /// (`+-40` saturates to exactly 0 or 1 as a command).
 fn constant(o: [f64; 4]) -> Expert {
     let mut e = Expert::new();
-    for j in 0..4 {
-        e.actor_bias[j] = if o[j] == 0.5 {
+    for (b, &x) in e.actor_bias.iter_mut().zip(&o) {
+        *b = if x == 0.5 {
             0.0
-        } else if o[j] > 0.5 {
+        } else if x > 0.5 {
             40.0
         } else {
             -40.0
@@ -32,8 +32,10 @@ const REACH: [f64; 4] = [0.5, 0.5, 0.0, 1.0];
 /// (where it is ten steps before touching the sphere), and the change map
 /// of that touch.
 fn blocked_world() -> (WorldConfig, ChangeMap) {
-    let mut cfg = WorldConfig::default();
-    cfg.obstacle_offsets = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]];
+    let mut cfg = WorldConfig {
+        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
+        ..Default::default()
+    };
     let mut w = World::new(&cfg).unwrap();
     let d = cgrail::agent::expert::to_delta(&REACH, &w.max_delta());
     let mut path = Vec::new();

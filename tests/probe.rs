@@ -94,8 +94,10 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
     // A noiseless reach of the left sphere with the left arm; put every
     // sphere's middle plate across it (centred on where the reach is ten
     // steps before the touch), the side plates out of reach.
-    let mut cfg = WorldConfig::default();
-    cfg.obstacle_offsets = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]];
+    let mut cfg = WorldConfig {
+        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
+        ..Default::default()
+    };
     let o = [0.5, 0.5, 0.0, 1.0];
     let free = trace(&cfg, Arm::Left, o, 0.0, 1);
     assert_eq!(free.sphere, Some(0), "the reach touches the left sphere");
@@ -143,8 +145,10 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
 
 #[test]
 fn plates_out_of_reach_are_never_touched() {
-    let mut cfg = WorldConfig::default();
-    cfg.obstacle_offsets = [[0.0, 0.0, 1.0], [0.0, 0.0, 1.2], [0.0, 0.3, 1.0]];
+    let cfg = WorldConfig {
+        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.2], [0.0, 0.3, 1.0]],
+        ..Default::default()
+    };
     let report = probe::probe(&cfg, &AgentConfig::default(), &small()).unwrap();
     for e in &report.exploration {
         assert_eq!(e.ends.plates, [0.0; 9], "{} arm", e.arm);

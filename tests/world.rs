@@ -270,13 +270,14 @@ fn steps_are_clamped_to_max_delta_and_joint_limits() {
 
 #[test]
 fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
-    let mut cfg = WorldConfig::default();
-    cfg.joint_delta_scale = [1.0, 0.5, 2.0, 0.25];
+    let mut cfg = WorldConfig {
+        joint_delta_scale: [1.0, 0.5, 2.0, 0.25],
+        ..Default::default()
+    };
     let mut w = World::new(&cfg).unwrap();
     let md = w.max_delta();
-    for j in 0..4 {
-        let want = (0.75 * cfg.joint_delta_scale[j]).to_radians();
-        assert_eq!(md[j], want, "joint {j}");
+    for (j, (&m, &scale)) in md.iter().zip(&cfg.joint_delta_scale).enumerate() {
+        assert_eq!(m, (0.75 * scale).to_radians(), "joint {j}");
     }
     let q0 = w.joints(Arm::Left);
     w.step(Arm::Left, [1.0; 4]);
