@@ -107,18 +107,8 @@ fn eval_and_probe_do_not_depend_on_cpu_features() {
         &[],
     );
     let run = |args: &[&str], env: &[(&str, &str)]| {
-        let mut cmd = cgrail();
-        cmd.args(args);
-        for (k, v) in env {
-            cmd.env(k, v);
-        }
-        let out = cmd.output().unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        out.stdout
+        let args: Vec<&std::ffi::OsStr> = args.iter().map(std::ffi::OsStr::new).collect();
+        run_with_env(&args, env)
     };
     let path = f.to_str().unwrap();
     let eval = ["eval", path, "--episodes", "2", "--format", "json"];
