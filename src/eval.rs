@@ -311,7 +311,8 @@ fn run_pair(
     (c, entry.is_none())
 }
 
-/// The goal each goal index stands for, from a recording's discovery records.
+/// The sphere each goal stands for (by goal index), from a recording's
+/// discovery records; `None` where it is not known.
 pub fn goal_spheres(records: &[crate::experiment::TrialRecord]) -> Vec<Option<u8>> {
     let mut out: Vec<Option<u8>> = Vec::new();
     for r in records {

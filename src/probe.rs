@@ -479,7 +479,7 @@ pub struct ProbeReport {
     pub format: &'static str,
     /// The options used.
     pub options: ProbeOptions,
-    /// The noise of exploration (the agent's `noise_sd`) and its EMA.
+    /// The noise sd of exploration (the agent's `noise_sd`).
     pub explore_sd: f64,
     /// The agent's noise EMA.
     pub noise_ema: f64,

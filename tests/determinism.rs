@@ -8,7 +8,7 @@
 
 use std::path::Path;
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{SMALL_PROBE, TempDir, cgrail};
 
 /// The standard output of `cgrail ARGS` run with the environment `env`
 /// (which must succeed).
@@ -112,19 +112,8 @@ fn eval_and_probe_do_not_depend_on_cpu_features() {
     };
     let path = f.to_str().unwrap();
     let eval = ["eval", path, "--episodes", "2", "--format", "json"];
-    let probe = [
-        "probe",
-        "--explore",
-        "200",
-        "--grid",
-        "3",
-        "--rollouts",
-        "2",
-        "--early",
-        "8",
-        "--format",
-        "json",
-    ];
+    let mut probe = vec!["probe", "--format", "json"];
+    probe.extend(SMALL_PROBE);
     for args in [&eval[..], &probe[..]] {
         let plain = run(args, &[]);
         assert!(

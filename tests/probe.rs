@@ -7,7 +7,7 @@ use cgrail::probe::{self, End, ProbeOptions, Trace, rollout};
 use cgrail::rng::{Stream, StreamId};
 use cgrail::sim::{Arm, N_CONTEXTS, Touch, World, WorldConfig};
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{SMALL_PROBE, TempDir, cgrail};
 
 fn small() -> ProbeOptions {
     ProbeOptions {
@@ -191,16 +191,7 @@ fn the_report_does_not_depend_on_the_thread_count() {
 fn probe_command_judges_p1_to_p4_and_check_sets_the_exit_code() {
     let dir = TempDir::new("probe");
     let legacy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/legacy.toml");
-    let small = [
-        "--explore",
-        "200",
-        "--grid",
-        "3",
-        "--rollouts",
-        "2",
-        "--early",
-        "8",
-    ];
+    let small = SMALL_PROBE;
     let out = cgrail()
         .args(["probe", "--format", "json", "--check", "--config"])
         .arg(&legacy)

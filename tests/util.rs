@@ -13,6 +13,18 @@ pub fn cgrail() -> Command {
     c
 }
 
+/// `cgrail probe` options small enough for a test (seconds, not precision).
+pub const SMALL_PROBE: [&str; 8] = [
+    "--explore",
+    "200",
+    "--grid",
+    "3",
+    "--rollouts",
+    "2",
+    "--early",
+    "8",
+];
+
 /// Run `cmd` and insist that it succeeds (its stderr is the message if not).
 pub fn succeed(cmd: &mut Command) -> std::process::Output {
     let out = cmd.output().unwrap();
