@@ -31,11 +31,26 @@ impl Config {
     }
 
     /// Parse a TOML config and validate it.
+    ///
+    /// A `[world]` table that gives the shared plate layout
+    /// (`obstacle_offsets`, `obstacle_half_extents`) but not its per-sphere
+    /// counterpart means that layout for every sphere: the default world's
+    /// per-sphere placement never overrides what the file says.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let cfg: Config = toml::from_str(text).map_err(|e| Error::ConfigFile {
+        let bad = |e: toml::de::Error| Error::ConfigFile {
             path: path.to_path_buf(),
             message: e.to_string().trim_end().replace('\n', " "),
-        })?;
+        };
+        let mut cfg: Config = toml::from_str(text).map_err(bad)?;
+        let table: toml::Table = toml::from_str(text).map_err(bad)?;
+        let world = table.get("world").and_then(|w| w.as_table());
+        let given = |key: &str| world.is_some_and(|w| w.contains_key(key));
+        if given("obstacle_offsets") && !given("sphere_obstacle_offsets") {
+            cfg.world.sphere_obstacle_offsets = None;
+        }
+        if given("obstacle_half_extents") && !given("sphere_obstacle_half_extents") {
+            cfg.world.sphere_obstacle_half_extents = None;
+        }
         cfg.validate()?;
         Ok(cfg)
     }

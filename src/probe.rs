@@ -18,17 +18,28 @@
 //!   command), averaged over the 8 settings, succeeds at most 60% of the
 //!   time (`B <= 0.6`): what one context-blind policy can do.
 //! - **P4 parsimony.** Other spheres' plates take at most a quarter of the
-//!   plate touches that can end a goal's failures, in three places: the
-//!   untrained exploration of the arm that touches the sphere most often
-//!   (the arm its expert selector comes to prefer); the *expert at the
-//!   detector's threshold* ([`ThresholdExpert`]: the smart context detector
-//!   adds whatever plate ends a failure once the goal-context's predictor
-//!   passes 0.4, which happens while the expert's noise is still near its
-//!   initial level); and the misses of the reaches of P2. The screens of the
-//!   world issue showed the threshold expert alone misses collection that
-//!   happens earlier: worlds where it passed still gathered 64-78
-//!   goal-contexts, and there the untrained exploration's share was 0.3-0.4.
+//!   plate touches that can end a goal's failures and so become its
+//!   relevant features, in three places: the untrained exploration of the
+//!   arm that touches the sphere most often (the arm its expert selector
+//!   comes to prefer); the *expert at the detector's threshold*
+//!   ([`ThresholdExpert`]: the smart context detector adds whatever plate
+//!   ends a failure once the goal-context's predictor passes 0.4, which
+//!   happens while the expert's noise is still high); and the misses of the
+//!   reaches of P2. The screens of the world issue showed the threshold
+//!   expert alone misses collection that happens earlier: worlds where it
+//!   passed still gathered 64-78 goal-contexts, and there the untrained
+//!   exploration's share was 0.3-0.4.
 //!
+//!   When the detector is gated on the moving expert's success level
+//!   (`agent.scd_expert_level` > 0), no failure of an untrained expert can
+//!   add a feature: the untrained exploration's share is then reported but
+//!   not judged, and the threshold expert moves with the noise at the gate,
+//!   `noise_sd (1 - scd_expert_level)`. Untrained exploration is goal-blind,
+//!   and with two arms and three spheres it cannot meet the bound for
+//!   every sphere: one arm is the most-touching arm of two spheres, and two
+//!   spheres' own plates cannot each take three quarters of that arm's
+//!   plate touches.
+
 //! # Method
 //!
 //! Experts are near-constant-command policies (5 RBF centres per joint over
@@ -352,8 +363,10 @@ pub struct Misses {
 
 /// An expert whose competence has just passed the detector's threshold:
 /// the one reach `B` scaled toward the untrained output,
-/// `o = 0.5 + lambda (o_B - 0.5)`, with the agent's initial noise, at the
-/// smallest `lambda` in `0, 0.1, ..., 1` at which it succeeds more often than
+/// `o = 0.5 + lambda (o_B - 0.5)`, with the noise of the least-trained
+/// expert the detector listens to (`noise_sd (1 - scd_expert_level)`: the
+/// initial noise when the gate is off), at the smallest `lambda` in
+/// `0, 0.1, ..., 1` at which it succeeds more often than
 /// `competence_threshold` over all 512 contexts (1 if none does). This is
 /// when the smart context detector starts to collect plates.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -362,6 +375,8 @@ pub struct ThresholdExpert {
     pub arm: &'static str,
     /// How far its mean command has moved from 0.5 toward `B`'s.
     pub lambda: f64,
+    /// Its noise sd: `noise_sd (1 - scd_expert_level)`.
+    pub noise_sd: f64,
     /// Its success on the sphere over all contexts.
     pub success: f64,
     /// Where its failures end.
@@ -574,6 +589,13 @@ fn misses_of(c: &EndCounts, s: usize) -> Misses {
     }
 }
 
+/// The noise sd of the least-trained expert whose failures the smart
+/// context detector acts on: the initial noise, lowered as Eq. 14 lowers it
+/// by the gate's success level when `agent.scd_expert_level` is set.
+fn threshold_sd(agent: &AgentConfig) -> f64 {
+    agent.noise_sd * (1.0 - agent.scd_expert_level)
+}
+
 /// Run the probe on `world` with the agent's noise model.
 pub fn probe(
     world_cfg: &WorldConfig,
@@ -709,6 +731,7 @@ pub fn probe(
         // succeeds above the competence threshold in the average context.
         let one_cmd = graded[one].0.command;
         let one_arm = graded[one].0.arm;
+        let early_sd = threshold_sd(agent);
         let levels: Vec<(f64, EndCounts)> = (0..=10u32)
             .into_par_iter()
             .map(|l| {
@@ -717,7 +740,7 @@ pub fn probe(
                 let mut rng = job_stream(opts.seed, 2 << 60 | (s as u64) << 40 | l as u64);
                 let mut counts = EndCounts::default();
                 for _ in 0..opts.early_rollouts {
-                    let t = rollout(&world, max_steps, one_arm, o, agent.noise_sd, ema, &mut rng);
+                    let t = rollout(&world, max_steps, one_arm, o, early_sd, ema, &mut rng);
                     counts.add(&t, |_| true);
                 }
                 (lambda, counts)
@@ -734,6 +757,7 @@ pub fn probe(
         let early = ThresholdExpert {
             arm: arm_name(one_arm),
             lambda: *lambda,
+            noise_sd: early_sd,
             success: success_of(early),
             misses: misses_of(early, s),
         };
@@ -766,7 +790,7 @@ pub fn probe(
         });
     }
 
-    let properties = judge(&exploration, &spheres);
+    let properties = judge(&exploration, &spheres, agent.scd_expert_level > 0.0);
     Ok(ProbeReport {
         format: FORMAT,
         options: opts.clone(),
@@ -778,7 +802,7 @@ pub fn probe(
     })
 }
 
-fn judge(exploration: &[Exploration], spheres: &[SphereReport]) -> Properties {
+fn judge(exploration: &[Exploration], spheres: &[SphereReport], gated: bool) -> Properties {
     // P1: per arm, each sphere it can reach (b with its own plates absent,
     // by that arm, >= 0.9) at least as often as its own plates; all plates
     // at most as often as all spheres.
@@ -837,18 +861,29 @@ fn judge(exploration: &[Exploration], spheres: &[SphereReport]) -> Properties {
             })
             .collect(),
     };
+    // With the detector gated on the moving expert's level, no failure of
+    // an untrained expert can add a feature: its exploration is reported,
+    // not judged.
     let p4 = Verdict {
         holds: spheres.iter().all(|s| {
             s.misses.other_plate_share <= OTHER_PLATES_BOUND
                 && s.early.misses.other_plate_share <= OTHER_PLATES_BOUND
-                && s.exploration_other_plate_share <= OTHER_PLATES_BOUND
+                && (gated || s.exploration_other_plate_share <= OTHER_PLATES_BOUND)
         }),
         figures: spheres
             .iter()
             .map(|s| {
                 format!(
-                    "{}: other spheres' plates take {:.3} of the plate touches in the {} arm's exploration, {:.3} of the expert at the detector's threshold ({} arm, lambda {:.1}), {:.3} in the misses of the best reaches (bound {OTHER_PLATES_BOUND} each)",
-                    s.name, s.exploration_other_plate_share, s.exploring_arm, s.early.misses.other_plate_share, s.early.arm, s.early.lambda, s.misses.other_plate_share
+                    "{}: other spheres' plates take {:.3} of the plate touches in the {} arm's exploration{}, {:.3} of the expert at the detector's threshold ({} arm, lambda {:.1}, sd {:.2}), {:.3} in the misses of the best reaches (bound {OTHER_PLATES_BOUND} each)",
+                    s.name,
+                    s.exploration_other_plate_share,
+                    s.exploring_arm,
+                    if gated { " (not judged: the detector is gated on the moving expert's level)" } else { "" },
+                    s.early.misses.other_plate_share,
+                    s.early.arm,
+                    s.early.lambda,
+                    s.early.noise_sd,
+                    s.misses.other_plate_share
                 )
             })
             .collect(),
@@ -940,14 +975,76 @@ impl ProbeReport {
             );
             let _ = writeln!(
                 o,
-                "    expert at the detector's threshold ({} arm, lambda {:.1}, sd {}): success {:.3}; failures: {}",
+                "    expert at the detector's threshold ({} arm, lambda {:.1}, sd {:.2}): success {:.3}; failures: {}",
                 s.early.arm,
                 s.early.lambda,
-                self.explore_sd,
+                s.early.noise_sd,
                 s.early.success,
                 s.early.misses.describe()
             );
         }
         o
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> ProbeOptions {
+        ProbeOptions {
+            explore_rollouts: 100,
+            grid: 3,
+            reach_rollouts: 2,
+            reach_sd: 1.0,
+            early_rollouts: 8,
+            seed: 5,
+        }
+    }
+
+    #[test]
+    fn the_threshold_expert_explores_with_the_noise_at_the_gate() {
+        let world = WorldConfig::default();
+        let mut agent = AgentConfig {
+            scd_expert_level: 0.0,
+            ..AgentConfig::default()
+        };
+        let off = probe(&world, &agent, &small()).unwrap();
+        agent.scd_expert_level = 0.25;
+        let on = probe(&world, &agent, &small()).unwrap();
+        for (a, b) in off.spheres.iter().zip(&on.spheres) {
+            assert_eq!(a.early.noise_sd, 2.0);
+            assert_eq!(b.early.noise_sd, 1.5);
+            // Exploration and the reaches do not depend on the gate.
+            assert_eq!(
+                a.exploration_other_plate_share,
+                b.exploration_other_plate_share
+            );
+            assert_eq!(a.b, b.b);
+        }
+        assert_eq!(off.exploration, on.exploration);
+    }
+
+    #[test]
+    fn a_gated_detector_judges_p4_without_untrained_exploration() {
+        let mut report = probe(&WorldConfig::default(), &AgentConfig::default(), &small()).unwrap();
+        for s in &mut report.spheres {
+            s.exploration_other_plate_share = 0.9;
+            s.early.misses.other_plate_share = 0.1;
+            s.misses.other_plate_share = 0.2;
+        }
+        assert!(judge(&report.exploration, &report.spheres, true).p4.holds);
+        assert!(!judge(&report.exploration, &report.spheres, false).p4.holds);
+        // The threshold expert and the misses are judged either way.
+        report.spheres[1].early.misses.other_plate_share = 0.3;
+        assert!(!judge(&report.exploration, &report.spheres, true).p4.holds);
+        report.spheres[1].early.misses.other_plate_share = 0.1;
+        report.spheres[2].misses.other_plate_share = 0.26;
+        assert!(!judge(&report.exploration, &report.spheres, true).p4.holds);
+        let text = judge(&report.exploration, &report.spheres, true)
+            .p4
+            .figures
+            .join("\n");
+        assert!(text.contains("not judged"), "{text}");
     }
 }

@@ -155,3 +155,27 @@ fn records_are_consistent_with_the_rules() {
     }
     assert!(known >= 1);
 }
+
+#[test]
+fn the_detector_gate_is_a_checked_config_field_with_a_default() {
+    use cgrail::agent::AgentConfig;
+    assert_eq!(AgentConfig::default().scd_expert_level, 0.2);
+    let path = std::path::Path::new("gate.toml");
+    let off = cgrail::Config::from_toml_str("[agent]\nscd_expert_level = 0.0\n", path).unwrap();
+    assert_eq!(off.agent.scd_expert_level, 0.0);
+    let default = cgrail::Config::from_toml_str("[agent]\ncritic_lr = 0.02\n", path).unwrap();
+    assert_eq!(default.agent.scd_expert_level, 0.2);
+    for bad in ["-0.1", "1.5"] {
+        let text = format!("[agent]\nscd_expert_level = {bad}\n");
+        let e = cgrail::Config::from_toml_str(&text, path)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("agent.scd_expert_level"), "{bad}: {e}");
+    }
+    // A recording's config keeps the field, so a replay uses the gate it ran with.
+    assert!(
+        off.to_toml().contains("scd_expert_level = 0.0"),
+        "{}",
+        off.to_toml()
+    );
+}

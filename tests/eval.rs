@@ -34,6 +34,8 @@ const REACH: [f64; 4] = [0.5, 0.5, 0.0, 1.0];
 fn blocked_world() -> (WorldConfig, ChangeMap) {
     let mut cfg = WorldConfig {
         obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
+        sphere_obstacle_offsets: None,
+        sphere_obstacle_half_extents: None,
         ..Default::default()
     };
     let mut w = World::new(&cfg).unwrap();

@@ -59,10 +59,11 @@ fn trace(cfg: &WorldConfig, arm: Arm, o: [f64; 4], sd: f64, seed: u64) -> Trace 
 
 #[test]
 fn a_trace_gives_the_outcome_of_world_step_in_every_context() {
-    // Noisy rollouts of a few commands in the default world, which has
+    // Noisy rollouts of a few commands in the legacy world, which has
     // plates across many of them: the one trace, read in each of the 512
     // contexts, must equal stepping the world in that context.
-    let cfg = WorldConfig::default();
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/legacy.toml");
+    let cfg = cgrail::Config::from_toml_file(&path).unwrap().world;
     let mut plate_ends = 0;
     for (k, o) in [
         [0.5; 4],
@@ -96,6 +97,8 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
     // steps before the touch), the side plates out of reach.
     let mut cfg = WorldConfig {
         obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
+        sphere_obstacle_offsets: None,
+        sphere_obstacle_half_extents: None,
         ..Default::default()
     };
     let o = [0.5, 0.5, 0.0, 1.0];
@@ -147,6 +150,8 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
 fn plates_out_of_reach_are_never_touched() {
     let cfg = WorldConfig {
         obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.2], [0.0, 0.3, 1.0]],
+        sphere_obstacle_offsets: None,
+        sphere_obstacle_half_extents: None,
         ..Default::default()
     };
     let report = probe::probe(&cfg, &AgentConfig::default(), &small()).unwrap();

@@ -14,6 +14,17 @@ fn world() -> World {
     World::new(&WorldConfig::default()).unwrap()
 }
 
+/// The first default world (`docs/screens/legacy.toml`): plates across the
+/// direct reaches, for the tests of blocking.
+fn legacy_config() -> WorldConfig {
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/legacy.toml");
+    cgrail::Config::from_toml_file(&path).unwrap().world
+}
+
+fn legacy() -> World {
+    World::new(&legacy_config()).unwrap()
+}
+
 fn deg(q: [f64; 4]) -> [f64; 4] {
     q.map(f64::to_radians)
 }
@@ -306,9 +317,17 @@ fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
 
 #[test]
 fn per_sphere_obstacle_fields_place_each_spheres_plates() {
-    let mut cfg = WorldConfig::default();
+    let mut cfg = WorldConfig {
+        sphere_obstacle_offsets: None,
+        sphere_obstacle_half_extents: None,
+        ..WorldConfig::default()
+    };
     // Not given: the shared pattern, and configs leave the fields out.
-    let text = ::cgrail::Config::default().to_toml();
+    let text = ::cgrail::Config {
+        world: cfg.clone(),
+        ..Default::default()
+    }
+    .to_toml();
     assert!(!text.contains("sphere_obstacle"), "{text}");
     let shared = Scene::new(&cfg);
     let mut offsets = [cfg.obstacle_offsets; 3];
@@ -416,23 +435,17 @@ fn context_encoding_places_each_obstacle_by_its_target() {
             assert_eq!(i, 3 * t + k);
             let o = scene.obstacles[i].centre;
             let c = scene.spheres[t];
-            // The obstacle is near its own sphere, nearer than to any other.
-            for (s, other) in scene.spheres.iter().enumerate() {
-                if s != t {
-                    assert!(
-                        (o - c).norm() < (o - other).norm(),
-                        "obstacle {i} is not by sphere {t}"
-                    );
-                }
-            }
+            // The obstacle is near its own sphere (the side spheres' inner
+            // plates are a little nearer the centre sphere: 7.7 vs 8.7 cm).
+            assert!((o - c).norm() < 0.09, "obstacle {i} is not by sphere {t}");
             match k {
-                0 => assert!(o.y > c.y + 0.04, "obstacle {i} is not left of its sphere"),
-                2 => assert!(o.y < c.y - 0.04, "obstacle {i} is not right of its sphere"),
+                0 => assert!(o.y > c.y + 0.03, "obstacle {i} is not left of its sphere"),
+                2 => assert!(o.y < c.y - 0.03, "obstacle {i} is not right of its sphere"),
                 _ => {
-                    // Middle: between the start scoops and the sphere.
+                    // Middle: under the sphere, between it and the start scoops.
                     let start = w.scoop_centre(Arm::Left);
                     assert!(
-                        o.z < c.z - 0.03 && o.z > start.z && o.x < c.x,
+                        (o.y - c.y).abs() < 0.01 && o.z < c.z - 0.03 && o.z > start.z,
                         "obstacle {i} is not in the middle"
                     );
                 }
@@ -530,7 +543,12 @@ fn each_sphere_is_touched_on_its_surface_and_not_beyond() {
 
 #[test]
 fn each_obstacle_is_touched_when_present_and_not_when_absent() {
-    let w = world();
+    for w in [world(), legacy()] {
+        obstacles_are_touched_when_present(&w);
+    }
+}
+
+fn obstacles_are_touched_when_present(w: &World) {
     let scene = w.scene();
     let rs = scene.sensor_radius();
     for i in 0..N_OBSTACLES {
@@ -559,10 +577,11 @@ fn each_obstacle_is_touched_when_present_and_not_when_absent() {
                         matches!(scene.touch(&near, 0x1ff), Some(Touch::Obstacle(j)) if (j as usize) < i)
                     );
                 }
-                assert_eq!(
-                    scene.touch(&near, 0),
-                    None,
-                    "no obstacle: nothing at {near:?}"
+                // No obstacle present: no obstacle touched (a plate near a
+                // sphere may leave the sphere within reach of the point).
+                assert!(
+                    !matches!(scene.touch(&near, 0), Some(Touch::Obstacle(_))),
+                    "no obstacle: none touched at {near:?}"
                 );
             }
         }
@@ -577,8 +596,19 @@ fn each_obstacle_is_touched_when_present_and_not_when_absent() {
 
 #[test]
 fn step_reports_the_touch_of_a_placed_sensor_through_the_arm() {
-    // Drive the real arm onto each sphere, and onto an obstacle.
+    // Drive the real arm onto each sphere (in the default world and the
+    // legacy one), and onto an obstacle (in the legacy world, whose middle
+    // plates lie across the direct reaches).
     let mut w = world();
+    for (t, arms) in REACHING_ARMS.iter().enumerate() {
+        for &arm in arms.iter() {
+            let plan = plan_reach(&w, arm, t, 0, &PlanOptions::default()).unwrap();
+            let (touch, steps) = replay(&mut w, arm, 0, &plan.deltas).unwrap();
+            assert_eq!(touch, Touch::Sphere(t as u8));
+            assert_eq!(steps, plan.deltas.len());
+        }
+    }
+    let mut w = legacy();
     for (t, arms) in REACHING_ARMS.iter().enumerate() {
         for &arm in arms.iter() {
             let plan = plan_reach(&w, arm, t, 0, &PlanOptions::default()).unwrap();
@@ -893,8 +923,11 @@ fn every_context_is_solvable_for_every_target_with_either_arm() {
 }
 
 #[test]
-fn the_obstacle_free_reach_fails_in_some_contexts() {
-    let mut w = world();
+fn in_the_legacy_world_the_obstacle_free_reach_fails_in_some_contexts() {
+    // The direct-reach and blocking machinery, on the world whose plates
+    // were placed across the direct reaches. (In the default world one
+    // reach serves every context: P3 fails there, README "The world".)
+    let mut w = legacy();
     for t in 0..3 {
         for arm in Arm::ALL {
             let start = w.scoop_centre(arm);
@@ -983,27 +1016,29 @@ fn explore(w: &mut World, arm: Arm, n: usize, contexts: bool, seed: u64) -> (usi
 
 #[test]
 fn random_exploration_finds_the_spheres_despite_the_obstacles() {
-    // The geometry's learnability claim (see `WorldConfig::obstacle_half_extents`):
-    // without obstacles an exploring arm touches some sphere in well over a
-    // quarter of its trials; with random contexts it still does in about a
-    // fifth, and is stopped by a plate in no more than about a third.
+    // The geometry's no-retreat claim (P1, `WorldConfig` "Why this
+    // geometry"): in random contexts an exploring arm touches a sphere about
+    // twice as often as it is stopped by a plate (at least 1.6 times in
+    // these 1,000 trials), in about a quarter of its trials. The legacy world is the counter-example: there plates
+    // stopped exploration more often than spheres rewarded it.
     let mut w = world();
     for arm in Arm::ALL {
         let (s0, o0) = explore(&mut w, arm, 1000, false, 11);
         assert_eq!(o0, 0);
         assert!(
-            s0 >= 300,
+            s0 >= 220,
             "{arm:?}, empty context: {s0}/1000 trials found a sphere"
         );
         let (s, o) = explore(&mut w, arm, 1000, true, 12);
         assert!(
-            s >= 170,
-            "{arm:?}, random contexts: {s}/1000 trials found a sphere"
+            s >= 200 && 10 * s >= 16 * o,
+            "{arm:?}, random contexts: {s}/1000 trials found a sphere, {o} hit a plate"
         );
-        assert!(
-            o <= 350,
-            "{arm:?}, random contexts: {o}/1000 trials hit an obstacle"
-        );
+    }
+    let mut w = legacy();
+    for arm in Arm::ALL {
+        let (s, o) = explore(&mut w, arm, 1000, true, 12);
+        assert!(o > s, "legacy, {arm:?}: {s} spheres, {o} plates");
     }
 }
 
@@ -1028,7 +1063,10 @@ fn bad_world_config_names_the_field() {
     bad(&|c| c.joint_max_deg[1] = -10.0, "world.joint_max_deg[1]");
     bad(&|c| c.sphere_radius = -0.01, "world.sphere_radius");
     bad(
-        &|c| c.obstacle_offsets[1] = [0.0, 0.0, 0.0],
+        &|c| {
+            c.sphere_obstacle_offsets = None;
+            c.obstacle_offsets[1] = [0.0, 0.0, 0.0];
+        },
         "world.obstacle_offsets[1]",
     );
     bad(
@@ -1042,6 +1080,50 @@ fn bad_world_config_names_the_field() {
     let text = ::cgrail::Config::default().to_toml();
     let back = cgrail::Config::from_toml_str(&text, std::path::Path::new("x.toml")).unwrap();
     assert_eq!(back.world, WorldConfig::default());
+}
+
+#[test]
+fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
+    let path = std::path::Path::new("x.toml");
+    let parse = |text: &str| cgrail::Config::from_toml_str(text, path).unwrap().world;
+    // The default world places the centre's plates on their own.
+    let d = WorldConfig::default();
+    assert_ne!(d.obstacle_geometry(1, 0), d.obstacle_geometry(0, 0));
+    // Only the shared offsets given: they hold for every sphere, with the
+    // default per-sphere sizes.
+    let w = parse(
+        "[world]\nobstacle_offsets = [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]\n",
+    );
+    assert_eq!(w.sphere_obstacle_offsets, None);
+    assert_eq!(
+        w.sphere_obstacle_half_extents,
+        d.sphere_obstacle_half_extents
+    );
+    for t in 0..3 {
+        assert_eq!(w.obstacle_geometry(t, 0).0, [0.0, 0.06, 0.0]);
+    }
+    // Only the shared sizes given.
+    let w = parse(
+        "[world]\nobstacle_half_extents = [[0.01, 0.004, 0.01], [0.01, 0.01, 0.004], [0.01, 0.004, 0.01]]\n",
+    );
+    assert_eq!(w.sphere_obstacle_half_extents, None);
+    assert_eq!(w.sphere_obstacle_offsets, d.sphere_obstacle_offsets);
+    assert_eq!(w.obstacle_geometry(1, 0).1, [0.01, 0.004, 0.01]);
+    // Nothing about plates given: the default per-sphere layout.
+    assert_eq!(
+        parse("[world]\nmax_steps = 700\n").sphere_obstacle_offsets,
+        d.sphere_obstacle_offsets
+    );
+    // Both given: the per-sphere field wins.
+    let both = "[world]\nobstacle_offsets = [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]\n\
+        sphere_obstacle_offsets = [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]], \
+        [[0.0, 0.07, 0.0], [0.0, 0.0, -0.05], [0.0, -0.07, 0.0]], \
+        [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]]\n";
+    assert_eq!(parse(both).obstacle_geometry(1, 0).0, [0.0, 0.07, 0.0]);
+    // The legacy screen keeps its own plates.
+    let legacy = legacy_config();
+    assert_eq!(legacy.sphere_obstacle_offsets, None);
+    assert_eq!(legacy.obstacle_geometry(1, 1).0, [-0.02, 0.0, -0.055]);
 }
 
 // ---------------------------------------------------------------------------

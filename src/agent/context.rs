@@ -34,16 +34,23 @@ pub fn goal_context(features: u16, rcf: u16) -> u16 {
 /// after the trial ended early by touching `obstacle`, or `None`.
 ///
 /// Adds only the touched obstacle's bit, only when the detector is
-/// `enabled`, the prior competence is above `threshold`, and the bit is not
-/// already set.
+/// `enabled`, the prior competence is above `threshold`, the expert that
+/// moved has a success level `mover_level` above `gate` (a `gate` of 0
+/// turns this condition off; see [`crate::agent::AgentConfig::scd_expert_level`]),
+/// and the bit is not already set.
 pub fn relevant_feature(
     enabled: bool,
     rcf: u16,
     obstacle: u8,
     prior: f64,
     threshold: f64,
+    mover_level: f64,
+    gate: f64,
 ) -> Option<u16> {
     if !enabled || obstacle >= 9 || prior <= threshold {
+        return None;
+    }
+    if gate > 0.0 && mover_level <= gate {
         return None;
     }
     let bit = 1u16 << obstacle;
@@ -64,15 +71,25 @@ mod tests {
 
     #[test]
     fn rcf_grows_only_above_the_competence_threshold() {
-        assert_eq!(relevant_feature(true, 0, 4, 0.41, 0.4), Some(1 << 4));
-        assert_eq!(relevant_feature(true, 0, 4, 0.40, 0.4), None, "not above");
-        assert_eq!(relevant_feature(true, 0, 4, 0.10, 0.4), None);
-        assert_eq!(relevant_feature(false, 0, 4, 0.9, 0.4), None, "SCD off");
-        assert_eq!(
-            relevant_feature(true, 1 << 4, 4, 0.9, 0.4),
-            None,
-            "already set"
-        );
-        assert_eq!(relevant_feature(true, 1 << 4, 0, 0.9, 0.4), Some(1));
+        let f =
+            |on, rcf, obstacle, prior| relevant_feature(on, rcf, obstacle, prior, 0.4, 0.0, 0.0);
+        assert_eq!(f(true, 0, 4, 0.41), Some(1 << 4));
+        assert_eq!(f(true, 0, 4, 0.40), None, "not above");
+        assert_eq!(f(true, 0, 4, 0.10), None);
+        assert_eq!(f(false, 0, 4, 0.9), None, "SCD off");
+        assert_eq!(f(true, 1 << 4, 4, 0.9), None, "already set");
+        assert_eq!(f(true, 1 << 4, 0, 0.9), Some(1));
+    }
+
+    #[test]
+    fn the_gate_on_the_moving_expert_needs_its_level_above_the_gate() {
+        let f = |level, gate| relevant_feature(true, 0, 4, 0.9, 0.4, level, gate);
+        assert_eq!(f(0.21, 0.2), Some(1 << 4));
+        assert_eq!(f(0.20, 0.2), None, "not above");
+        assert_eq!(f(0.05, 0.2), None);
+        assert_eq!(f(0.0, 0.0), Some(1 << 4), "a gate of 0 is off");
+        // The gate adds a condition; it never adds a bit the rest refuses.
+        assert_eq!(relevant_feature(true, 0, 4, 0.3, 0.4, 0.9, 0.2), None);
+        assert_eq!(relevant_feature(false, 0, 4, 0.9, 0.4, 0.9, 0.2), None);
     }
 }

@@ -220,6 +220,19 @@ pub struct AgentConfig {
     pub transfer_threshold: f64,
     /// Probability of transferring when a teacher exists (default: `0.5`).
     pub transfer_probability: f64,
+    /// Open detail of the smart context detector: the success level `d_e`
+    /// (the slow EMA of its successes that lowers its noise) that the expert
+    /// which moved in a failed trial must have, above this value, for the
+    /// touched obstacle to become a relevant feature; `0` turns the gate
+    /// off. Section III-B3 lets a failure add a feature when "the predicted
+    /// performance level" is above the threshold; the goal-context's
+    /// predictor chi passes 0.4 on lucky streaks while its expert is still
+    /// exploring at nearly full noise, and those failures end on whatever
+    /// the noise reaches, other spheres' plates included. Measured (README,
+    /// "The world"): ungated, C-GRAIL kept 38-48 goal-contexts and was at
+    /// 0.40-0.91 at 10k trials; at 0.2, 8-12 and 1.00; at 0.4 Smart C-Bandit
+    /// learned as fast as C-GRAIL (default: `0.2`).
+    pub scd_expert_level: f64,
 }
 
 impl Default for AgentConfig {
@@ -247,6 +260,7 @@ impl Default for AgentConfig {
             learning_threshold: 0.4,
             transfer_threshold: 0.7,
             transfer_probability: 0.5,
+            scd_expert_level: 0.2,
         }
     }
 }
@@ -304,6 +318,7 @@ impl AgentConfig {
             0.0,
             1.0,
         )?;
+        check_range("agent.scd_expert_level", self.scd_expert_level, 0.0, 1.0)?;
         Ok(())
     }
 }
@@ -869,12 +884,17 @@ impl<M: GoalImage + Clone> Agent<M> {
     /// the rcf bits added for the pursued goal.
     pub fn obstacle_failure(&mut self, plan: &TrialPlan, obstacle: u8) -> Option<u16> {
         let g = plan.goal? as usize;
+        // The expert that moved: the teacher's in a transfer, else the
+        // goal-context's own.
+        let mover = plan.teacher.map(|t| t.0).or(plan.expert)?;
         let bits = context::relevant_feature(
             self.switches.smart_context_detector,
             self.goals[g].rcf,
             obstacle,
             plan.prior,
             self.cfg.competence_threshold,
+            self.experts[mover as usize].d,
+            self.cfg.scd_expert_level,
         )?;
         self.goals[g].rcf |= bits;
         Some(bits)

@@ -21,8 +21,11 @@ use crate::experiment::{Outcome, RunSpec, TrialRecord};
 
 /// The record format version this build writes and reads. Bump it whenever
 /// the layout of anything in the file changes ([`TrialRecord`], metadata
-/// keys, checkpoint framing).
-pub const FORMAT_VERSION: u32 = 2;
+/// keys, checkpoint framing, the postcard state in a checkpoint).
+///
+/// - 3: checkpoints hold `agent.scd_expert_level` in the agent's config.
+/// - 2: the first published layout.
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The MCAP header profile of every cgrail recording.
 pub const PROFILE: &str = "cgrail";

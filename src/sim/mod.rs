@@ -73,34 +73,41 @@ impl Arm {
 ///
 /// # Why this geometry
 ///
-/// The defaults were chosen (and `tests/world.rs` checks them) so that:
+/// The defaults were designed with `cgrail probe` and screened with the
+/// whole agent (README, "The world"; `docs/screens/`); the world before
+/// them is `docs/screens/legacy.toml`. `tests/world.rs` checks them:
 ///
 /// - **Reach is learnable.** At the start posture both scoops are low in
 ///   front of the belly, 4.6 cm either side of the midline. The sphere on an
 ///   arm's side is 17.2 cm from its scoop (centre to centre), the centre
-///   sphere 21.3 cm from both, the far sphere 22.0 cm: the 15–22 cm range at
-///   which one actor-critic expert with 0.5–1 degree steps learns a reach in
-///   a few thousand trials. The straight joint-space reach takes 26–29 full
-///   speed steps. The iCub's shoulder cannot adduct past the body (roll >=
-///   0), which is what keeps the side spheres within 10 cm of the midline:
-///   further out the far arm could not touch them.
-/// - **Obstacles block the reach that works without them.** Each target's
-///   middle obstacle is a horizontal plate under the front half of the
-///   sphere, across the direct reach that rises from the low start posture
-///   (it is "between the robot and the sphere" along that reach); the left
-///   and right obstacles are vertical plates beside the sphere that block
-///   the detours around the plate's edges. The straight reach of either arm
-///   to the centre sphere, and of the arm on a side sphere's side to that
-///   sphere, hits the middle plate; the other arm's reach to a side sphere
-///   hits a side plate; detours hit the side plates and, as in the paper,
-///   plates of the neighbouring spheres.
-/// - **Every context is solvable.** The plates leave the sphere's top, front
-///   and back open and stand more than a sensor diameter off its surface:
-///   the scoop can come round the middle plate and touch the sphere from the
-///   front or the back in every one of the 512 contexts. Since obstacles only ever remove
-///   free space, a reach that avoids all nine works everywhere; it is longer
-///   and narrower than the direct reach, which is why exploration finds the
-///   direct reach first and the task is context dependent in practice.
+///   sphere, further out and higher, 23.9 cm from both. The iCub's shoulder
+///   cannot adduct past the body (roll >= 0), which is what keeps the side
+///   spheres within 10 cm of the midline: further out the far arm could not
+///   touch them.
+/// - **No retreat (P1).** Each sphere's three plates stand on its left, in
+///   the middle and on its right, as in Section IV-A, small and where
+///   random exploration seldom meets them: the side spheres' left and right
+///   plates (3 cm) 5 cm behind, beside and above the sphere, every middle
+///   plate (3 cm) 4.5 cm below its sphere, the centre sphere's left and
+///   right plates (2 cm) 4 cm above its left and right. Random exploration
+///   of an arm touches the spheres about twice as often as all plates (0.27
+///   vs 0.13-0.14), so the -1 plate reward does not teach a blank expert to
+///   stop moving, which it did in the legacy world (plates 0.32 vs spheres
+///   0.21). The centre sphere is touched in 7-8% of each arm's trials, its
+///   own plates in 1%.
+/// - **Every context is easy for some arm (P2)** and solvable: a reach
+///   avoids every plate.
+/// - **Parsimony (P4).** An expert at the smart context detector's gate
+///   (`agent.scd_expert_level`: success level 0.2, noise sd 1.6) that heads
+///   for a sphere ends its failures on that sphere's own plates: the
+///   centre's left and right plates are where such an expert passes on its
+///   way to the centre (other spheres' plates take 0.14 of its plate
+///   touches), and the side spheres' plates where it passes on the way to
+///   theirs (0.05 and 0.00).
+/// - **What it does not have.** One reach serves all 8 settings of a
+///   sphere's plates (P3 fails), so a context-blind Bandit learns every
+///   goal. README, "The world issue (#14)", shows the measured trade-off
+///   (claim 3 against claim 1) and what was tried.
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
 ///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
 ///   never skipped between two steps.
@@ -138,33 +145,39 @@ pub struct WorldConfig {
     /// Radius of the three target spheres, metres (default: `0.03`).
     pub sphere_radius: f64,
     /// Centres of the left, centre and right target spheres, metres
-    /// (default: `[[0.25, 0.1, 0.06], [0.32, 0.0, 0.07], [0.25, -0.1, 0.06]]`).
+    /// (default: `[[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]]`).
     pub sphere_centres: [[f64; 3]; 3],
     /// Offset of each target's obstacles from the sphere's centre, metres,
-    /// for k = 0 (left of it), 1 (middle: under its front half, across the
-    /// direct reach), 2 (right of it)
-    /// (default: `[[0.0, 0.055, -0.015], [-0.02, 0.0, -0.055], [0.0, -0.055, -0.015]]`).
+    /// for k = 0 (left of it: behind, beside and above), 1 (middle: under
+    /// it), 2 (right of it); used for every sphere only when
+    /// `sphere_obstacle_offsets` is not given (the default world gives it)
+    /// (default: `[[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]]`).
     pub obstacle_offsets: [[f64; 3]; 3],
-    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2: side
-    /// plates 4 cm long, 8 mm thick and 4 cm tall (top 5 mm above the
-    /// sphere's centre, 2.1 cm from its surface); a middle plate 8 cm long,
-    /// 3 cm wide and 8 mm thick, 2.1 cm below the sphere. They are as small
-    /// as still blocks every direct reach: larger plates catch so many
-    /// exploratory movements (54% of random-exploration trials hit one with
-    /// 8 cm plates, against 12% that find a sphere) that an actor-critic
-    /// learns to avoid moving at all; with these, ~30% hit a plate and ~22%
-    /// find a sphere
-    /// (default: `[[0.02, 0.004, 0.02], [0.04, 0.015, 0.004], [0.02, 0.004, 0.02]]`).
+    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2, used
+    /// for every sphere only when `sphere_obstacle_half_extents` is not
+    /// given (the default world gives it):
+    /// side plates 3 cm long, 8 mm thick and 3 cm tall; a middle plate 3 cm
+    /// square and 8 mm thick. Larger plates, or plates nearer the reaches,
+    /// catch so many exploratory movements that an actor-critic learns to
+    /// avoid moving at all (README, "The world")
+    /// (default: `[[0.015, 0.004, 0.015], [0.015, 0.015, 0.004], [0.015, 0.004, 0.015]]`).
     pub obstacle_half_extents: [[f64; 3]; 3],
     /// Per-sphere obstacle placement, replacing `obstacle_offsets` for
     /// every sphere when given: `[t][k]` is the offset of obstacle `k` of
-    /// sphere `t` from that sphere's centre (default: not given).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// sphere `t` from that sphere's centre. A config file that gives
+    /// `obstacle_offsets` but not this field means the shared layout for
+    /// every sphere (default: the side spheres as `obstacle_offsets`; the
+    /// centre's left and right plates above its left and right,
+    /// `[[0.01, 0.04, 0.07], [0.0, 0.0, -0.045], [0.01, -0.04, 0.07]]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sphere_obstacle_offsets: Option<[[[f64; 3]; 3]; 3]>,
     /// Per-sphere obstacle sizes, replacing `obstacle_half_extents` for
     /// every sphere when given: `[t][k]` are the half extents of obstacle
-    /// `k` of sphere `t` (default: not given).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
+    /// `k` of sphere `t`. A config file that gives `obstacle_half_extents`
+    /// but not this field means the shared sizes for every sphere (default:
+    /// the side spheres as `obstacle_half_extents`; the centre's left and
+    /// right plates 2 cm square, `[0.01, 0.01, 0.004]`).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub sphere_obstacle_half_extents: Option<[[[f64; 3]; 3]; 3]>,
     /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
     pub camera_position: [f64; 3],
@@ -178,6 +191,24 @@ pub struct WorldConfig {
     pub arm_radius: [f64; 3],
 }
 
+/// The default plates of the side spheres (and the shared layout).
+const SIDE_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]];
+const SIDE_HALF_EXTENTS: [[f64; 3]; 3] = [
+    [0.015, 0.004, 0.015],
+    [0.015, 0.015, 0.004],
+    [0.015, 0.004, 0.015],
+];
+/// The default plates of the centre sphere: 2 cm flat plates above its
+/// left and right, where an expert at the detector's gate passes on its way
+/// to the sphere and exploration seldom does; the middle plate as the side
+/// spheres'.
+const CENTRE_OFFSETS: [[f64; 3]; 3] = [[0.01, 0.04, 0.07], [0.0, 0.0, -0.045], [0.01, -0.04, 0.07]];
+const CENTRE_HALF_EXTENTS: [[f64; 3]; 3] = [
+    [0.01, 0.01, 0.004],
+    [0.015, 0.015, 0.004],
+    [0.01, 0.01, 0.004],
+];
+
 impl Default for WorldConfig {
     fn default() -> Self {
         WorldConfig {
@@ -190,19 +221,15 @@ impl Default for WorldConfig {
             scoop_length: 0.06,
             sensor_radius: 0.01,
             sphere_radius: 0.03,
-            sphere_centres: [[0.25, 0.1, 0.06], [0.32, 0.0, 0.07], [0.25, -0.1, 0.06]],
-            obstacle_offsets: [
-                [0.0, 0.055, -0.015],
-                [-0.02, 0.0, -0.055],
-                [0.0, -0.055, -0.015],
-            ],
-            obstacle_half_extents: [
-                [0.02, 0.004, 0.02],
-                [0.04, 0.015, 0.004],
-                [0.02, 0.004, 0.02],
-            ],
-            sphere_obstacle_offsets: None,
-            sphere_obstacle_half_extents: None,
+            sphere_centres: [[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]],
+            obstacle_offsets: SIDE_OFFSETS,
+            obstacle_half_extents: SIDE_HALF_EXTENTS,
+            sphere_obstacle_offsets: Some([SIDE_OFFSETS, CENTRE_OFFSETS, SIDE_OFFSETS]),
+            sphere_obstacle_half_extents: Some([
+                SIDE_HALF_EXTENTS,
+                CENTRE_HALF_EXTENTS,
+                SIDE_HALF_EXTENTS,
+            ]),
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
             camera_fov_deg: 50.0,
