@@ -1,12 +1,14 @@
-# Draws docs/frontier-middle-plate.png from docs/screens/frontier-middle-plate.json
-# (pip install matplotlib; python3 docs/screens/frontier-plot.py).
-import json, os
+# Draws docs/frontier-NAME.png from docs/screens/frontier-NAME.json
+# (pip install matplotlib; python3 docs/screens/frontier-plot.py [NAME], NAME
+# "middle-plate" (the w0-close family, the default) or "default-middle-plate").
+import json, os, sys
 import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 
 here = os.path.dirname(os.path.abspath(__file__))
-rows = json.load(open(os.path.join(here, "frontier-middle-plate.json")))
+name = sys.argv[1] if len(sys.argv) > 1 else "middle-plate"
+rows = json.load(open(os.path.join(here, f"frontier-{name}.json")))
 h = [r["h"] * 200 for r in rows]  # plate side, cm
 fig, (a, b) = plt.subplots(1, 2, figsize=(11, 4.2))
 a.plot(h, [r["bandit_20k"] for r in rows], "o-", label="Bandit at 20k (claim 3 needs < 0.7)")
@@ -33,4 +35,4 @@ lines2 = b2.get_legend_handles_labels()
 b.legend(lines[0] + lines2[0], lines[1] + lines2[1], fontsize=8, loc="upper right")
 b.set_title("The probe: blocking costs exploration")
 fig.tight_layout()
-fig.savefig(os.path.join(os.path.dirname(here), "frontier-middle-plate.png"), dpi=90)
+fig.savefig(os.path.join(os.path.dirname(here), f"frontier-{name}.png"), dpi=90)
