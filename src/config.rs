@@ -66,21 +66,3 @@ impl Config {
         toml::to_string(self).expect("a Config always serialises to TOML")
     }
 }
-
-/// Fail with [`Error::Config`] unless `lo <= value <= hi`.
-pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> Result<()> {
-    if value.is_finite() && value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(Error::config(field, value, format!("{lo}..={hi}")))
-    }
-}
-
-/// Fail with [`Error::Config`] unless `lo <= value <= hi` (integers).
-pub fn check_range_u(field: &str, value: u64, lo: u64, hi: u64) -> Result<()> {
-    if value >= lo && value <= hi {
-        Ok(())
-    } else {
-        Err(Error::config(field, value, format!("{lo}..={hi}")))
-    }
-}

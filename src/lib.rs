@@ -2,15 +2,21 @@
 //!
 //! - [`sim`]: the seeded world (two arms, spheres, obstacles, touch, camera).
 //! - [`agent`]: the C-GRAIL architecture and its ablations.
+//! - [`percept`]: what the agent perceives (joint angles, context bits,
+//!   change maps), the base that `agent` and `sim` share.
 //! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
 //! - [`metrics`]: the performance metric of Section IV-B.
 //! - [`record`]: MCAP recordings of those records.
 //! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
 //!
+//! [`compare`] holds the field-by-field comparison of two trial records
+//! (`replay`, `diff`, `record --resume`); [`validate`] the config range checks.
+//!
 //! The library never parses command lines and never prints; the `cgrail`
 //! binary does both.
 
 pub mod agent;
+pub mod compare;
 pub mod config;
 pub mod diff;
 pub mod error;
@@ -18,6 +24,7 @@ pub mod eval;
 pub mod experiment;
 pub mod export;
 pub mod metrics;
+pub mod percept;
 pub mod plot;
 pub mod probe;
 pub mod record;
@@ -26,6 +33,7 @@ pub mod rng;
 pub mod sim;
 pub mod summary;
 pub mod sweep;
+pub mod validate;
 
 pub use config::Config;
 pub use error::{Error, Result};

@@ -14,12 +14,11 @@ use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
-use crate::diff::{FieldDifference, first_field_difference};
+use crate::compare::{FieldDifference, first_field_difference};
 use crate::error::{Error, Result};
 use crate::experiment::{Experiment, TrialRecord};
 
-/// How many decisions before a divergence a report shows.
-pub const CONTEXT_TRIALS: usize = 3;
+pub use crate::compare::{CONTEXT_TRIALS, describe};
 
 /// What `cgrail replay` should do.
 #[derive(Debug, Clone)]
@@ -135,22 +134,6 @@ fn start(rec: &crate::record::Recording, path: &Path, from: u64) -> Result<(Expe
         }
         _ => Ok((Experiment::new(spec)?, 0)),
     }
-}
-
-/// One line describing a trial's decisions, for reports.
-pub fn describe(r: &TrialRecord) -> String {
-    let opt = |x: Option<String>| x.unwrap_or_else(|| "-".into());
-    format!(
-        "trial {}: context {:03x}, goal {}, arm {}, expert {}, {:?}{}, {} steps",
-        r.trial,
-        r.context,
-        opt(r.goal.map(|g| g.to_string())),
-        r.arm,
-        opt(r.expert.map(|e| e.to_string())),
-        r.outcome,
-        if r.success { " (success)" } else { "" },
-        r.steps
-    )
 }
 
 /// The experiment of `rec` (read from `path`) after exactly `at` trials:

@@ -207,7 +207,7 @@ fn replay_fails_where_an_altered_config_first_changes_a_decision() {
         .records
         .iter()
         .zip(&b.records)
-        .find_map(|(x, y)| cgrail::diff::first_field_difference(x, y).map(|d| (x.trial, d)))
+        .find_map(|(x, y)| cgrail::compare::first_field_difference(x, y).map(|d| (x.trial, d)))
         .expect("the altered config changes some decision");
 
     let t = dir.path("t.mcap");
@@ -444,7 +444,7 @@ fn diff_against_another_seed_shows_the_first_divergent_trial() {
         .records
         .iter()
         .zip(&rb.records)
-        .position(|(x, y)| cgrail::diff::first_field_difference(x, y).is_some())
+        .position(|(x, y)| cgrail::compare::first_field_difference(x, y).is_some())
         .expect("two seeds differ somewhere");
     let o = run(&["diff", a.to_str().unwrap(), b.to_str().unwrap(), "--json"]);
     assert_eq!(code(&o), 1);

@@ -23,7 +23,8 @@
 //!   never grow for `bandit` (the detector is off: one blank context per goal).
 
 /// All nine obstacle features.
-pub const ALL_FEATURES: u16 = 0x1ff;
+pub use crate::percept::ALL_FEATURES;
+use crate::percept::N_OBSTACLES;
 
 /// CM (Eq. 6): the goal-specific context of `features` under mask `rcf`.
 pub fn goal_context(features: u16, rcf: u16) -> u16 {
@@ -47,7 +48,7 @@ pub fn relevant_feature(
     mover_level: f64,
     gate: f64,
 ) -> Option<u16> {
-    if !enabled || obstacle >= 9 || prior <= threshold {
+    if !enabled || obstacle as usize >= N_OBSTACLES || prior <= threshold {
         return None;
     }
     if gate > 0.0 && mover_level <= gate {

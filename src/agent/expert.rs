@@ -54,8 +54,8 @@ use serde::{Deserialize, Serialize};
 
 /// RBF centres per joint.
 pub const CENTRES: usize = 5;
-/// Actuated joints per arm.
-pub const JOINTS: usize = 4;
+/// Actuated joints per arm (the percept's joint angles).
+pub use crate::percept::JOINTS;
 /// RBF units (5^4).
 pub const UNITS: usize = 625;
 

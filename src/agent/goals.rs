@@ -28,7 +28,8 @@
 //!   (Before, the representation was the first change map, never updated,
 //!   and overlap was exact.)
 //! - The memory is generic over [`GoalImage`] so the mechanism can be tested
-//!   on hand-built images; the experiment uses the world's change maps.
+//!   on hand-built images; the experiment uses the world's change maps
+//!   ([`crate::percept::ChangeMap`]).
 //! - Discovery happens with or without a pursued goal: during free
 //!   exploration (no goal known yet) and while pursuing a known goal, when a
 //!   different, never-seen change happens (that trial is a failure for the
@@ -108,15 +109,15 @@ impl<M: GoalImage + Clone> GoalMemory<M> {
     }
 }
 
-impl GoalImage for crate::sim::ChangeMap {
+impl GoalImage for crate::percept::ChangeMap {
     fn overlaps(&self, other: &Self) -> bool {
-        crate::sim::ChangeMap::overlaps(self, other)
+        crate::percept::ChangeMap::overlaps(self, other)
     }
     fn near(&self, other: &Self) -> bool {
-        crate::sim::ChangeMap::touches(self, other)
+        crate::percept::ChangeMap::touches(self, other)
     }
     fn union(&self, other: &Self) -> Self {
-        crate::sim::ChangeMap::union(self, other)
+        crate::percept::ChangeMap::union(self, other)
     }
     fn size(&self) -> u32 {
         self.count()
@@ -181,7 +182,7 @@ pub(crate) mod tests {
 
     #[test]
     fn change_maps_match_with_one_pixel_of_tolerance() {
-        use crate::sim::{ChangeMap, WIDTH};
+        use crate::percept::{ChangeMap, WIDTH};
         let px = |pts: &[(usize, usize)]| {
             ChangeMap::from_pixels(pts.iter().map(|&(x, y)| y * WIDTH + x)).unwrap()
         };

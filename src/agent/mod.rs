@@ -27,6 +27,12 @@
 //!   touching an obstacle — which obstacle it was (its index is its
 //!   feature). Never the world's ground truth (which sphere was touched is
 //!   kept by the experiment for metrics only).
+//! - **No simulator inside.** Those inputs are the types of
+//!   [`crate::percept`]; the agent imports nothing from [`crate::sim`]
+//!   (`tests/modules.rs` checks it). Another world that produces the same
+//!   percepts (a Gazebo bridge, a real robot) could drive the agent
+//!   unchanged, through [`crate::experiment::Env`] or its own loop over the
+//!   phases below.
 //! - **Before any goal is known** the agent explores freely: an arm is
 //!   drawn uniformly (`ExpertSelection` stream), and the arm moves with
 //!   noise only, through the same noise EMA with sd `agent.noise_sd` (the
@@ -63,9 +69,9 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_range, check_range_u};
 use crate::error::Result;
 use crate::rng::Stream;
+use crate::validate::{check_range, check_range_u};
 
 use competence::{Competence, ImSignal};
 use expert::{Expert, Factors, Forward, JOINTS, Noise, Rbf, UNITS};

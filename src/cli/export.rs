@@ -1,10 +1,10 @@
-//! `cgrail export`: arguments -> [`cgrail::record::export::ExportPlan`]
+//! `cgrail export`: arguments -> [`cgrail::export::foxglove::ExportPlan`]
 //! (Foxglove copy) or [`cgrail::export`] (CSV, JSON lines).
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use cgrail::record::export::{self, ExportPlan};
+use cgrail::export::foxglove::{self, ExportPlan};
 
 /// Export formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -61,7 +61,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
         args.file.with_file_name(format!("{stem}.{ext}"))
     };
     let output = args.output.clone().unwrap_or_else(|| match args.format {
-        ExportFormat::Foxglove => export::default_output(&args.file),
+        ExportFormat::Foxglove => foxglove::default_output(&args.file),
         ExportFormat::Csv => with_ext("csv"),
         ExportFormat::Jsonl => with_ext("jsonl"),
     });
@@ -94,7 +94,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
                 force: args.force,
                 trajectories,
             };
-            let n = export::export(&plan)?;
+            let n = foxglove::export(&plan)?;
             eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
         }
         ExportFormat::Csv | ExportFormat::Jsonl => {

@@ -34,7 +34,7 @@
 //! recording. A file written by `record --resume` equals the uncut one.
 //!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
-//! ([`export`]) writes a JSON copy for Foxglove and other MCAP tools.
+//! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other MCAP tools.
 //!
 //! # Design
 //!
@@ -43,7 +43,6 @@
 //! name, and the reader can skip them without decoding. They are compressed
 //! by cgrail because MCAP does not compress attachments.
 
-pub mod export;
 pub mod reader;
 pub mod recorder;
 pub mod schema;

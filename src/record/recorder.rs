@@ -328,7 +328,7 @@ fn drive(
         }
         let rec = exp.step_trial();
         if let Some(old) = expected.get((rec.trial - first) as usize)
-            && let Some(d) = crate::diff::first_field_difference(old, &rec)
+            && let Some(d) = crate::compare::first_field_difference(old, &rec)
         {
             return Err(Error::Invalid(format!(
                 "the resumed run differs from the cut recording at trial {}, field `{}` \

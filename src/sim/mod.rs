@@ -33,19 +33,18 @@ pub mod svg;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_range, check_range_u};
 use crate::error::{Error, Result};
+use crate::validate::{check_range, check_range_u};
 
 pub use arm::{ArmModel, ArmPose};
 pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
 pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present, parse_context};
 
-/// Number of box obstacles (three per target).
-pub const N_OBSTACLES: usize = 9;
+/// Number of box obstacles (three per target), the context's bits
+/// ([`crate::percept`]).
+pub use crate::percept::{N_CONTEXTS, N_OBSTACLES};
 /// Number of target spheres.
 pub const N_SPHERES: usize = 3;
-/// Number of contexts (obstacle presence vectors).
-pub const N_CONTEXTS: usize = 1 << N_OBSTACLES;
 
 /// One of the two arms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]

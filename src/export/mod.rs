@@ -12,7 +12,7 @@
 //!
 //! # 3D trajectories for Foxglove
 //!
-//! `cgrail export --format foxglove` ([`crate::record::export`]) writes the
+//! `cgrail export --format foxglove` ([`foxglove`]) writes the
 //! decisions and performance as JSON channels; with `--trajectories` it also
 //! calls [`write_traces`], which adds, for each asked trial, one message per
 //! step on:
@@ -34,6 +34,8 @@
 //! record equals the recorded one before drawing it; a recording made by
 //! another cgrail version whose dynamics differ is refused with a clear
 //! message.
+
+pub mod foxglove;
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};

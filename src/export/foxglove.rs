@@ -20,9 +20,9 @@ use std::path::{Path, PathBuf};
 use serde_json::{Value, json};
 use serde_reflection::{ContainerFormat, Format, Registry, VariantFormat};
 
-use super::schema;
 use crate::error::{Error, Result};
 use crate::metrics;
+use crate::record::schema;
 
 /// Nanoseconds of log time per trial in the exported copy.
 pub const NS_PER_TRIAL: u64 = 1_000_000;
@@ -36,7 +36,7 @@ pub struct ExportPlan {
     pub output: PathBuf,
     /// Replace an existing output.
     pub force: bool,
-    /// Trials to re-simulate and draw step by step in 3D (see [`crate::export`]).
+    /// Trials to re-simulate and draw step by step in 3D (see [`super`]).
     pub trajectories: Vec<u64>,
 }
 
@@ -50,7 +50,7 @@ pub fn default_output(input: &Path) -> PathBuf {
 
 /// Write the viewable copy; returns the number of trials exported.
 pub fn export(plan: &ExportPlan) -> Result<u64> {
-    let rec = super::read(&plan.input)?;
+    let rec = crate::record::read(&plan.input)?;
     if !plan.force && plan.output.exists() {
         return Err(Error::Invalid(format!(
             "{} exists: pass --force to replace it, or choose another name with -o",
@@ -60,14 +60,14 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
     let mut wanted = plan.trajectories.clone();
     wanted.sort_unstable();
     wanted.dedup();
-    let traces = crate::export::retrace(&rec, &wanted)?;
+    let traces = super::retrace(&rec, &wanted)?;
     let path = &plan.output;
     let err = |e: mcap::McapError| Error::Format {
         path: path.clone(),
         message: format!("cannot write the copy: {e}"),
     };
     let file = std::fs::File::create(path).map_err(|e| Error::io(path, e))?;
-    let mut w = super::writer::write_options()
+    let mut w = crate::record::writer::write_options()
         .profile(schema::EXPORT_PROFILE)
         .create(BufWriter::new(file))
         .map_err(err)?;
@@ -134,7 +134,7 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
             w.flush().map_err(err)?;
         }
     }
-    crate::export::write_traces(&mut w, &rec, &traces, NS_PER_TRIAL)?;
+    super::write_traces(&mut w, &rec, &traces, NS_PER_TRIAL)?;
     w.finish().map_err(err)?;
     Ok(rec.trials())
 }
