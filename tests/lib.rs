@@ -26,3 +26,5 @@ mod eval;
 mod probe;
 // The step loop allocates nothing (a counting allocator).
 mod alloc;
+// The module graph of src/ has no cycle; the agent knows no simulator; short files.
+mod modules;

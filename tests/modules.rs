@@ -1,0 +1,546 @@
+//! The shape of `src/`: no cycles among the library's top-level modules,
+//! the agent knows no simulator, and no file is too long to see whole.
+//!
+//! What went wrong before (issue #15): `config` imported the agent's and the
+//! world's configs while both took their range checks from `config`;
+//! `agent/goals.rs` implemented its goal image for `sim::ChangeMap`; `diff`,
+//! `replay` and `record` took the record comparison and the report helpers
+//! from each other; `record` and `export` called each other. Nothing failed,
+//! but no module could be read (or tested, or replaced) without the others.
+//!
+//! A reference is a path in code (comments, doc links and string literals
+//! do not count) that names another top-level module: `crate::x::...`,
+//! `crate::{x::..., y}`, a root re-export such as `crate::Error` (resolved
+//! through `src/lib.rs`'s `pub use` lines), or a `super::` chain that climbs
+//! to the crate root. A folder (`src/agent/`) is one module. The binary
+//! (`src/main.rs`, `src/cli/`) is left out: it reaches the library only as
+//! `cgrail::`, from above.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
+
+/// The longest a file in `src/` may be, in lines.
+const MAX_LINES: usize = 700;
+
+/// Every `.rs` file under `dir`, sorted.
+fn rust_files(dir: &Path) -> Vec<PathBuf> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+fn src() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("src")
+}
+
+/// `text` with comments, string literals and char literals blanked out
+/// (replaced by spaces, newlines kept, so byte offsets and line numbers
+/// stay where they were).
+fn code_only(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = b.to_vec();
+    let blank = |out: &mut Vec<u8>, from: usize, to: usize| {
+        for c in &mut out[from..to] {
+            if *c != b'\n' {
+                *c = b' ';
+            }
+        }
+    };
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                let end = text[i..].find('\n').map_or(b.len(), |n| i + n);
+                blank(&mut out, i, end);
+                i = end;
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                let (mut depth, mut j) = (1, i + 2);
+                while j < b.len() && depth > 0 {
+                    if b[j] == b'/' && b.get(j + 1) == Some(&b'*') {
+                        depth += 1;
+                        j += 2;
+                    } else if b[j] == b'*' && b.get(j + 1) == Some(&b'/') {
+                        depth -= 1;
+                        j += 2;
+                    } else {
+                        j += 1;
+                    }
+                }
+                blank(&mut out, i, j);
+                i = j;
+            }
+            b'r' if (b.get(i + 1) == Some(&b'"') || b.get(i + 1) == Some(&b'#'))
+                && (i == 0
+                    || !is_ident(b[i - 1])
+                    || (b[i - 1] == b'b' && (i < 2 || !is_ident(b[i - 2])))) =>
+            {
+                // A raw string r"..." or r#"..."#.
+                let hashes = b[i + 1..].iter().take_while(|&&c| c == b'#').count();
+                if b.get(i + 1 + hashes) != Some(&b'"') {
+                    i += 1;
+                    continue;
+                }
+                let close = format!("\"{}", "#".repeat(hashes));
+                let start = i + 2 + hashes;
+                let end = text[start..]
+                    .find(&close)
+                    .map_or(b.len(), |n| start + n + close.len());
+                blank(&mut out, i, end);
+                i = end;
+            }
+            b'"' => {
+                let mut j = i + 1;
+                while j < b.len() && b[j] != b'"' {
+                    j += if b[j] == b'\\' { 2 } else { 1 };
+                }
+                blank(&mut out, i, (j + 1).min(b.len()));
+                i = j + 1;
+            }
+            b'\'' => {
+                // A char literal ('x', '\n', '\u{1F600}'), or a lifetime.
+                let end = if b.get(i + 1) == Some(&b'\\') {
+                    text[i + 2..].find('\'').map(|n| i + 2 + n + 1)
+                } else {
+                    let c = text[i + 1..].chars().next().map_or(0, char::len_utf8);
+                    (b.get(i + 1 + c) == Some(&b'\'')).then_some(i + 2 + c)
+                };
+                match end {
+                    Some(e) => {
+                        blank(&mut out, i, e);
+                        i = e;
+                    }
+                    None => i += 1,
+                }
+            }
+            _ => i += 1,
+        }
+    }
+    String::from_utf8(out).unwrap()
+}
+
+fn is_ident(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_'
+}
+
+fn ident_at(s: &str, i: usize) -> &str {
+    let n = s[i..].bytes().take_while(|&c| is_ident(c)).count();
+    &s[i..i + n]
+}
+
+fn skip_ws(s: &str, mut i: usize) -> usize {
+    while s.as_bytes().get(i).is_some_and(|c| c.is_ascii_whitespace()) {
+        i += 1;
+    }
+    i
+}
+
+/// The first segments of the paths in a `{...}` group that starts at `i`
+/// (just after `{`): `{a::X, b, c::{D, E}}` gives `a`, `b`, `c`.
+fn group_heads(s: &str, mut i: usize) -> Vec<String> {
+    let mut heads = Vec::new();
+    let mut depth = 1;
+    let mut expect_head = true;
+    while i < s.len() && depth > 0 {
+        let c = s.as_bytes()[i];
+        match c {
+            b'{' => depth += 1,
+            b'}' => depth -= 1,
+            b',' if depth == 1 => expect_head = true,
+            _ if is_ident(c) && expect_head && depth == 1 => {
+                let id = ident_at(s, i);
+                heads.push(id.to_string());
+                expect_head = false;
+                i += id.len();
+                continue;
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    heads
+}
+
+/// The module depth of a file below the crate root: `src/x.rs` and
+/// `src/x/mod.rs` are 1, `src/x/y.rs` 2.
+fn file_depth(rel: &Path) -> usize {
+    let n = rel.components().count();
+    if rel.file_name().is_some_and(|f| f == "mod.rs") {
+        n - 1
+    } else {
+        n
+    }
+}
+
+/// The names that code in `text` (a file at module depth `depth`) reaches
+/// at the crate root, with the line of each: the segment after `crate::`
+/// (each head of a `crate::{...}` group), and the segment after a
+/// `super::` chain that climbs to the root (inline `mod x { ... }` blocks
+/// count as one level each).
+fn root_references(text: &str, depth: usize) -> Vec<(String, usize)> {
+    let s = code_only(text);
+    let b = s.as_bytes();
+    let line_of = |i: usize| s[..i].bytes().filter(|&c| c == b'\n').count() + 1;
+    let mut refs = Vec::new();
+    let mut braces = 0usize;
+    // Brace depths at which inline modules opened.
+    let mut inline: Vec<usize> = Vec::new();
+    let mut pending_mod = false;
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if c == b'{' {
+            braces += 1;
+            if pending_mod {
+                inline.push(braces);
+                pending_mod = false;
+            }
+            i += 1;
+            continue;
+        }
+        if c == b'}' {
+            if inline.last() == Some(&braces) {
+                inline.pop();
+            }
+            braces = braces.saturating_sub(1);
+            i += 1;
+            continue;
+        }
+        if c == b';' {
+            pending_mod = false;
+        }
+        if !is_ident(c) || (i > 0 && (is_ident(b[i - 1]) || b[i - 1] == b'$')) {
+            i += 1;
+            continue;
+        }
+        let id = ident_at(&s, i);
+        let after = skip_ws(&s, i + id.len());
+        let path_follows = s[after..].starts_with("::");
+        match id {
+            "mod" => pending_mod = true,
+            "crate" if path_follows => {
+                let j = skip_ws(&s, after + 2);
+                if b.get(j) == Some(&b'{') {
+                    for h in group_heads(&s, j + 1) {
+                        refs.push((h, line_of(i)));
+                    }
+                } else {
+                    refs.push((ident_at(&s, j).to_string(), line_of(i)));
+                }
+            }
+            "super" if path_follows => {
+                let mut ups = 1;
+                let mut j = skip_ws(&s, after + 2);
+                while ident_at(&s, j) == "super" {
+                    let k = skip_ws(&s, j + 5);
+                    if !s[k..].starts_with("::") {
+                        break;
+                    }
+                    ups += 1;
+                    j = skip_ws(&s, k + 2);
+                }
+                if ups >= depth + inline.len() {
+                    if b.get(j) == Some(&b'{') {
+                        for h in group_heads(&s, j + 1) {
+                            refs.push((h, line_of(i)));
+                        }
+                    } else {
+                        refs.push((ident_at(&s, j).to_string(), line_of(i)));
+                    }
+                }
+                i = j;
+                continue;
+            }
+            _ => {}
+        }
+        i += id.len();
+    }
+    refs
+}
+
+/// Root re-exports of `src/lib.rs`: `pub use config::Config;` maps
+/// `Config` to `config`.
+fn root_reexports(lib: &str) -> BTreeMap<String, String> {
+    let mut map = BTreeMap::new();
+    for line in code_only(lib).lines() {
+        let Some(rest) = line.trim().strip_prefix("pub use ") else {
+            continue;
+        };
+        let rest = rest.trim_end_matches(';');
+        let Some((module, items)) = rest.split_once("::") else {
+            continue;
+        };
+        let items = items.trim_start_matches('{').trim_end_matches('}');
+        for item in items.split(',') {
+            let name = item.split(" as ").last().unwrap().trim();
+            map.insert(name.to_string(), module.trim().to_string());
+        }
+    }
+    map
+}
+
+/// An edge of the module graph, with where it was first seen.
+type Graph = BTreeMap<String, BTreeMap<String, String>>;
+
+/// The module graph of the library in `src` (see the module doc).
+fn module_graph(src: &Path) -> Graph {
+    let lib = std::fs::read_to_string(src.join("lib.rs")).unwrap();
+    let reexports = root_reexports(&lib);
+    let mut tops = BTreeSet::new();
+    for e in std::fs::read_dir(src).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_stem().unwrap().to_string_lossy().to_string();
+        if p.is_dir() || p.extension().is_some_and(|x| x == "rs") {
+            tops.insert(name);
+        }
+    }
+    let mut graph = Graph::new();
+    for path in rust_files(src) {
+        let rel = path.strip_prefix(src).unwrap();
+        let top = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy()
+            .trim_end_matches(".rs")
+            .to_string();
+        if top == "main" || top == "cli" || top == "lib" {
+            continue;
+        }
+        graph.entry(top.clone()).or_default();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (name, line) in root_references(&text, file_depth(rel)) {
+            let target = if tops.contains(&name) {
+                name.clone()
+            } else if let Some(m) = reexports.get(&name) {
+                m.clone()
+            } else {
+                panic!(
+                    "src/{}:{line}: `{name}` at the crate root is neither a module nor a \
+                     re-export of src/lib.rs; teach tests/modules.rs what it is",
+                    rel.display()
+                );
+            };
+            if target != top {
+                graph
+                    .entry(top.clone())
+                    .or_default()
+                    .entry(target)
+                    .or_insert_with(|| format!("src/{}:{line}", rel.display()));
+            }
+        }
+    }
+    graph
+}
+
+/// A cycle of `graph` (its modules in order, the first repeated at the
+/// end), if there is one.
+fn find_cycle(graph: &Graph) -> Option<Vec<String>> {
+    fn visit(
+        n: &str,
+        graph: &Graph,
+        state: &mut BTreeMap<String, u8>,
+        stack: &mut Vec<String>,
+    ) -> Option<Vec<String>> {
+        state.insert(n.to_string(), 1);
+        stack.push(n.to_string());
+        for m in graph.get(n).into_iter().flat_map(|e| e.keys()) {
+            match state.get(m.as_str()).copied().unwrap_or(0) {
+                1 => {
+                    let at = stack.iter().position(|x| x == m).unwrap();
+                    let mut cycle = stack[at..].to_vec();
+                    cycle.push(m.clone());
+                    return Some(cycle);
+                }
+                0 => {
+                    if let Some(c) = visit(m, graph, state, stack) {
+                        return Some(c);
+                    }
+                }
+                _ => {}
+            }
+        }
+        stack.pop();
+        state.insert(n.to_string(), 2);
+        None
+    }
+    let mut state = BTreeMap::new();
+    for n in graph.keys() {
+        if state.get(n.as_str()).copied().unwrap_or(0) == 0 {
+            let mut stack = Vec::new();
+            if let Some(c) = visit(n, graph, &mut state, &mut stack) {
+                return Some(c);
+            }
+        }
+    }
+    None
+}
+
+/// Every module `from` reaches through the graph (itself excluded).
+fn reachable(graph: &Graph, from: &str) -> BTreeSet<String> {
+    let mut seen = BTreeSet::new();
+    let mut todo = vec![from.to_string()];
+    while let Some(n) = todo.pop() {
+        for m in graph.get(&n).into_iter().flat_map(|e| e.keys()) {
+            if seen.insert(m.clone()) {
+                todo.push(m.clone());
+            }
+        }
+    }
+    seen.remove(from);
+    seen
+}
+
+fn show(graph: &Graph, cycle: &[String]) -> String {
+    cycle
+        .windows(2)
+        .map(|w| format!("  {} -> {} ({})", w[0], w[1], graph[&w[0]][&w[1]]))
+        .collect::<Vec<_>>()
+        .join("\n")
+}
+
+#[test]
+fn the_reference_scanner_sees_code_and_only_code() {
+    let text = r##"
+//! [`crate::doc_link`] is a doc link, not a reference.
+use crate::alpha::Thing;
+use crate::{beta::B, gamma, delta::{D1, D2}};
+fn f() {
+    let s = "crate::in_a_string";
+    let c = '"'; let t = crate::epsilon::T;
+    /* crate::in_a_block /* nested crate::x */ */
+    let r = r#"crate::raw"#;
+    let l: &'static str = super::super::zeta::Z;
+    let m = $crate::in_a_macro;
+    let n = mycrate::not_ours;
+}
+mod tests {
+    use super::*;
+    use super::super::super::eta;
+}
+"##;
+    // The file is `src/a/b.rs` (depth 2): `super::super::zeta` climbs to
+    // the root; in the inline `mod tests`, `super::*` stays in `a::b` and
+    // three `super`s reach the root.
+    let refs: Vec<String> = root_references(text, 2)
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(
+        refs,
+        ["alpha", "beta", "gamma", "delta", "epsilon", "zeta", "eta"]
+    );
+    let lines: Vec<usize> = root_references(text, 2)
+        .into_iter()
+        .map(|(_, l)| l)
+        .collect();
+    assert_eq!(lines, [3, 4, 4, 4, 7, 10, 16]);
+    // At depth 1 (`src/a.rs`) a single `super::` reaches the root.
+    let refs = root_references("use super::theta;\nmod t { use super::x; }", 1);
+    assert_eq!(refs, [("theta".to_string(), 1)]);
+    let re = root_reexports("pub use config::Config;\npub use error::{Error, Result};\n");
+    assert_eq!(re["Config"], "config");
+    assert_eq!(re["Result"], "error");
+}
+
+#[test]
+fn the_cycle_finder_finds_cycles() {
+    let edge = |a: &str, b: &str, g: &mut Graph| {
+        g.entry(a.into())
+            .or_default()
+            .insert(b.into(), "here".into());
+        g.entry(b.into()).or_default();
+    };
+    let mut g = Graph::new();
+    edge("a", "b", &mut g);
+    edge("b", "c", &mut g);
+    edge("a", "c", &mut g);
+    assert_eq!(find_cycle(&g), None);
+    assert_eq!(
+        reachable(&g, "a"),
+        ["b", "c"].map(String::from).into_iter().collect()
+    );
+    edge("c", "a", &mut g);
+    let cycle = find_cycle(&g).unwrap();
+    assert_eq!(cycle.first(), cycle.last());
+    assert_eq!(cycle.len(), 4, "{cycle:?}");
+}
+
+#[test]
+fn the_library_modules_form_no_cycle() {
+    let graph = module_graph(&src());
+    // The scanner sees the real tree: edges that must exist do.
+    for (from, to) in [
+        ("experiment", "agent"),
+        ("experiment", "sim"),
+        ("config", "agent"),
+        ("config", "sim"),
+        ("agent", "percept"),
+        ("sim", "percept"),
+        ("replay", "compare"),
+        ("diff", "compare"),
+        ("record", "compare"),
+        ("export", "record"),
+        ("agent", "error"),
+    ] {
+        assert!(
+            graph.get(from).is_some_and(|e| e.contains_key(to)),
+            "{from} -> {to} not found: the scanner is broken"
+        );
+    }
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!(
+            "the top-level modules of src/ form a cycle:\n{}",
+            show(&graph, &cycle)
+        );
+    }
+}
+
+#[test]
+fn the_agent_knows_no_simulator() {
+    let graph = module_graph(&src());
+    let reach = reachable(&graph, "agent");
+    for world in ["sim", "experiment", "config"] {
+        assert!(
+            !reach.contains(world),
+            "agent reaches {world} (agent -> {:?}); it should depend only on what it \
+             perceives (percept) and the base (error, rng, validate)",
+            graph["agent"].keys().collect::<Vec<_>>()
+        );
+    }
+    let base: BTreeSet<String> = ["percept", "error", "rng", "validate"]
+        .map(String::from)
+        .into_iter()
+        .collect();
+    assert!(reach.is_subset(&base), "agent reaches {reach:?}");
+    // Nor does the percept know the world that makes it.
+    assert!(!reachable(&graph, "percept").contains("sim"));
+}
+
+#[test]
+fn no_source_file_is_too_long_to_read_whole() {
+    let long: Vec<String> = rust_files(&src())
+        .into_iter()
+        .filter_map(|p| {
+            let n = std::fs::read_to_string(&p).unwrap().lines().count();
+            (n > MAX_LINES).then(|| format!("{} ({n} lines)", p.display()))
+        })
+        .collect();
+    assert!(
+        long.is_empty(),
+        "files over {MAX_LINES} lines (split them along their concepts; long tests \
+         go in a tests.rs of their own): {long:?}"
+    );
+}
