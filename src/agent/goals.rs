@@ -96,7 +96,6 @@ impl<M: GoalImage + Clone> GoalMemory<M> {
         }
     }
 
-    /// Changed pixels over all representations (for the state digest).
     /// Store `image` as a new goal's representation, unconditionally (for
     /// agents built by hand; discovery goes through [`Self::discover`]).
     pub fn push(&mut self, image: M) -> usize {
@@ -104,6 +103,7 @@ impl<M: GoalImage + Clone> GoalMemory<M> {
         self.reps.len() - 1
     }
 
+    /// Changed pixels over all representations (for the state digest).
     pub fn total_size(&self) -> u64 {
         self.reps.iter().map(|r| r.size() as u64).sum()
     }
