@@ -1,0 +1,181 @@
+//! One probe rollout (see the Method of [`super`]): an actor output moved
+//! by the agent's smoothed noise with every obstacle absent, the first step
+//! at which it touches each plate, and from that its exact end in each of
+//! the 512 contexts; counts of those ends over many rollouts.
+
+use serde::Serialize;
+
+use super::NEVER;
+use crate::agent::expert::{JOINTS, Noise, to_delta};
+use crate::rng::Stream;
+use crate::sim::{Arm, N_CONTEXTS, N_OBSTACLES, N_SPHERES, World};
+
+/// One rollout with every obstacle absent.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Trace {
+    /// Step (1-based) at which the sensor first touched each plate, or `u32::MAX`.
+    pub first: [u32; N_OBSTACLES],
+    /// The sphere that ended the rollout, if any.
+    pub sphere: Option<u8>,
+    /// The step it ended at (the sphere's touch, or the time-out).
+    pub end: u32,
+}
+
+/// How a trial ends.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum End {
+    /// On sphere `i`.
+    Sphere(u8),
+    /// On plate `i`.
+    Plate(u8),
+    /// No touch before the time-out.
+    Timeout,
+}
+
+impl Trace {
+    /// The rollout's end and its step in `context`.
+    pub fn in_context(&self, context: u16) -> (End, u32) {
+        let mut best = (NEVER, 0u8);
+        for i in 0..N_OBSTACLES {
+            if (context >> i) & 1 == 1 && self.first[i] < best.0 {
+                best = (self.first[i], i as u8);
+            }
+        }
+        match self.sphere {
+            Some(s) if self.end < best.0 => (End::Sphere(s), self.end),
+            _ if best.0 != NEVER => (End::Plate(best.1), best.0),
+            Some(s) => (End::Sphere(s), self.end),
+            None => (End::Timeout, self.end),
+        }
+    }
+}
+
+/// Roll out actor output `o` on `arm` with noise `sd` from the start
+/// posture, every obstacle absent (see the module doc).
+pub fn rollout(
+    world: &World,
+    max_steps: u32,
+    arm: Arm,
+    o: [f64; JOINTS],
+    sd: f64,
+    ema: f64,
+    rng: &mut Stream,
+) -> Trace {
+    let model = world.arm_model(arm);
+    let scene = world.scene();
+    let limits = world.joint_limits();
+    let md = world.max_delta();
+    let mut q = world.start_posture();
+    let mut noise = Noise::default();
+    let mut first = [NEVER; N_OBSTACLES];
+    for step in 1..=max_steps {
+        let z = [rng.normal(), rng.normal(), rng.normal(), rng.normal()];
+        noise.advance(sd, ema, z);
+        let delta = to_delta(&noise.apply(&o), &md);
+        q = World::advance(&q, &delta, &md, &limits);
+        let p = model.pose(&q).scoop;
+        for (i, f) in first.iter_mut().enumerate() {
+            if *f == NEVER && scene.touches_obstacle(&p, i) {
+                *f = step;
+            }
+        }
+        for s in 0..N_SPHERES {
+            if scene.touches_sphere(&p, s) {
+                return Trace {
+                    first,
+                    sphere: Some(s as u8),
+                    end: step,
+                };
+            }
+        }
+    }
+    Trace {
+        first,
+        sphere: None,
+        end: max_steps,
+    }
+}
+
+/// How a set of rollouts ends, averaged over the 512 contexts: shares of
+/// the rollout-context pairs.
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct Ends {
+    /// Rollouts counted.
+    pub rollouts: u64,
+    /// Share ending on each sphere.
+    pub spheres: [f64; N_SPHERES],
+    /// Share ending on each plate.
+    pub plates: [f64; N_OBSTACLES],
+    /// Share timing out.
+    pub timeouts: f64,
+    /// Mean step of the sphere touches (0 if none).
+    pub mean_step_sphere: f64,
+    /// Mean step of the plate touches (0 if none).
+    pub mean_step_plate: f64,
+}
+
+#[derive(Default)]
+pub(super) struct EndCounts {
+    pub(super) rollouts: u64,
+    pub(super) spheres: [u64; N_SPHERES],
+    pub(super) plates: [u64; N_OBSTACLES],
+    pub(super) timeouts: u64,
+    pub(super) steps_sphere: u64,
+    pub(super) steps_plate: u64,
+}
+
+impl EndCounts {
+    /// Add `trace` in every context for which `keep` says yes.
+    pub(super) fn add(&mut self, trace: &Trace, keep: impl Fn(u16) -> bool) {
+        self.rollouts += 1;
+        for ctx in 0..N_CONTEXTS as u16 {
+            if !keep(ctx) {
+                continue;
+            }
+            match trace.in_context(ctx) {
+                (End::Sphere(s), t) => {
+                    self.spheres[s as usize] += 1;
+                    self.steps_sphere += t as u64;
+                }
+                (End::Plate(i), t) => {
+                    self.plates[i as usize] += 1;
+                    self.steps_plate += t as u64;
+                }
+                (End::Timeout, _) => self.timeouts += 1,
+            }
+        }
+    }
+
+    pub(super) fn merge(&mut self, o: &EndCounts) {
+        self.rollouts += o.rollouts;
+        for s in 0..N_SPHERES {
+            self.spheres[s] += o.spheres[s];
+        }
+        for i in 0..N_OBSTACLES {
+            self.plates[i] += o.plates[i];
+        }
+        self.timeouts += o.timeouts;
+        self.steps_sphere += o.steps_sphere;
+        self.steps_plate += o.steps_plate;
+    }
+
+    pub(super) fn ends(&self) -> Ends {
+        let s_sum: u64 = self.spheres.iter().sum();
+        let p_sum: u64 = self.plates.iter().sum();
+        let total = (s_sum + p_sum + self.timeouts).max(1) as f64;
+        let mean = |steps: u64, n: u64| if n == 0 { 0.0 } else { steps as f64 / n as f64 };
+        Ends {
+            rollouts: self.rollouts,
+            spheres: self.spheres.map(|c| c as f64 / total),
+            plates: self.plates.map(|c| c as f64 / total),
+            timeouts: self.timeouts as f64 / total,
+            mean_step_sphere: mean(self.steps_sphere, s_sum),
+            mean_step_plate: mean(self.steps_plate, p_sum),
+        }
+    }
+}
+
+/// The setting (0..8, bit `k` = plate `k` present) of sphere `s`'s own plates in `context`.
+pub fn local_setting(context: u16, s: usize) -> usize {
+    ((context >> (3 * s)) & 0b111) as usize
+}
