@@ -171,7 +171,7 @@ impl Summariser {
             s.copies += tr.copied as u64;
         }
         s.steps += r.steps as u64;
-        if (r.trial + 1) % s.every == 0 {
+        if (r.trial + 1).is_multiple_of(s.every) {
             s.curve.push(self.perf.values());
         }
         s.contexts_total = r.contexts_total;
@@ -267,8 +267,8 @@ fn mean_curve(runs: &[&RunSummary]) -> Vec<[f64; SPHERES]> {
         .map(|i| {
             let mut m = [0.0; SPHERES];
             for r in runs {
-                for k in 0..SPHERES {
-                    m[k] += r.curve[i][k];
+                for (m, x) in m.iter_mut().zip(&r.curve[i]) {
+                    *m += x;
                 }
             }
             m.map(|x| x / runs.len() as f64)
@@ -431,14 +431,14 @@ fn real_main() -> cgrail::Result<()> {
         let horizon = a.trials + every;
         let mut ok = true;
         let mut parts = Vec::new();
-        for k in 0..SPHERES {
+        for (k, name) in sphere_name.iter().enumerate() {
             let c = cg.2[k].unwrap_or(u64::MAX);
             let t = ct.2[k].unwrap_or(horizon);
             let b = sb.2[k].unwrap_or(horizon);
             ok &= c != u64::MAX && 2 * c <= t && 2 * c <= b;
             parts.push(format!(
                 "{}: {} vs {} / {}",
-                sphere_name[k],
+                name,
                 fmt_reach(cg.2[k]),
                 fmt_reach(ct.2[k]),
                 fmt_reach(sb.2[k])

@@ -70,10 +70,11 @@ fn main() {
                 if l.len() > 30 {
                     l.pop_front();
                 }
-                if let Outcome::Sphere(s) = r.outcome {
-                    if !r.success && sph.get(g as usize) == Some(&s) {
-                        gm_miss += 1;
-                    }
+                if let Outcome::Sphere(s) = r.outcome
+                    && !r.success
+                    && sph.get(g as usize) == Some(&s)
+                {
+                    gm_miss += 1;
                 }
                 let e = &mut w[g as usize];
                 e[0] += 1;

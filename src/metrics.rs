@@ -182,7 +182,7 @@ pub fn curve(records: &[TrialRecord], every: u64) -> Vec<CurvePoint> {
     for (i, rec) in records.iter().enumerate() {
         perf.observe(rec);
         let done = i as u64 + 1;
-        if done % every == 0 || i + 1 == records.len() {
+        if done.is_multiple_of(every) || i + 1 == records.len() {
             out.push(CurvePoint {
                 trials: done,
                 perf: perf.values(),

@@ -195,7 +195,7 @@ pub fn goal_detail_svg(
                 rcf_marks.push(t);
             }
         }
-        if t % every == 0 || i + 1 == records.len() {
+        if t.is_multiple_of(every) || i + 1 == records.len() {
             for (c, v) in perf.per_context(sphere).into_iter().enumerate() {
                 if let Some(v) = v {
                     lines[c].push((t, v));
@@ -374,7 +374,7 @@ mod tests {
                         vec![]
                     },
                     rcf_added: if t == 300 { vec![(0, 1)] } else { vec![] },
-                    transfer: (t % 400 == 3).then(|| Transfer {
+                    transfer: (t % 400 == 3).then_some(Transfer {
                         teacher: 1,
                         teacher_context: 0,
                         copied: t % 800 == 3,

@@ -39,12 +39,12 @@
 //! - **Reductions.** Every dot product over the 625 units (critic, each
 //!   actor output) has one order: eight lane sums `s_l` over units
 //!   `i = l mod 8` in index order (unit 624 last in `s_0`), folded as
-//!   `t_l = s_l + s_{l+4}` and then `((t0 + t1) + (t2 + t3))`. The
-//!   Every step of a sum, and every weight update `w + g y`, is one fused
+//!   `t_l = s_l + s_{l+4}` and then `((t0 + t1) + (t2 + t3))`. Every
+//!   step of a sum, and every weight update `w + g y`, is one fused
 //!   multiply-add (`f64::mul_add`: IEEE 754 fusedMultiplyAdd, rounded once,
 //!   so its result is the same on every CPU, in hardware or not). The
 //!   [`kernel`] runs it as plain loops or, when the CPU has them, with AVX2
-//!   + FMA; lanes are independent, so the bits do not depend on the
+//!   and FMA; lanes are independent, so the bits do not depend on the
 //!   compiler or the CPU (tested).
 //! - **Storage.** The critic weights are one flat `Vec<f64>` of 625; the
 //!   actor weights one flat `Vec<f64>` of `4 x 625`, output-major
@@ -230,8 +230,8 @@ impl Expert {
     /// Add `gc` to the critic bias and `ga_j` to actor bias `j`.
     pub fn add_biases(&mut self, gc: f64, ga: [f64; JOINTS]) {
         self.critic_bias += gc;
-        for j in 0..JOINTS {
-            self.actor_bias[j] += ga[j];
+        for (b, g) in self.actor_bias.iter_mut().zip(ga) {
+            *b += g;
         }
     }
 
@@ -380,8 +380,8 @@ pub struct Noise {
 impl Noise {
     /// `n_t = n_{t-1} + ema (sd z_j - n_{t-1})` for four standard normal `z`.
     pub fn advance(&mut self, sd: f64, ema: f64, z: [f64; JOINTS]) {
-        for j in 0..JOINTS {
-            self.n[j] += ema * (sd * z[j] - self.n[j]);
+        for (n, z) in self.n.iter_mut().zip(z) {
+            *n += ema * (sd * z - *n);
         }
     }
 

@@ -64,9 +64,8 @@ pub fn teaching_steps(
 ) -> (f64, [f64; JOINTS]) {
     let gc = lr_critic * (teacher.value - learner.value);
     let mut ga = [0.0; JOINTS];
-    for j in 0..JOINTS {
-        let o = learner.action[j];
-        ga[j] = lr_actor * (teacher.action[j] - o) * o * (1.0 - o);
+    for ((g, &o), &t) in ga.iter_mut().zip(&learner.action).zip(&teacher.action) {
+        *g = lr_actor * (t - o) * o * (1.0 - o);
     }
     (gc, ga)
 }

@@ -146,10 +146,10 @@ impl<M: GoalImage + Clone> Agent<M> {
                 if let Some(src) = source {
                     let from = self.goals[g].contexts[&src].clone();
                     selector = from.selector;
-                    for arm in 0..ARMS {
-                        let t = from.experts[arm] as usize;
+                    for (&t, &e) in from.experts.iter().zip(&experts) {
+                        let t = t as usize;
                         let (params, d) = (self.experts[t].params.clone(), self.experts[t].d);
-                        let slot = &mut self.experts[experts[arm] as usize];
+                        let slot = &mut self.experts[e as usize];
                         slot.params = params;
                         slot.d = d;
                     }

@@ -196,7 +196,7 @@ impl Progress {
             b.reset_eta();
             b
         });
-        if done % 16 == 0 || done == total {
+        if done.is_multiple_of(16) || done == total {
             bar.set_position(done);
         }
     }

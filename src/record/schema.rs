@@ -144,7 +144,7 @@ impl CheckpointPolicy {
     /// Is a periodic checkpoint due after `trials` trials of a `total`-trial run?
     /// (Never at the end of the run.)
     pub fn due(&self, trials: u64, total: u64) -> bool {
-        self.every > 0 && trials > 0 && trials % self.every == 0 && trials < total
+        self.every > 0 && trials > 0 && trials.is_multiple_of(self.every) && trials < total
     }
 }
 

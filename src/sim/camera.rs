@@ -440,10 +440,10 @@ fn ray_capsule(
         }
     }
     for c in [a, b] {
-        if let Some(t) = ray_ball(o, d, c, r) {
-            if best.is_none_or(|bt| t < bt) {
-                best = Some(t);
-            }
+        if let Some(t) = ray_ball(o, d, c, r)
+            && best.is_none_or(|bt| t < bt)
+        {
+            best = Some(t);
         }
     }
     best

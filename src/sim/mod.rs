@@ -566,31 +566,31 @@ impl World {
         self.poses[a] = self.arms[a].pose(&self.q[a]);
         let touch = self.scene.touch(&self.poses[a].scoop, self.context);
         let mut change = None;
-        if let Some(Touch::Sphere(i)) = touch {
-            if !self.lit[i as usize] {
-                self.lit[i as usize] = true;
-                // Only the lit sphere's rectangle can change (see `camera`).
-                let region = self.camera.sphere_rect(i as usize);
-                let mut prev = Frame::new();
-                let mut next = Frame::new();
-                self.camera.render_region(
-                    &self.scene,
-                    self.context,
-                    &lit_before,
-                    &before,
-                    region,
-                    &mut prev,
-                );
-                self.camera.render_region(
-                    &self.scene,
-                    self.context,
-                    &self.lit,
-                    &self.poses,
-                    region,
-                    &mut next,
-                );
-                change = ChangeMap::between(&prev, &next);
-            }
+        if let Some(Touch::Sphere(i)) = touch
+            && !self.lit[i as usize]
+        {
+            self.lit[i as usize] = true;
+            // Only the lit sphere's rectangle can change (see `camera`).
+            let region = self.camera.sphere_rect(i as usize);
+            let mut prev = Frame::new();
+            let mut next = Frame::new();
+            self.camera.render_region(
+                &self.scene,
+                self.context,
+                &lit_before,
+                &before,
+                region,
+                &mut prev,
+            );
+            self.camera.render_region(
+                &self.scene,
+                self.context,
+                &self.lit,
+                &self.poses,
+                region,
+                &mut next,
+            );
+            change = ChangeMap::between(&prev, &next);
         }
         StepResult { touch, change }
     }

@@ -11,6 +11,12 @@
 //! bits but whole runs 5% slower on the 2-core Xeon of the README's figures,
 //! so it was left out.)
 
+#![allow(
+    clippy::needless_range_loop,
+    reason = "the lane index `l` is the reduction order of the module doc, and it \
+              indexes the weights, the activations and the lane sums alike"
+)]
+
 use super::{JOINTS, UNITS};
 
 const LANES: usize = 8;
