@@ -1,5 +1,7 @@
 //! Recording overhead: `cgrail record` against the same run with no output,
-//! and the file size per trial.
+//! and the file size per trial (a hand-written harness: its figures are
+//! ratios of two runs timed alternately, and file sizes, which a benchmark
+//! framework's per-iteration timing does not give).
 //!
 //! ```sh
 //! cargo bench --bench record                                   # c-grail and c-transfer, 3,000 trials

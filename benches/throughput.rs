@@ -1,126 +1,95 @@
-//! Throughput of whole runs, per system: learning steps per second, trials per
-//! second, world-only step cost, and peak memory.
+//! Throughput of whole runs, per system, and of the world alone (criterion;
+//! the `thrpt` line is learning steps per second, or world steps).
 //!
 //! ```sh
-//! cargo bench --bench throughput                      # 4 systems x 3,000 trials
-//! cargo bench --bench throughput -- --trials 20000    # longer runs
-//! cargo bench --bench throughput -- --system c-grail --trials 50000
+//! cargo bench --bench throughput                             # 4 systems x 3,000 trials
+//! CGRAIL_BENCH_TRIALS=20000 cargo bench --bench throughput   # longer runs
+//! cargo bench --bench throughput -- systems/c-grail          # one system
 //! ```
 //!
-//! Each system runs in a child process of its own so that its peak resident
-//! memory (`VmHWM` of `/proc/self/status`, Linux) is its own. Nothing is
-//! written: this is the cost of the trial loop alone (the recording
-//! overhead is measured by `benches/record.rs`).
+//! `systems/<system>`: one iteration is a whole run of seed 0 (3,000
+//! trials, or `CGRAIL_BENCH_TRIALS`), its throughput counted in the
+//! learning steps the run takes (ns per step is the inverse). `world/step`:
+//! random deltas on the left arm in one context, resetting on touch or
+//! after 800 steps (FK and touch tests, no camera unless a sphere lights
+//! up). Nothing is written: this is the cost of the trial loop alone (the
+//! recording overhead is `benches/record.rs`, peak memory
+//! `benches/memory.rs`). `cargo test --benches` runs each once.
 
-use std::process::Command;
-use std::time::Instant;
+use std::hint::black_box;
+use std::time::Duration;
 
 use cgrail::agent::System;
 use cgrail::experiment::{Experiment, RunSpec};
 use cgrail::rng::{Stream, StreamId};
 use cgrail::sim::{Arm, World};
+use criterion::{BatchSize, Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 
-fn peak_rss_mib() -> Option<f64> {
-    let s = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
-    let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
-    Some(kb / 1024.0)
+/// Trials per run: `CGRAIL_BENCH_TRIALS`, else 3,000.
+fn trials() -> u64 {
+    std::env::var("CGRAIL_BENCH_TRIALS")
+        .map(|s| s.parse().expect("CGRAIL_BENCH_TRIALS: a number of trials"))
+        .unwrap_or(3_000)
 }
 
-/// World alone: random deltas on the left arm, resetting on touch or after 800 steps.
-fn world_ns_per_step(steps: u64) -> f64 {
+fn systems(c: &mut Criterion) {
+    let mut g = c.benchmark_group("systems");
+    g.sampling_mode(SamplingMode::Flat)
+        .sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(20));
+    for system in System::ALL {
+        let spec = RunSpec {
+            system,
+            seed: 0,
+            trials: trials(),
+            config: cgrail::Config::default(),
+        };
+        let mut exp = Experiment::new(&spec).expect("default spec");
+        let steps: u64 = (0..spec.trials)
+            .map(|_| exp.step_trial().steps as u64)
+            .sum();
+        g.throughput(Throughput::Elements(steps));
+        g.bench_function(system.name(), |b| {
+            b.iter_batched(
+                || Experiment::new(&spec).expect("default spec"),
+                |mut exp| {
+                    while exp.next_trial_index() < spec.trials {
+                        black_box(exp.step_trial());
+                    }
+                    exp
+                },
+                BatchSize::PerIteration,
+            )
+        });
+    }
+    g.finish();
+}
+
+fn world(c: &mut Criterion) {
     let cfg = cgrail::Config::default();
     let mut world = World::new(&cfg.world).expect("default world");
     let mut rng = Stream::new(1, StreamId::Noise);
     let max = world.max_delta();
-    world.reset(0b101_010_101);
+    let context = 0b101_010_101;
+    world.reset(context);
     let mut n_in_trial = 0;
-    let t0 = Instant::now();
-    for _ in 0..steps {
-        let d = [0, 1, 2, 3].map(|j| (2.0 * rng.uniform() - 1.0) * max[j]);
-        let r = world.step(Arm::Left, d);
-        n_in_trial += 1;
-        if r.touch.is_some() || n_in_trial == 800 {
-            world.reset(0b101_010_101);
-            n_in_trial = 0;
-        }
-    }
-    t0.elapsed().as_nanos() as f64 / steps as f64
+    let mut g = c.benchmark_group("world");
+    g.throughput(Throughput::Elements(1));
+    g.bench_function("step", |b| {
+        b.iter(|| {
+            let d = [0, 1, 2, 3].map(|j| (2.0 * rng.uniform() - 1.0) * max[j]);
+            let r = world.step(Arm::Left, d);
+            n_in_trial += 1;
+            if r.touch.is_some() || n_in_trial == 800 {
+                world.reset(context);
+                n_in_trial = 0;
+            }
+            black_box(r)
+        })
+    });
+    g.finish();
 }
 
-fn child(system: System, trials: u64, seed: u64) {
-    let spec = RunSpec {
-        system,
-        seed,
-        trials,
-        config: cgrail::Config::default(),
-    };
-    let mut exp = Experiment::new(&spec).expect("default spec");
-    let mut steps: u64 = 0;
-    let t0 = Instant::now();
-    while exp.next_trial_index() < trials {
-        steps += exp.step_trial().steps as u64;
-    }
-    let secs = t0.elapsed().as_secs_f64();
-    println!(
-        "{:<15} {:>8} {:>12} {:>12.0} {:>10.0} {:>9.0} {:>10.1}",
-        system.name(),
-        trials,
-        steps,
-        steps as f64 / secs,
-        trials as f64 / secs,
-        secs * 1e9 / steps as f64,
-        peak_rss_mib().unwrap_or(f64::NAN)
-    );
-}
-
-fn main() {
-    let args: Vec<String> = std::env::args().collect();
-    let get = |name: &str| {
-        args.iter()
-            .position(|a| a == name)
-            .and_then(|i| args.get(i + 1))
-            .cloned()
-    };
-    let trials: u64 = get("--trials")
-        .map(|s| s.parse().expect("--trials N"))
-        .unwrap_or(3000);
-    let seed: u64 = get("--seed")
-        .map(|s| s.parse().expect("--seed N"))
-        .unwrap_or(0);
-    if let Some(sys) = get("--system") {
-        let system: System = sys.parse().expect("--system NAME");
-        if args.iter().any(|a| a == "--child") {
-            child(system, trials, seed);
-            return;
-        }
-    }
-    println!(
-        "world only: {:.0} ns/step (FK + touch tests, no camera)",
-        world_ns_per_step(2_000_000)
-    );
-    println!(
-        "{:<15} {:>8} {:>12} {:>12} {:>10} {:>9} {:>10}",
-        "system", "trials", "steps", "steps/s", "trials/s", "ns/step", "peak MiB"
-    );
-    let systems: Vec<System> = match get("--system") {
-        Some(s) => vec![s.parse().expect("--system NAME")],
-        None => System::ALL.to_vec(),
-    };
-    let exe = std::env::current_exe().expect("own path");
-    for system in systems {
-        let status = Command::new(&exe)
-            .args([
-                "--child",
-                "--system",
-                system.name(),
-                "--trials",
-                &trials.to_string(),
-                "--seed",
-                &seed.to_string(),
-            ])
-            .status()
-            .expect("spawn child");
-        assert!(status.success(), "{system} failed");
-    }
-}
+criterion_group!(benches, systems, world);
+criterion_main!(benches);
