@@ -1,5 +1,5 @@
 # The frontier of claim 3 on the default world's family (README, "The frontier of claim 3"):
-# python3 docs/screens/frontier-run-default.py 0.015,0.025,0.035,0.045,0.055,0.07
+# python3 docs/screens/frontier-run-default.py 0.015,0.02,0.025,0.03,0.035,0.045
 # (after cargo build --release --examples; about 1-2 min per point on 2 cores).
 # Each point: the default world (gated detector) with every sphere's middle plate square with
 # half-size h; cgrail probe, then Bandit and C-GRAIL, seeds 0..4, 20,000 trials.
