@@ -192,13 +192,25 @@ pub fn curve(records: &[TrialRecord], every: u64) -> Vec<CurvePoint> {
     out
 }
 
-/// The first point of `curve` at which `sphere`'s performance is at least
-/// `threshold`, as a trial count; `None` if it never gets there.
+/// How many trials a curve must hold a threshold for [`trials_to_reach`] to
+/// count it as reached.
+pub const HOLD_TRIALS: u64 = 1000;
+
+/// The first point of `curve` from which `sphere`'s performance stays at or
+/// above `threshold` for the next [`HOLD_TRIALS`] trials (or to the end of
+/// the curve), as a trial count; `None` if it never does. Early in a run a
+/// context's window holds one or two attempts, so a lucky first success
+/// puts the metric at 1.0 for a moment: that does not count.
 pub fn trials_to_reach(curve: &[CurvePoint], sphere: usize, threshold: f64) -> Option<u64> {
-    curve
-        .iter()
-        .find(|p| p.perf[sphere] >= threshold)
-        .map(|p| p.trials)
+    (0..curve.len())
+        .find(|&i| {
+            let until = curve[i].trials + HOLD_TRIALS;
+            curve[i..]
+                .iter()
+                .take_while(|p| p.trials <= until)
+                .all(|p| p.perf[sphere] >= threshold)
+        })
+        .map(|i| curve[i].trials)
 }
 
 #[cfg(test)]
@@ -282,5 +294,24 @@ mod tests {
         assert_eq!(c[1].perf[1], 3.0 / 7.0);
         assert_eq!(trials_to_reach(&c, 1, 0.4), Some(8));
         assert_eq!(trials_to_reach(&c, 1, 0.9), None);
+    }
+
+    #[test]
+    fn a_threshold_counts_as_reached_only_when_it_is_held() {
+        let point = |trials, p| CurvePoint {
+            trials,
+            perf: [0.0, p, 0.0],
+        };
+        // A lucky spike at trial 5, then the real rise from trial 3,000.
+        let mut c = vec![point(5, 1.0), point(500, 0.2), point(1000, 0.3)];
+        c.extend((3..=6).map(|k| point(k * 1000, 0.95)));
+        assert_eq!(trials_to_reach(&c, 1, 0.9), Some(3000));
+        // A dip within the hold moves it to after the dip.
+        c[4].perf[1] = 0.5;
+        assert_eq!(trials_to_reach(&c, 1, 0.9), Some(5000));
+        // Held to the end of a curve shorter than the hold counts.
+        let short = vec![point(10, 0.0), point(20, 0.95)];
+        assert_eq!(trials_to_reach(&short, 1, 0.9), Some(20));
+        assert_eq!(trials_to_reach(&short, 0, 0.9), None);
     }
 }

@@ -57,9 +57,11 @@ pub struct GoalSummary {
     pub discovered_at: Option<u64>,
     /// Performance after the last trial.
     pub final_performance: f64,
-    /// Trials until performance first reached 0.5 (`None`: never).
+    /// Trials until performance reached 0.5 and held it for 1,000 trials
+    /// ([`metrics::trials_to_reach`]; `None`: never).
     pub trials_to_0_5: Option<u64>,
-    /// Trials until performance first reached 0.9 (`None`: never).
+    /// Trials until performance reached 0.9 and held it for 1,000 trials
+    /// (`None`: never).
     pub trials_to_0_9: Option<u64>,
     /// Obstacle features (0..9) found relevant (rcf bits set), ascending.
     pub relevant_features: Vec<u8>,
