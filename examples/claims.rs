@@ -196,8 +196,8 @@ fn run_one(a: &Args, system: System, seed: u64) -> cgrail::Result<RunSummary> {
     if let Some(dir) = &a.recordings {
         let path = dir.join(format!("{}-seed{}.mcap", system.name(), seed));
         let rec = cgrail::record::read(&path)?;
-        if let Some(d) = &rec.damage {
-            return Err(cgrail::Error::Invalid(format!("{}: {d:?}", path.display())));
+        if let Some(w) = rec.warning().filter(|_| rec.is_damaged()) {
+            return Err(cgrail::Error::Invalid(w));
         }
         let trials = rec.records.len() as u64;
         if trials < a.trials {

@@ -9,6 +9,11 @@
 //! the largest gap and where, and trials to 0.5 and 0.9 of each. Provenance
 //! (cgrail version, target) is shown but never counts as a difference.
 //!
+//! A cut or damaged recording is compared over the trials both files hold
+//! (`common`); the trials either lost are listed (`lost`), and the curves'
+//! effect is computed on the common trials only. Two files are identical
+//! only when they hold the same trials and neither lost any.
+//!
 //! # Design
 //!
 //! Records are compared by their postcard bytes, which equal exactly when
@@ -28,7 +33,7 @@ use serde_json::Value;
 
 use crate::experiment::TrialRecord;
 use crate::metrics;
-use crate::record::Recording;
+use crate::record::{Recording, TrialRange};
 
 /// The first field in which two records differ.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -194,6 +199,10 @@ pub struct DiffReport {
     pub settings: Vec<SettingDifference>,
     /// Intact trials in A and in B.
     pub trials: (u64, u64),
+    /// Trials both hold (the ones compared).
+    pub common: u64,
+    /// Trial ranges A and B lost to damage or a cut (end exclusive).
+    pub lost: (Vec<TrialRange>, Vec<TrialRange>),
     /// The first divergent trial in the common range, if any.
     pub first_divergence: Option<TrialDivergence>,
     /// Trials in the common range whose records differ.
@@ -203,36 +212,63 @@ pub struct DiffReport {
 }
 
 impl DiffReport {
-    /// Identical settings and records, and the same number of trials.
+    /// Identical settings and records, the same trials in both, none lost.
     pub fn identical(&self) -> bool {
         self.settings.is_empty()
             && self.first_divergence.is_none()
             && self.trials.0 == self.trials.1
+            && self.common == self.trials.0
+            && self.lost.0.is_empty()
+            && self.lost.1.is_empty()
     }
 }
 
-/// Compare recordings `a` and `b` (decoded records aligned on trial index).
+/// Compare recordings `a` and `b` (decoded records aligned on trial index;
+/// trials that one of them lost to damage are left out of the comparison).
 pub fn diff(a: &Recording, b: &Recording) -> DiffReport {
     let settings = settings_difference(a, b);
-    let n = a.records.len().min(b.records.len());
+    // The trials both hold, in order.
+    let mut common: Vec<(&TrialRecord, &TrialRecord)> = Vec::new();
+    let (mut i, mut j) = (0, 0);
+    while i < a.records.len() && j < b.records.len() {
+        let (x, y) = (&a.records[i], &b.records[j]);
+        match x.trial.cmp(&y.trial) {
+            std::cmp::Ordering::Less => i += 1,
+            std::cmp::Ordering::Greater => j += 1,
+            std::cmp::Ordering::Equal => {
+                common.push((x, y));
+                i += 1;
+                j += 1;
+            }
+        }
+    }
     let mut first = None;
     let mut differing = 0;
-    for (x, y) in a.records[..n].iter().zip(&b.records[..n]) {
+    for (x, y) in &common {
         if let Some(field) = first_field_difference(x, y) {
             differing += 1;
             if first.is_none() {
-                let t = x.trial as usize;
-                let lo = t.saturating_sub(crate::replay::CONTEXT_TRIALS);
+                let t = x.trial;
+                let before = a
+                    .records
+                    .iter()
+                    .filter(|r| r.trial < t && r.trial + crate::replay::CONTEXT_TRIALS as u64 >= t)
+                    .cloned()
+                    .collect();
                 first = Some(TrialDivergence {
-                    trial: x.trial,
+                    trial: t,
                     field,
-                    before: a.records[lo..t].to_vec(),
+                    before,
                 });
             }
         }
     }
     let curves = if first.is_some() {
-        curve_effects(&a.records[..n], &b.records[..n])
+        let (ca, cb): (Vec<TrialRecord>, Vec<TrialRecord>) = common
+            .iter()
+            .map(|(x, y)| ((*x).clone(), (*y).clone()))
+            .unzip();
+        curve_effects(&ca, &cb)
     } else {
         vec![]
     };
@@ -251,6 +287,8 @@ pub fn diff(a: &Recording, b: &Recording) -> DiffReport {
         provenance: (prov(a), prov(b)),
         settings,
         trials: (a.trials(), b.trials()),
+        common: common.len() as u64,
+        lost: (a.lost.clone(), b.lost.clone()),
         first_divergence: first,
         differing_trials: differing,
         curves,
@@ -368,12 +406,18 @@ pub fn to_text(r: &DiffReport) -> String {
             o += &format!("  {}: {} -> {}\n", s.key, show(&s.a), show(&s.b));
         }
     }
-    if r.trials.0 != r.trials.1 {
+    for (name, lost) in [("A", &r.lost.0), ("B", &r.lost.1)] {
+        if !lost.is_empty() {
+            o += &format!(
+                "{name} lost trials {} (cut or damaged: `cgrail doctor` shows where)\n",
+                crate::record::reader::ranges_text(lost)
+            );
+        }
+    }
+    if r.trials.0 != r.trials.1 || r.common != r.trials.0 {
         o += &format!(
-            "trials: A has {}, B has {}; comparing the first {}\n",
-            r.trials.0,
-            r.trials.1,
-            r.trials.0.min(r.trials.1)
+            "trials: A has {}, B has {}; comparing the {} both hold\n",
+            r.trials.0, r.trials.1, r.common
         );
     }
     match &r.first_divergence {
@@ -386,11 +430,7 @@ pub fn to_text(r: &DiffReport) -> String {
             for x in &d.before {
                 o += &format!("  before it (A): {}\n", crate::replay::describe(x));
             }
-            o += &format!(
-                "differing trials: {} of {}\n",
-                r.differing_trials,
-                r.trials.0.min(r.trials.1)
-            );
+            o += &format!("differing trials: {} of {}\n", r.differing_trials, r.common);
             o += "learning curves (performance per goal, B - A):\n";
             o += "  goal    final A  final B  delta    max |B-A| (at trial)  to 0.5 A -> B      to 0.9 A -> B\n";
             let t = |x: Option<u64>| x.map_or("never".to_string(), |v| v.to_string());

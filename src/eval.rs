@@ -424,7 +424,7 @@ pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
     let rec = crate::record::read(&plan.path)?;
     let spec = rec.header.spec.clone();
     let spheres = goal_spheres(&rec.records);
-    let n = rec.trials();
+    let n = rec.end();
     let mut ats: Vec<u64> = if plan.checkpoints {
         rec.checkpoints
             .iter()

@@ -298,11 +298,11 @@ pub fn retrace(rec: &Recording, wanted: &[u64]) -> Result<Vec<(u64, Vec<TraceSte
     let mut out = Vec::new();
     let mut exp: Option<Experiment> = None;
     for &t in wanted {
-        let Some(recorded) = rec.records.get(t as usize) else {
+        let Some(recorded) = rec.record(t) else {
             return Err(Error::Invalid(format!(
-                "{}: trial {t} is not in the recording (it holds trials 0..{})",
+                "{}: trial {t} is not in the recording (it holds trials {})",
                 path.display(),
-                rec.trials()
+                crate::record::reader::ranges_text(&rec.intact())
             )));
         };
         // Jump to the nearest checkpoint when it is ahead of where we are.
@@ -381,7 +381,9 @@ pub fn write_traces<W: Write + Seek>(
         };
     let mut world = World::new(&rec.header.spec.config.world)?;
     for (t, steps) in traces {
-        let r = &rec.records[*t as usize];
+        let Some(r) = rec.record(*t) else {
+            continue; // retrace only returns intact trials
+        };
         world.reset(r.context);
         let t0 = t.saturating_mul(ns_per_trial);
         let n = steps.len();

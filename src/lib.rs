@@ -4,7 +4,9 @@
 //! - [`agent`]: the C-GRAIL architecture and its ablations.
 //! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
 //! - [`metrics`]: the performance metric of Section IV-B.
-//! - [`record`]: MCAP recordings of those records.
+//! - [`record`]: MCAP recordings of those records; reading what survives damage,
+//!   and `repair` by re-execution.
+//! - [`doctor`]: what in a recording is intact and what is damaged.
 //! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
 //!
 //! The library never parses command lines and never prints; the `cgrail`
@@ -13,6 +15,7 @@
 pub mod agent;
 pub mod config;
 pub mod diff;
+pub mod doctor;
 pub mod error;
 pub mod eval;
 pub mod experiment;

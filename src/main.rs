@@ -20,6 +20,8 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         }
         cli::Command::Record(args) => cli::record::run(args),
         cli::Command::Replay(args) => cli::replay::run(args),
+        cli::Command::Doctor(args) => cli::doctor::run(args),
+        cli::Command::Repair(args) => cli::repair::run(args),
         cli::Command::Diff(args) => cli::diff::run(args),
         cli::Command::Summarize(args) => cli::summarize::run(args),
         cli::Command::Export(args) => cli::export::run(args),

@@ -175,13 +175,19 @@ pub struct CurvePoint {
 
 /// The learning curve of a run: a point after every `every` trials, and
 /// after the last trial if that is not a multiple of `every`.
+///
+/// `records` are in trial order; a point's `trials` is the record's trial
+/// index + 1. When trials are missing (a damaged recording's gaps), the
+/// metric is computed on the records given, the intact trials only: the
+/// curve has no points inside a gap, and each window holds the intact
+/// attempts (its last 30 may then span the gap).
 pub fn curve(records: &[TrialRecord], every: u64) -> Vec<CurvePoint> {
     let every = every.max(1);
     let mut perf = Performance::new();
     let mut out = Vec::with_capacity(records.len() / every as usize + 1);
     for (i, rec) in records.iter().enumerate() {
         perf.observe(rec);
-        let done = i as u64 + 1;
+        let done = rec.trial + 1;
         if done % every == 0 || i + 1 == records.len() {
             out.push(CurvePoint {
                 trials: done,

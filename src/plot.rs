@@ -179,7 +179,7 @@ pub fn goal_detail_svg(
                 goal_of_sphere = Some(g);
             }
         }
-        let t = i as u64 + 1;
+        let t = rec.trial + 1;
         if let Some(g) = goal_of_sphere {
             if rec.goal == Some(g) {
                 im.push((t, rec.delta_c));
@@ -203,7 +203,7 @@ pub fn goal_detail_svg(
             }
         }
     }
-    let max_t = records.len().max(1) as u64;
+    let max_t = records.last().map_or(1, |r| r.trial + 1);
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (1000, 700)).into_drawing_area();

@@ -16,6 +16,16 @@
 //! printed curve every `every` trials. Spread is the sample standard
 //! deviation (n - 1) with min and max; all sums run in file order.
 //!
+//! A cut or damaged recording is summarised over its intact trials
+//! ([`RunSummary::intact`], [`RunSummary::lost`]): every count (attempts,
+//! contexts, transfers, steps) is over the intact trials, the curve has no
+//! points inside a gap (each 30-attempt window holds the intact attempts),
+//! "trials to 0.5 / 0.9" is the first intact point at or above the
+//! threshold (so an upper bound when a gap comes before it), and a goal
+//! discovered in a lost trial is not attributed to its sphere (its attempts
+//! are not counted). Aggregates use the curve points every run has.
+//! `cgrail repair` restores the lost trials exactly.
+//!
 //! The machine formats are stable: JSON is [`Summary`] serialised (its
 //! `format` field names the version, `cgrail-summary/1`); CSV has the
 //! columns [`CSV_HEADER`], one row per curve point of every run, then for
@@ -30,7 +40,8 @@ use serde::Serialize;
 
 use crate::error::{Error, Result};
 use crate::metrics::{self, CurvePoint, SPHERES};
-use crate::record::Recording;
+use crate::record::reader::ranges_text;
+use crate::record::{Recording, TrialRange};
 
 /// Version tag of the JSON format.
 pub const FORMAT: &str = "cgrail-summary/1";
@@ -86,6 +97,11 @@ pub struct RunSummary {
     pub trials: u64,
     /// Trials the run asked for.
     pub requested: u64,
+    /// The intact trial ranges summarised (end exclusive).
+    pub intact: Vec<TrialRange>,
+    /// Trial ranges the file should hold but lost to damage or a cut; the
+    /// metrics are computed on the intact trials only.
+    pub lost: Vec<TrialRange>,
     /// The cgrail version that recorded it.
     pub cgrail_version: String,
     /// A cut or unfinished recording's warning.
@@ -224,7 +240,7 @@ pub fn summarize(recordings: &[Recording], every: Option<u64>) -> Result<Summary
     if recordings.is_empty() {
         return Err(Error::Invalid("summarize: no recordings given".into()));
     }
-    let longest = recordings.iter().map(Recording::trials).max().unwrap_or(0);
+    let longest = recordings.iter().map(Recording::end).max().unwrap_or(0);
     let every = every.unwrap_or_else(|| default_every(longest)).max(1);
     let runs: Vec<RunSummary> = recordings.iter().map(|r| run_summary(r, every)).collect();
     let mut systems: Vec<&str> = Vec::new();
@@ -331,6 +347,8 @@ fn run_summary(rec: &Recording, every: u64) -> RunSummary {
         seed: rec.header.spec.seed,
         trials: rec.trials(),
         requested: rec.header.spec.trials,
+        intact: rec.intact(),
+        lost: rec.lost.clone(),
         cgrail_version: rec.header.cgrail_version.clone(),
         warning: rec.warning(),
         goals,
@@ -377,19 +395,24 @@ fn resample_sets(n: usize) -> Vec<Vec<usize>> {
 
 fn aggregate(runs: &[RunSummary]) -> Aggregate {
     let sets = resample_sets(runs.len());
-    let n = runs.iter().map(|r| r.curve.len()).min().unwrap_or(0);
-    // Only points every run has at the same trial count.
-    let curve = (0..n)
-        .take_while(|&i| {
+    // Only points every run has at the same trial count (a damaged run has
+    // none inside its gaps).
+    let has = |r: &RunSummary, t: u64| r.curve.binary_search_by_key(&t, |p| p.trials).ok();
+    let curve = runs[0]
+        .curve
+        .iter()
+        .map(|p| p.trials)
+        .filter_map(|t| {
             runs.iter()
-                .all(|r| r.curve[i].trials == runs[0].curve[i].trials)
+                .map(|r| has(r, t).map(|i| r.curve[i]))
+                .collect::<Option<Vec<CurvePoint>>>()
         })
-        .map(|i| {
+        .map(|points| {
             let vals: Vec<Vec<f64>> = (0..SPHERES)
-                .map(|s| runs.iter().map(|r| r.curve[i].perf[s]).collect())
+                .map(|s| points.iter().map(|p| p.perf[s]).collect())
                 .collect();
             SpreadPoint {
-                trials: runs[0].curve[i].trials,
+                trials: points[0].trials,
                 perf: vals.iter().map(|v| Spread::of(v)).collect(),
                 ci: vals.iter().map(|v| bootstrap_ci(v, &sets)).collect(),
             }
@@ -443,6 +466,13 @@ pub fn to_text(s: &Summary) -> String {
             r.requested,
             r.cgrail_version
         );
+        if !r.lost.is_empty() {
+            o += &format!(
+                "  intact trials {}; lost {} (the figures below use the intact trials only)\n",
+                ranges_text(&r.intact),
+                ranges_text(&r.lost)
+            );
+        }
         if let Some(w) = &r.warning {
             o += &format!("  warning: {w}\n");
         }

@@ -236,6 +236,11 @@ fn every_command_survives_cut_and_flipped_files() {
         std::fs::write(&bad, &bytes[..cut]).unwrap();
         let o = run(&["replay", bs]);
         no_panic(&o);
+        // A cut file is never "verified"; --partial verifies what is left.
+        assert_eq!(code(&o), 2, "cut {cut}: {}", stderr(&o));
+        assert_eq!(stderr(&o).lines().count(), 1, "{}", stderr(&o));
+        let o = run(&["replay", bs, "--partial"]);
+        no_panic(&o);
         if code(&o) == 0 {
             assert!(
                 stderr(&o).contains("truncated"),
@@ -246,7 +251,17 @@ fn every_command_survives_cut_and_flipped_files() {
         let mut flipped = bytes.clone();
         flipped[cut] ^= 0x5a;
         std::fs::write(&bad, &flipped).unwrap();
-        no_panic(&run(&["replay", bs]));
+        let o = run(&["replay", bs]);
+        no_panic(&o);
+        assert_ne!(code(&o), 0, "flip at {cut}: {}", stdout(&o));
+        no_panic(&run(&["doctor", bs]));
+        no_panic(&run(&[
+            "repair",
+            bs,
+            "-o",
+            dir.path("fixed.mcap").to_str().unwrap(),
+            "--force",
+        ]));
         no_panic(&run(&[
             "record",
             "--resume",
@@ -350,7 +365,7 @@ fn ctrl_c_closes_a_valid_resumable_file() {
     let o = child.wait_with_output().unwrap();
     assert_eq!(o.status.code(), Some(130));
     let r = record::read(&out).unwrap();
-    assert!(r.damage.is_none(), "{:?}", r.damage);
+    assert!(r.damage.is_empty(), "{:?}", r.damage);
     assert!(r.warning().unwrap().contains("interrupted"));
     assert_eq!(r.checkpoints.last().unwrap().trials, r.trials());
 }

@@ -6,6 +6,8 @@ mod util;
 mod cli;
 // The recording format through the library: cut and damaged files, resume.
 mod record;
+// Issue #12: flipped bits and cuts in every region; replay, doctor, repair; a reader fuzz test.
+mod damage;
 // The seeded world: kinematics, touch, camera, solvability, `scene`.
 mod world;
 // `sweep`: byte-identical across thread counts and shards.

@@ -111,7 +111,7 @@ fn a_cut_file_yields_its_intact_prefix_at_every_offset() {
                 if n < full.len() {
                     let w = r.warning().expect("a cut file warns");
                     assert!(w.contains("truncated"), "{w}");
-                    assert!(r.damage.is_some(), "cut at {cut} not noticed");
+                    assert!(!r.damage.is_empty(), "cut at {cut} not noticed");
                 }
             }
             Err(e) => {
@@ -130,8 +130,9 @@ fn a_cut_file_yields_its_intact_prefix_at_every_offset() {
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(256))]
-    /// A flipped byte is either refused, or ends the intact prefix: no
-    /// decoded trial may differ from the original.
+    /// A flipped byte is either refused, or costs at most the trials of
+    /// the record it hit: no decoded trial may differ from the original,
+    /// and the file is reported damaged.
     #[test]
     fn a_flipped_byte_never_yields_a_wrong_trial(pos in 0.0f64..1.0, xor in 1u8..=255) {
         let (bytes, full) = flip_fixture();
@@ -139,8 +140,10 @@ proptest::proptest! {
         let i = ((pos * b.len() as f64) as usize).min(b.len() - 1);
         b[i] ^= xor;
         if let Ok(r) = record::read_bytes(Path::new("flipped.mcap"), &b) {
-            let n = r.records.len();
-            proptest::prop_assert_eq!(&r.records[..], &full[..n], "flip at {}", i);
+            for rec in &r.records {
+                proptest::prop_assert_eq!(rec, &full[rec.trial as usize], "flip at {}", i);
+            }
+            proptest::prop_assert!(r.is_damaged(), "flip at {} not noticed", i);
         }
     }
 }
@@ -252,7 +255,7 @@ fn an_interrupted_run_is_valid_and_resumes_to_the_uncut_file() {
     assert!(report.interrupted);
     assert_eq!(report.trials, 250);
     let r = record::read(&dir.path("int.mcap")).unwrap();
-    assert!(r.damage.is_none());
+    assert!(r.damage.is_empty());
     assert!(
         r.warning().unwrap().contains("250 of 400"),
         "{:?}",

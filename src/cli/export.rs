@@ -79,14 +79,21 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     match args.format {
         ExportFormat::Foxglove => {
             let mut trajectories = args.trajectories.clone();
+            let rec = cgrail::record::read(&args.file)?;
+            if let Some(w) = rec.warning() {
+                eprintln!("cgrail: warning: {w}");
+            }
             if let Some(n) = args.trajectories_every {
                 if n == 0 {
                     anyhow::bail!(
                         "--trajectories-every 0: give a positive number of trials, e.g. 1000"
                     );
                 }
-                let trials = cgrail::record::read(&args.file)?.trials();
-                trajectories.extend((0..trials).step_by(n as usize));
+                trajectories.extend(
+                    (0..rec.end())
+                        .step_by(n as usize)
+                        .filter(|&t| rec.record(t).is_some()),
+                );
             }
             let plan = ExportPlan {
                 input: args.file,

@@ -6,15 +6,17 @@ pub mod scene;
 use clap::{Parser, Subcommand};
 
 pub mod diff;
+pub mod doctor;
 pub mod eval;
 pub mod export;
 pub mod probe;
 pub mod record;
+pub mod repair;
 pub mod replay;
 pub mod summarize;
 pub mod sweep;
 
-/// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs.
+/// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs; doctor and repair damaged recordings.
 #[derive(Debug, Parser)]
 #[command(name = "cgrail", version, about, long_about = None)]
 pub struct Cli {
@@ -39,14 +41,39 @@ pub enum Command {
     /// and closes a valid, resumable file (exit code 130); a second Ctrl-C
     /// quits at once. Progress (trials/s, ETA) shows only on a terminal.
     Record(record::RecordArgs),
-    /// Re-execute a recording and verify every trial (exit 0 match, 1 diverged, 2 error).
+    /// Re-execute a recording and verify every trial (exit 0 verified, 1 diverged, 2 incomplete or error).
     ///
     /// Every decision record and the chained digest of the agent's learnable
     /// state are compared with the file. On the first divergence it prints
     /// the trial, the field path, the recorded and replayed values, and the
-    /// decisions before it, and exits 1. A cut file is verified over its
-    /// intact trials, with a warning.
+    /// decisions before it, and exits 1. Exit 0 means every trial the
+    /// recording asks for (or --from/--to) was re-executed and matched and
+    /// the file is whole. A cut, damaged or unfinished file exits 2 with one
+    /// line saying which trials were verified and which are missing; trials
+    /// after a damaged part are still verified. --partial accepts verifying
+    /// the trials that survived (exit 0 when they match).
     Replay(replay::ReplayArgs),
+    /// Check every CRC of a recording: intact and lost trials, usable checkpoints (exit 0 intact, 2 damaged).
+    ///
+    /// Lists every region of the file (header, metadata, each chunk and
+    /// attachment, data end, summary, footer) with its check: the CRC of
+    /// every chunk and attachment, the data-section CRC (which alone covers
+    /// the header and metadata) and the summary CRC. Says whether the header
+    /// and config are intact, which trial ranges are intact and which are
+    /// lost, which checkpoints restore, and what to do. Only reads the file.
+    Doctor(doctor::DoctorArgs),
+    /// Rebuild a damaged or cut recording byte for byte by re-execution (exit 0 repaired, 2 refused).
+    ///
+    /// A recording is a pure function of the cgrail version, config, system
+    /// and seed, so what damage destroyed can be computed again: intact
+    /// trials and checkpoints are copied, lost ones re-executed from the
+    /// latest checkpoint before them (or trial 0), every intact trial passed
+    /// on the way and the first one after each gap are compared with their
+    /// re-execution, and the result must agree with every intact part of
+    /// the damaged file and its data-section CRC before it is written to
+    /// OUT. Refuses (exit 2, nothing written) when the header or config is
+    /// unreadable or the file was made by another cgrail version.
+    Repair(repair::RepairArgs),
     /// Compare two recordings: settings, first divergent trial, learning curves (exit 0 same, 1 different).
     ///
     /// Records are decoded and aligned on trial index (bytes are not

@@ -46,10 +46,13 @@
 pub mod export;
 pub mod reader;
 pub mod recorder;
+pub mod repair;
+pub mod scan;
 pub mod schema;
 pub mod writer;
 
-pub use reader::{Checkpoint, Damage, Recording, read, read_bytes};
+pub use reader::{Checkpoint, Damage, Recording, TrialRange, read, read_bytes, read_scanned};
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
+pub use repair::{RepairPlan, RepairReport, repair, repair_bytes};
 pub use schema::{CheckpointPolicy, FORMAT_VERSION, RecordingHeader};
 pub use writer::{RecordingWriter, write_recording};

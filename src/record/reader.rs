@@ -1,33 +1,109 @@
-//! Reading a recording back: header, decoded trial records, checkpoints,
-//! and an honest account of a cut or damaged file.
+//! Reading a recording back: header, every intact trial record, the intact
+//! checkpoints, and an exact account of what is cut, damaged or missing.
 //!
 //! # Design
 //!
 //! The whole file is read into memory (a 50,000-trial recording is a few
-//! MB) and walked once, front to back, with the MCAP crate's sans-io linear
-//! reader: chunk CRCs are checked before any message of a chunk is used, the
-//! data section CRC at its end, and no record may claim more than the file
-//! holds, so damaged bytes end the readable prefix instead of being decoded.
-//! Anything wrong before the recording's metadata is an error; anything
-//! after it ends the intact prefix, which is returned with a [`Damage`] note.
+//! MB) and walked by [`super::scan`], which checks every chunk's and
+//! attachment's CRC and the data-section CRC, finds its way past damage,
+//! and never uses a byte that no CRC vouches for (beyond the header and
+//! metadata, which MCAP gives no CRC of their own). This module turns that
+//! walk into a [`Recording`]:
+//!
+//! - [`Recording::records`] holds **every intact trial**, in trial order.
+//!   A damaged chunk loses only its own trials; a damaged checkpoint loses
+//!   nothing but itself. [`Recording::lost`] lists the trial ranges that
+//!   are missing, [`Recording::intact`] the ranges that are there, and
+//!   [`Recording::damage`] every damaged part of the file (with the trials
+//!   lost with it).
+//! - [`Recording::expected`] is how many trials the file should hold: the
+//!   summary's message count when the summary is intact, the point where
+//!   an interrupted run stopped (its stop checkpoint), or else the trial
+//!   count its header asks for.
+//! - Anything wrong with the header or the `cgrail` metadata that leaves
+//!   the run unknown (system, seed, config) is an error; so is a file
+//!   written by a build with another record layout.
+//! - When the config in the metadata differs from the `config.toml`
+//!   attachment, whose CRC checks, the attachment's config is used and the
+//!   metadata is reported damaged.
+//!
+//! Readers that compute metrics over a recording with gaps (summarize,
+//! diff, export) use the intact trials only: [`crate::metrics`] takes the
+//! records in trial order and the trial indices as they are, so a curve has
+//! no points inside a gap and each window holds the intact attempts.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use mcap::records::Record;
-use mcap::sans_io::linear_reader::{LinearReadEvent, LinearReader, LinearReaderOptions};
+use serde::Serialize;
 
+use super::scan::{self, DataCrc, Part, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 
-/// Where a cut or damaged file stops being readable.
-#[derive(Debug, Clone, PartialEq)]
+/// A damaged part of a recording.
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Damage {
-    /// Number of intact trials before the damage (trials `0..intact`).
-    pub intact: u64,
-    /// What the reader found.
+    /// What is damaged: `chunk (trials 100..200)`, `attachment
+    /// 'checkpoint-00000100'`, `metadata 'cgrail'`, `header`, `data
+    /// section`, `summary`, `footer`, `end of file` (a cut), ...
+    pub part: String,
+    /// First byte of the damaged part.
+    pub offset: u64,
+    /// Its length in bytes.
+    pub len: u64,
+    /// Trial ranges lost with it (end exclusive); empty when none.
+    pub lost: Vec<TrialRange>,
+    /// What is wrong.
     pub message: String,
+    /// True when the reader undid it (a single flipped bit located with
+    /// the data-section CRC): nothing is lost.
+    pub corrected: bool,
+}
+
+/// A half-open range of trials, `from..to`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct TrialRange {
+    /// First trial.
+    pub from: u64,
+    /// One past the last trial.
+    pub to: u64,
+}
+
+impl TrialRange {
+    /// As a Rust range.
+    pub fn range(&self) -> Range<u64> {
+        self.from..self.to
+    }
+}
+
+impl From<Range<u64>> for TrialRange {
+    fn from(r: Range<u64>) -> Self {
+        TrialRange {
+            from: r.start,
+            to: r.end,
+        }
+    }
+}
+
+impl std::fmt::Display for TrialRange {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}..{}", self.from, self.to)
+    }
+}
+
+/// Ranges as `0..100, 200..400` (or `none`).
+pub fn ranges_text(r: &[TrialRange]) -> String {
+    if r.is_empty() {
+        return "none".into();
+    }
+    r.iter()
+        .map(|x| x.to_string())
+        .collect::<Vec<_>>()
+        .join(", ")
 }
 
 /// A periodic (or end-of-interrupted-run) checkpoint stored in a recording.
@@ -73,15 +149,19 @@ pub struct Recording {
     pub path: PathBuf,
     /// What the recording says about itself.
     pub header: RecordingHeader,
-    /// Trials `0..records.len()`, in order.
+    /// Every intact trial record, in trial order. Trials lost to damage or
+    /// a cut are missing (see [`Recording::lost`]), so `records[i].trial`
+    /// equals `i` only up to the first gap: use [`Recording::record`].
     pub records: Vec<TrialRecord>,
-    /// Checkpoints, by increasing trial count.
+    /// Intact checkpoints, by increasing trial count.
     pub checkpoints: Vec<Checkpoint>,
-    /// Set when the file is cut or damaged after some trials.
-    pub damage: Option<Damage>,
-    /// Set when every trial is intact but the summary section after them
-    /// is cut or damaged (MCAP tools may then refuse the file).
-    pub summary_damage: Option<String>,
+    /// How many trials the file should hold (see the module doc).
+    pub expected: u64,
+    /// Trial ranges of `0..expected` that are not in `records`.
+    pub lost: Vec<TrialRange>,
+    /// Every damaged part, in file order; empty for an undamaged file (an
+    /// interrupted but closed recording is not damaged).
+    pub damage: Vec<Damage>,
 }
 
 impl Recording {
@@ -90,32 +170,91 @@ impl Recording {
         self.records.len() as u64
     }
 
+    /// One past the last intact trial (0 without any).
+    pub fn end(&self) -> u64 {
+        self.records.last().map_or(0, |r| r.trial + 1)
+    }
+
+    /// The intact records from trial 0 up to the first gap.
+    pub fn prefix(&self) -> &[TrialRecord] {
+        let n = self
+            .records
+            .iter()
+            .enumerate()
+            .take_while(|(i, r)| r.trial == *i as u64)
+            .count();
+        &self.records[..n]
+    }
+
+    /// The intact record of trial `t`, if any.
+    pub fn record(&self, t: u64) -> Option<&TrialRecord> {
+        self.records
+            .binary_search_by_key(&t, |r| r.trial)
+            .ok()
+            .map(|i| &self.records[i])
+    }
+
+    /// The intact trial ranges, in order.
+    pub fn intact(&self) -> Vec<TrialRange> {
+        let mut out: Vec<TrialRange> = Vec::new();
+        for r in &self.records {
+            match out.last_mut() {
+                Some(last) if last.to == r.trial => last.to += 1,
+                _ => out.push((r.trial..r.trial + 1).into()),
+            }
+        }
+        out
+    }
+
+    /// True when some part of the file is damaged or it is cut.
+    pub fn is_damaged(&self) -> bool {
+        !self.damage.is_empty()
+    }
+
+    /// True when the file is cut (it ends before its data end record).
+    pub fn is_cut(&self) -> bool {
+        self.damage.iter().any(|d| d.part == END_OF_FILE)
+    }
+
     /// True when the file is undamaged and holds every requested trial.
     pub fn is_complete(&self) -> bool {
-        self.damage.is_none()
-            && self.summary_damage.is_none()
-            && self.trials() == self.header.spec.trials
+        self.damage.is_empty() && self.lost.is_empty() && self.expected == self.header.spec.trials
     }
 
     /// A one-line warning when the recording is cut, damaged or unfinished.
     pub fn warning(&self) -> Option<String> {
         let p = self.path.display();
         let n = self.trials();
-        if let Some(d) = &self.damage {
-            let last = match n {
-                0 => "before trial 0".to_string(),
-                n => format!("after trial {}", n - 1),
+        if !self.damage.is_empty() {
+            let what = if self.is_cut() {
+                "truncated"
+            } else {
+                "damaged"
+            };
+            let parts: Vec<String> = self
+                .damage
+                .iter()
+                .map(|d| {
+                    if d.corrected {
+                        format!("{} (corrected)", d.part)
+                    } else {
+                        d.part.clone()
+                    }
+                })
+                .collect();
+            let next = if self.lost.is_empty() {
+                format!("`cgrail repair {p} -o FIXED.mcap` rewrites it")
+            } else {
+                format!(
+                    "`cgrail repair {p} -o FIXED.mcap` rebuilds the lost trials by re-execution"
+                )
             };
             return Some(format!(
-                "{p}: truncated or damaged {last} ({}); using its {n} intact trials \
-                 (`cgrail record --resume {p}` completes a cut recording)",
-                d.message
-            ));
-        }
-        if let Some(m) = &self.summary_damage {
-            return Some(format!(
-                "{p}: truncated or damaged after its {n} trials, in the summary section ({m}); \
-                 every trial is intact (`cgrail record --resume {p}` rewrites it)"
+                "{p}: {what} ({}); using its {n} intact trials ({}), lost: {}; \
+                 `cgrail doctor {p}` shows every part, {next}",
+                parts.join(", "),
+                ranges_text(&self.intact()),
+                ranges_text(&self.lost),
             ));
         }
         if n < self.header.spec.trials {
@@ -134,6 +273,9 @@ impl Recording {
     }
 }
 
+/// The `part` of the [`Damage`] that says a file is cut.
+pub const END_OF_FILE: &str = "end of file";
+
 /// Read the recording at `path`.
 pub fn read(path: &Path) -> Result<Recording> {
     let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
@@ -142,238 +284,457 @@ pub fn read(path: &Path) -> Result<Recording> {
 
 /// Read a recording from `bytes`; `path` names it in messages.
 pub fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Recording> {
+    if bytes.is_empty() {
+        return Err(Error::Format {
+            path: path.to_path_buf(),
+            message:
+                "the file is empty, not a cgrail recording (was `cgrail record` killed at once?)"
+                    .into(),
+        });
+    }
+    let s = scan::scan(bytes);
+    read_scanned(path, &s)
+}
+
+/// Turn a [`scan::scan`] of a file into a [`Recording`] (see the module doc).
+pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
     let fail = |message: String| Error::Format {
         path: path.to_path_buf(),
         message,
     };
-    if bytes.is_empty() {
+    let damaged_hint = if matches!(s.data_crc, DataCrc::Mismatch { .. }) || s.corrected.is_some() {
+        " (the file is damaged: `cgrail doctor` shows where)"
+    } else {
+        ""
+    };
+    if let Some(h) = &s.header
+        && h.profile == schema::EXPORT_PROFILE
+    {
         return Err(fail(
-            "the file is empty, not a cgrail recording (was `cgrail record` killed at once?)"
+            "a viewing copy written by `cgrail export`, not a recording: \
+             use the recording it was exported from"
                 .into(),
         ));
     }
-    if !bytes.starts_with(mcap::MAGIC) {
-        return Err(fail(
-            "not an MCAP file (it does not start with the MCAP magic), so not a cgrail recording"
-                .into(),
-        ));
-    }
-    let mut state = ReadState::default();
-    let limit = bytes.len().max(64 << 20);
-    let mut reader = LinearReader::new_with_options(
-        LinearReaderOptions::default()
-            .with_prevalidate_chunk_crcs(true)
-            .with_validate_data_section_crc(true)
-            .with_validate_summary_section_crc(true)
-            .with_record_length_limit(limit),
-    );
-    let mut rest = bytes;
-    let mut stop: Option<String> = None;
-    while let Some(event) = reader.next_event() {
-        match event {
-            Ok(LinearReadEvent::ReadRequest(need)) => {
-                let n = need.min(rest.len());
-                reader.insert(n).copy_from_slice(&rest[..n]);
-                reader.notify_read(n);
-                rest = &rest[n..];
+    let meta = s
+        .metadata
+        .iter()
+        .find(|(_, m)| m.name == schema::METADATA_NAME);
+    let Some((meta_region, meta)) = meta else {
+        let why = s
+            .regions
+            .iter()
+            .find_map(|r| match &r.status {
+                Status::Damaged(m) => Some(format!("{m} at byte {}", r.offset)),
+                _ => None,
+            })
+            .unwrap_or_else(|| "it has no cgrail metadata record".into());
+        let magic = s.regions.first().is_some_and(|r| r.status.usable());
+        return Err(fail(match &s.header {
+            Some(h) if h.profile == schema::PROFILE => format!(
+                "a cgrail recording cut or damaged before its metadata was read ({why}): \
+                 without its config and seed nothing in it can be used; record it again \
+                 (`cgrail doctor` shows what is left)"
+            ),
+            Some(h) => format!(
+                "an MCAP file with profile '{}' (library '{}'), not a cgrail recording",
+                h.profile, h.library
+            ),
+            None if !magic => {
+                "not an MCAP file (it does not start with the MCAP magic), so not a cgrail recording"
+                    .into()
             }
-            Ok(LinearReadEvent::Record { opcode, data }) => {
-                let outcome = match mcap::parse_record(opcode, data) {
-                    Ok(record) => state.take(record),
-                    Err(e) => Err(Problem::Damage(e.to_string())),
-                };
-                match outcome {
-                    Ok(()) => {}
-                    Err(Problem::Fatal(m)) => return Err(fail(m)),
-                    Err(Problem::Damage(m)) => {
-                        stop = Some(m);
-                        break;
-                    }
+            None => format!("not a cgrail recording ({why})"),
+        }));
+    };
+    let mut damage: Vec<Damage> = Vec::new();
+    let mut meta = meta.metadata.clone();
+    let config_attachment = s
+        .attachments
+        .iter()
+        .find(|a| a.header.name == schema::CONFIG_ATTACHMENT)
+        .and_then(|a| String::from_utf8(a.data.clone()).ok());
+    if let Some(text) = config_attachment
+        && meta.get("config") != Some(&text)
+    {
+        let r = &s.regions[*meta_region];
+        damage.push(Damage {
+            part: format!("metadata '{}'", schema::METADATA_NAME),
+            offset: r.offset,
+            len: r.len,
+            lost: vec![],
+            message: "its config differs from the config.toml attachment, whose CRC checks: \
+                      the attachment's config is used"
+                .into(),
+            corrected: false,
+        });
+        meta.insert("config".into(), text);
+    }
+    let provenance = s
+        .metadata
+        .iter()
+        .find(|(_, m)| m.name == schema::PROVENANCE_NAME)
+        .map(|(_, m)| &m.metadata);
+    let header = RecordingHeader::from_metadata(&meta, provenance)
+        .map_err(|m| fail(format!("{m}{damaged_hint}")))?;
+
+    // The /trial schema and channel: from the intact chunks, else the summary.
+    let mut schema_id = None;
+    let mut channel = None;
+    let summary_records = s.summary.iter().flat_map(|x| {
+        x.schemas
+            .iter()
+            .map(|(h, d)| (Some((h, d.as_slice())), None))
+            .chain(x.channels.iter().map(|c| (None, Some(c))))
+    });
+    let chunk_records = s.chunks.iter().flat_map(|c| {
+        c.records.iter().filter_map(|r| match r {
+            Record::Schema { header, data } => Some((Some((header, &data[..])), None)),
+            Record::Channel(c) => Some((None, Some(c))),
+            _ => None,
+        })
+    });
+    for (sch, ch) in chunk_records.chain(summary_records) {
+        if let Some((h, data)) = sch
+            && h.name == schema::TRIAL_SCHEMA_NAME
+            && schema_id.is_none()
+        {
+            check_schema(&header, &h.encoding, data).map_err(fail)?;
+            schema_id = Some(h.id);
+        }
+        if let Some(c) = ch
+            && c.topic == schema::TRIAL_TOPIC
+            && channel.is_none()
+        {
+            if c.message_encoding != schema::TRIAL_MESSAGE_ENCODING {
+                return Err(fail(format!(
+                    "its /trial channel is encoded as '{}', expected '{}'",
+                    c.message_encoding,
+                    schema::TRIAL_MESSAGE_ENCODING
+                )));
+            }
+            channel = Some((c.id, c.schema_id));
+        }
+    }
+    let data_damaged = s
+        .regions
+        .iter()
+        .any(|r| !r.status.usable() && s.data_end.is_none_or(|de| r.offset < de));
+    let channel = match (channel, schema_id) {
+        (Some((_, sid)), Some(known)) if sid != known => {
+            return Err(fail(format!(
+                "its /trial channel refers to schema {sid}, not the trial schema {known}"
+            )));
+        }
+        (Some((id, _)), _) => Some(id),
+        // The chunk holding the channel record is lost and the summary too:
+        // cgrail's writer always gives /trial channel id 1; every message
+        // must still decode as a trial record with its own index.
+        (None, _) if data_damaged && header.cgrail_version == env!("CARGO_PKG_VERSION") => Some(1),
+        (None, _) => None,
+    };
+
+    // Trials, chunk by chunk.
+    let mut records: Vec<TrialRecord> = Vec::new();
+    // (byte range, first trial, one past the last) of each chunk used.
+    let mut spans: Vec<(Range<u64>, u64, u64)> = Vec::new();
+    let mut rejected: BTreeMap<usize, String> = BTreeMap::new();
+    for c in &s.chunks {
+        let mut got = Vec::new();
+        let mut problem = None;
+        let next = records.last().map_or(0, |r| r.trial + 1);
+        for rec in &c.records {
+            let Record::Message { header: mh, data } = rec else {
+                continue;
+            };
+            if Some(mh.channel_id) != channel {
+                continue;
+            }
+            let due = got.last().map_or(next, |r: &TrialRecord| r.trial + 1);
+            match schema::decode_trial(data) {
+                Err(e) => {
+                    problem = Some(format!("trial {} does not decode: {e}", mh.log_time));
+                    break;
                 }
+                Ok(r) if r.trial != mh.log_time || r.trial < due => {
+                    problem = Some(format!(
+                        "found trial {} (log time {}) where trial {due} or later was due",
+                        r.trial, mh.log_time
+                    ));
+                    break;
+                }
+                Ok(r) => got.push(r),
             }
-            Err(e) => {
-                stop = Some(e.to_string());
-                break;
+        }
+        match problem {
+            Some(m) => {
+                rejected.insert(c.region, m);
+            }
+            None => {
+                if let (Some(a), Some(b)) = (got.first(), got.last()) {
+                    spans.push((s.regions[c.region].range(), a.trial, b.trial + 1));
+                }
+                records.extend(got);
             }
         }
     }
-    if stop.is_none() && !state.data_end {
-        stop = Some("the file ends before its data end record".into());
-    }
-    let Some(meta) = state.metadata else {
-        let why = stop.unwrap_or_else(|| "it has no cgrail metadata record".into());
-        let msg = if state.profile.is_some() {
-            format!(
-                "a cgrail recording cut or damaged before its metadata ({why}); record it again"
-            )
-        } else {
-            format!("not a cgrail recording ({why})")
-        };
-        return Err(fail(msg));
-    };
-    let header = RecordingHeader::from_metadata(&meta, state.provenance.as_ref()).map_err(fail)?;
-    // Damage after the data end record (in the summary) leaves every record intact.
-    let (damage, summary_damage) = match stop {
-        Some(m) if !state.data_end => (
-            Some(Damage {
-                intact: state.records.len() as u64,
-                message: m,
-            }),
-            None,
-        ),
-        other => (None, other),
-    };
-    if damage.is_none() && state.channel.is_none() && header.spec.trials > 0 {
+    if channel.is_none() && header.spec.trials > 0 && !data_damaged && s.data_end.is_some() {
         return Err(fail(
             "it has no /trial channel, so not a cgrail recording".into(),
         ));
     }
-    let n = state.records.len() as u64;
-    if n > header.spec.trials {
+
+    // Checkpoints.
+    let mut checkpoints: Vec<Checkpoint> = Vec::new();
+    for a in &s.attachments {
+        let name = &a.header.name;
+        let periodic = name.starts_with(schema::CHECKPOINT_PREFIX);
+        if !periodic && !name.starts_with(schema::STOP_CHECKPOINT_PREFIX) {
+            continue;
+        }
+        let cp = Checkpoint {
+            trials: a.header.log_time,
+            compressed: a.data.clone(),
+            periodic,
+        };
+        let after = checkpoints.last().map_or(0, |c| c.trials);
+        if *name != cp.name() || (cp.trials < after && !checkpoints.is_empty()) {
+            rejected.insert(
+                a.region,
+                format!(
+                    "checkpoint '{name}' is out of place (log time {})",
+                    cp.trials
+                ),
+            );
+            continue;
+        }
+        checkpoints.push(cp);
+    }
+
+    // How many trials the file should hold.
+    let end = records.last().map_or(0, |r| r.trial + 1);
+    let stop = checkpoints
+        .iter()
+        .rev()
+        .find(|c| !c.periodic)
+        .map(|c| c.trials);
+    let counted = s
+        .summary
+        .as_ref()
+        .and_then(|x| x.statistics.as_ref())
+        .map(|st| {
+            channel
+                .and_then(|id| st.channel_message_counts.get(&id).copied())
+                .unwrap_or(st.message_count)
+        });
+    let expected = match counted {
+        Some(n) => n,
+        None if s.data_end.is_some() && !data_damaged && rejected.is_empty() => end,
+        None => stop.filter(|&k| k >= end).unwrap_or(header.spec.trials),
+    }
+    .max(end);
+    if expected > header.spec.trials {
         return Err(fail(format!(
-            "it holds {n} trials but says it records {}: damaged",
+            "it holds {expected} trials but says it records {}: damaged{damaged_hint}",
             header.spec.trials
         )));
     }
-    state.checkpoints.retain(|c| c.trials <= n);
+    checkpoints.retain(|c| c.trials <= expected);
+
+    // Every damaged part, in file order.
+    let index_label = |offset: u64| -> Option<String> {
+        let sm = s.summary.as_ref()?;
+        if let Some(c) = sm
+            .chunk_indexes
+            .iter()
+            .find(|c| c.chunk_start_offset == offset)
+        {
+            return Some(format!(
+                "chunk (trials {}..{})",
+                c.message_start_time,
+                c.message_end_time + 1
+            ));
+        }
+        sm.attachment_indexes
+            .iter()
+            .find(|a| a.offset == offset)
+            .map(|a| format!("attachment '{}'", a.name))
+    };
+    let label = |r: &scan::Region| -> String {
+        if let Some(l) = index_label(r.offset) {
+            return l;
+        }
+        match &r.part {
+            Part::Chunk => match spans.iter().find(|(b, _, _)| b.start == r.offset) {
+                Some((_, a, b)) => format!("chunk (trials {a}..{b})"),
+                None => "chunk".into(),
+            },
+            other => other.to_string(),
+        }
+    };
+    for (i, r) in s.regions.iter().enumerate() {
+        let message = match (&r.status, rejected.get(&i)) {
+            (_, Some(m)) => m.clone(),
+            (Status::Damaged(m) | Status::Inconsistent(m), None) => m.clone(),
+            _ => continue,
+        };
+        damage.push(Damage {
+            part: label(r),
+            offset: r.offset,
+            len: r.len,
+            lost: vec![],
+            message,
+            corrected: false,
+        });
+    }
+    if let Some(f) = s.corrected {
+        let part = s.region_at(f.offset).map_or("file".into(), label);
+        damage.push(Damage {
+            part,
+            offset: f.offset,
+            len: 1,
+            lost: vec![],
+            message: format!(
+                "bit {} of byte {} was flipped; located with the data-section CRC and undone \
+                 while reading",
+                f.bit, f.offset
+            ),
+            corrected: true,
+        });
+    }
+    if let (DataCrc::Mismatch { stored, computed }, Some(de)) = (&s.data_crc, s.data_end)
+        && !s
+            .regions
+            .iter()
+            .any(|r| r.offset < de && !matches!(r.status, Status::Intact | Status::Unchecked))
+    {
+        let single = (0..4).any(|i| (stored ^ computed) & !(0xffu32 << (8 * i)) == 0);
+        if single {
+            damage.push(Damage {
+                part: "data end".into(),
+                offset: de,
+                len: 13,
+                lost: vec![],
+                message: format!(
+                    "the data-section CRC it stores ({stored:08x}) is one byte off the CRC of \
+                     the data section ({computed:08x}): the stored CRC itself is damaged; every \
+                     chunk and attachment is intact"
+                ),
+                corrected: false,
+            });
+        } else {
+            let message = format!(
+                "the data-section CRC does not match (stored {stored:08x}, computed \
+                 {computed:08x}): bytes that no other CRC covers (the header, the metadata, \
+                 a chunk's header or the stored CRC) are damaged; every chunk and attachment \
+                 is intact"
+            );
+            damage.push(Damage {
+                part: "data section".into(),
+                offset: 0,
+                len: de,
+                lost: vec![],
+                message,
+                corrected: false,
+            });
+        }
+    }
+    if s.data_end.is_some() && s.summary.is_none() && !damage.iter().any(|d| d.part == "summary") {
+        damage.push(Damage {
+            part: "summary".into(),
+            offset: s.data_end.unwrap_or(0) + 13,
+            len: s.len - (s.data_end.unwrap_or(0) + 13).min(s.len),
+            lost: vec![],
+            message: s
+                .summary_problem
+                .clone()
+                .unwrap_or_else(|| "the summary and footer are missing".into()),
+            corrected: false,
+        });
+    }
+    if s.data_end.is_none() {
+        damage.push(Damage {
+            part: END_OF_FILE.into(),
+            offset: s.len,
+            len: 0,
+            lost: vec![],
+            message: format!(
+                "the file ends at byte {}, before its data end record: it was cut",
+                s.len
+            ),
+            corrected: false,
+        });
+    }
+    damage.sort_by_key(|d| (d.offset, d.len));
+
+    // Which trials are lost, and with which part.
+    let mut lost: Vec<TrialRange> = Vec::new();
+    let mut at = 0;
+    for r in &records {
+        if r.trial > at {
+            lost.push((at..r.trial).into());
+        }
+        at = r.trial + 1;
+    }
+    if expected > at {
+        lost.push((at..expected).into());
+    }
+    for l in &lost {
+        let lo = spans
+            .iter()
+            .find(|(_, _, b)| *b == l.from)
+            .map_or(0, |(b, _, _)| b.end);
+        let hi = spans
+            .iter()
+            .find(|(_, a, _)| *a == l.to)
+            .map_or(u64::MAX, |(b, _, _)| b.start);
+        let holder = damage
+            .iter()
+            .position(|d| {
+                !d.corrected
+                    && (lo..=hi).contains(&d.offset)
+                    && !d.part.starts_with("attachment")
+                    && !d.part.starts_with("metadata")
+            })
+            .or_else(|| {
+                damage
+                    .iter()
+                    .position(|d| !d.corrected && (lo..=hi).contains(&d.offset))
+            });
+        match holder {
+            Some(i) => damage[i].lost.push(*l),
+            None => damage.push(Damage {
+                part: "trials".into(),
+                offset: lo,
+                len: hi.min(s.len).saturating_sub(lo),
+                lost: vec![*l],
+                message: format!(
+                    "trials {l} are missing, although no part of the file is damaged there"
+                ),
+                corrected: false,
+            }),
+        }
+    }
     Ok(Recording {
         path: path.to_path_buf(),
         header,
-        records: state.records,
-        checkpoints: state.checkpoints,
+        records,
+        checkpoints,
+        expected,
+        lost,
         damage,
-        summary_damage,
     })
 }
 
-enum Problem {
-    /// The file is not a readable cgrail recording at all.
-    Fatal(String),
-    /// The intact prefix ends here.
-    Damage(String),
-}
-
-#[derive(Default)]
-struct ReadState {
-    profile: Option<String>,
-    metadata: Option<BTreeMap<String, String>>,
-    provenance: Option<BTreeMap<String, String>>,
-    schema: Option<u16>,
-    channel: Option<u16>,
-    records: Vec<TrialRecord>,
-    checkpoints: Vec<Checkpoint>,
-    data_end: bool,
-}
-
-impl ReadState {
-    fn take(&mut self, record: Record<'_>) -> Result<(), Problem> {
-        if self.data_end {
-            // The summary repeats what the data section said; it was checked by CRC.
-            return Ok(());
-        }
-        if self.profile.is_none() && !matches!(record, Record::Header(_)) {
-            return Err(Problem::Fatal(
-                "not a cgrail recording (its first record is not an MCAP header)".into(),
-            ));
-        }
-        match record {
-            Record::Header(h) => {
-                if h.profile == schema::EXPORT_PROFILE {
-                    return Err(Problem::Fatal(
-                        "a viewing copy written by `cgrail export`, not a recording: \
-                         use the recording it was exported from"
-                            .into(),
-                    ));
-                }
-                if h.profile != schema::PROFILE {
-                    return Err(Problem::Fatal(format!(
-                        "an MCAP file with profile '{}' (library '{}'), not a cgrail recording",
-                        h.profile, h.library
-                    )));
-                }
-                self.profile = Some(h.profile);
-            }
-            Record::Metadata(m) if m.name == schema::METADATA_NAME => {
-                if self.metadata.is_some() {
-                    return Err(Problem::Damage("a second cgrail metadata record".into()));
-                }
-                // Refuse other format versions before anything else is decoded.
-                RecordingHeader::from_metadata(&m.metadata, None).map_err(Problem::Fatal)?;
-                self.metadata = Some(m.metadata);
-            }
-            Record::Metadata(m) if m.name == schema::PROVENANCE_NAME => {
-                self.provenance = Some(m.metadata);
-            }
-            Record::Schema { header, data } if header.name == schema::TRIAL_SCHEMA_NAME => {
-                self.check_schema(&header.encoding, &data)?;
-                self.schema = Some(header.id);
-            }
-            Record::Channel(c) if c.topic == schema::TRIAL_TOPIC => {
-                if self.schema != Some(c.schema_id) || self.schema.is_none() {
-                    return Err(Problem::Damage(
-                        "the /trial channel refers to an unknown schema".into(),
-                    ));
-                }
-                if c.message_encoding != schema::TRIAL_MESSAGE_ENCODING {
-                    return Err(Problem::Fatal(format!(
-                        "its /trial channel is encoded as '{}', expected '{}'",
-                        c.message_encoding,
-                        schema::TRIAL_MESSAGE_ENCODING
-                    )));
-                }
-                self.channel = Some(c.id);
-            }
-            Record::Message { header, data } if Some(header.channel_id) == self.channel => {
-                let expected = self.records.len() as u64;
-                let rec = schema::decode_trial(&data).map_err(|e| {
-                    Problem::Damage(format!("trial {expected} does not decode: {e}"))
-                })?;
-                if rec.trial != expected || header.log_time != expected {
-                    return Err(Problem::Damage(format!(
-                        "found trial {} where trial {expected} was due",
-                        rec.trial
-                    )));
-                }
-                self.records.push(rec);
-            }
-            Record::Attachment { header, data, .. }
-                if header.name.starts_with(schema::CHECKPOINT_PREFIX)
-                    || header.name.starts_with(schema::STOP_CHECKPOINT_PREFIX) =>
-            {
-                let cp = Checkpoint {
-                    trials: header.log_time,
-                    compressed: data.into_owned(),
-                    periodic: header.name.starts_with(schema::CHECKPOINT_PREFIX),
-                };
-                if cp.trials != self.records.len() as u64 || header.name != cp.name() {
-                    return Err(Problem::Damage(format!(
-                        "checkpoint '{}' found after {} trials",
-                        header.name,
-                        self.records.len()
-                    )));
-                }
-                self.checkpoints.push(cp);
-            }
-            Record::DataEnd(_) if self.metadata.is_some() => self.data_end = true,
-            _ => {}
-        }
-        Ok(())
+fn check_schema(header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<(), String> {
+    if encoding == schema::TRIAL_SCHEMA_ENCODING && data == schema::trial_schema().as_slice() {
+        return Ok(());
     }
-
-    fn check_schema(&self, encoding: &str, data: &[u8]) -> Result<(), Problem> {
-        if encoding == schema::TRIAL_SCHEMA_ENCODING && data == schema::trial_schema().as_slice() {
-            return Ok(());
-        }
-        let version = self
-            .metadata
-            .as_ref()
-            .and_then(|m| m.get("cgrail_version"))
-            .map_or("an unknown version", |s| s.as_str());
-        Err(Problem::Fatal(format!(
-            "its trial records have a different layout than this cgrail ({}) reads: it was \
-             written by cgrail {version} with another record type; read it with that build, \
-             or record it again",
-            env!("CARGO_PKG_VERSION")
-        )))
-    }
+    Err(format!(
+        "its trial records have a different layout than this cgrail ({}) reads: it was \
+         written by cgrail {} with another record type; read it with that build, \
+         or record it again",
+        env!("CARGO_PKG_VERSION"),
+        header.cgrail_version
+    ))
 }

@@ -6,7 +6,7 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::reader::{self, Checkpoint};
+use super::reader::{self, Checkpoint, Recording};
 use super::schema::{CheckpointPolicy, RecordingHeader};
 use super::writer::RecordingWriter;
 use crate::error::{Error, Result};
@@ -127,7 +127,7 @@ pub fn resume(
     if let Some(t) = plan.trials {
         header.spec.trials = t;
     }
-    let n = old.trials();
+    let n = old.end();
     if header.spec.trials < n {
         return Err(Error::Invalid(format!(
             "{} already holds {n} trials, more than the {} asked for",
@@ -154,8 +154,9 @@ pub fn resume(
             output.display()
         )));
     }
-    // Restore from the latest checkpoint; without one, start from trial 0.
-    let (exp, start) = match old.checkpoint_at_or_before(n) {
+    // Restore from the latest checkpoint of the clean prefix; without one,
+    // start from trial 0.
+    let (exp, start) = match clean_restore_point(&old, header.spec.trials) {
         Some(c) => (
             Experiment::restore(&header.spec, &c.state(&plan.input)?)?,
             c.trials,
@@ -179,7 +180,8 @@ pub fn resume(
     let mut budget = Budget::new(header.checkpoints);
     let result = (|| {
         // Copy the trials before the checkpoint, with the periodic checkpoints
-        // the uncut run writes (a missing one means the budget ran out there).
+        // the uncut run writes (a missing one means the budget ran out there:
+        // `clean_restore_point` never starts after a lost one).
         for rec in &old.records[..start as usize] {
             w.write_trial(rec)?;
             let t = w.trials_written();
@@ -195,7 +197,7 @@ pub fn resume(
             &mut w,
             &header,
             &mut budget,
-            &old.records[start as usize..],
+            &old.records,
             stop,
             progress,
         )
@@ -244,15 +246,34 @@ fn finish(result: Result<bool>, w: FileWriter, tmp: &Path, output: &Path) -> Res
     })
 }
 
+/// The checkpoint `record --resume` restores: the latest intact one such
+/// that every trial before it is intact and no periodic checkpoint due
+/// before it (in a `total`-trial run) is missing, so that copying what
+/// comes before it and re-executing the rest gives the uncut file. (A
+/// missing one may be lost to damage or left out by the budget; only
+/// re-executing through it tells which.)
+pub(crate) fn clean_restore_point(old: &Recording, total: u64) -> Option<&Checkpoint> {
+    let prefix = old.prefix().len() as u64;
+    let policy = old.header.checkpoints;
+    let first_missing = (1..prefix.min(total))
+        .filter(|&t| policy.due(t, total))
+        .find(|&t| !old.checkpoints.iter().any(|c| c.trials == t && c.periodic))
+        .unwrap_or(u64::MAX);
+    old.checkpoints
+        .iter()
+        .rev()
+        .find(|c| c.trials <= prefix && c.trials <= first_missing)
+}
+
 /// The periodic checkpoints' byte budget (see [`CheckpointPolicy`]).
-struct Budget {
+pub(crate) struct Budget {
     policy: CheckpointPolicy,
     used: u64,
-    exhausted: bool,
+    pub(crate) exhausted: bool,
 }
 
 impl Budget {
-    fn new(policy: CheckpointPolicy) -> Self {
+    pub(crate) fn new(policy: CheckpointPolicy) -> Self {
         Budget {
             policy,
             used: 0,
@@ -261,7 +282,7 @@ impl Budget {
     }
 
     /// Count `c` if it fits; otherwise no later checkpoint is written either.
-    fn admit(&mut self, c: &Checkpoint) -> bool {
+    pub(crate) fn admit(&mut self, c: &Checkpoint) -> bool {
         let len = c.compressed.len() as u64;
         if !self.exhausted && self.used + len <= self.policy.budget_bytes {
             self.used += len;
@@ -273,10 +294,10 @@ impl Budget {
     }
 }
 
-type FileWriter = RecordingWriter<BufWriter<File>>;
+pub(crate) type FileWriter = RecordingWriter<BufWriter<File>>;
 
 /// Create `tmp` (and its missing parent directories) and start a recording in it.
-fn create(tmp: &Path, header: &RecordingHeader) -> Result<FileWriter> {
+pub(crate) fn create(tmp: &Path, header: &RecordingHeader) -> Result<FileWriter> {
     if let Some(dir) = tmp.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
@@ -298,7 +319,8 @@ fn close(w: FileWriter, tmp: &Path, output: &Path) -> Result<u64> {
 }
 
 /// Run `exp` to the end of the spec, writing every trial and checkpoint.
-/// Trials that `expected` still holds (from a cut file) must come out equal.
+/// Trials that `expected` (a cut file's intact records, in trial order)
+/// holds must come out equal.
 /// Returns whether `stop` ended the run early.
 fn drive(
     mut exp: Experiment,
@@ -310,7 +332,6 @@ fn drive(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<bool> {
     let total = header.spec.trials;
-    let first = exp.next_trial_index();
     let mut last_checkpoint = None;
     while exp.next_trial_index() < total {
         if stop.load(Ordering::Relaxed) {
@@ -327,8 +348,8 @@ fn drive(
             return Ok(true);
         }
         let rec = exp.step_trial();
-        if let Some(old) = expected.get((rec.trial - first) as usize)
-            && let Some(d) = crate::diff::first_field_difference(old, &rec)
+        if let Ok(i) = expected.binary_search_by_key(&rec.trial, |r| r.trial)
+            && let Some(d) = crate::diff::first_field_difference(&expected[i], &rec)
         {
             return Err(Error::Invalid(format!(
                 "the resumed run differs from the cut recording at trial {}, field `{}` \

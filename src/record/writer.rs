@@ -30,6 +30,12 @@ pub const FLUSH_STEPS: u64 = 262_144;
 /// zstd level of checkpoint attachments (MCAP does not compress attachments).
 pub const CHECKPOINT_ZSTD_LEVEL: i32 = 3;
 
+/// Compress an experiment state as checkpoints store it (zstd, level
+/// [`CHECKPOINT_ZSTD_LEVEL`]): the same state always gives the same bytes.
+pub fn compress_checkpoint(state: &[u8]) -> std::io::Result<Vec<u8>> {
+    zstd::bulk::compress(state, CHECKPOINT_ZSTD_LEVEL)
+}
+
 /// Writes one recording to `W`.
 pub struct RecordingWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
@@ -167,7 +173,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
     /// Compress an experiment state (postcard bytes of
     /// [`crate::experiment::Experiment::checkpoint`]) as checkpoints store it.
     pub fn compress_checkpoint(&self, state: &[u8]) -> Result<Vec<u8>> {
-        zstd::bulk::compress(state, CHECKPOINT_ZSTD_LEVEL).map_err(|e| Error::io(&self.path, e))
+        compress_checkpoint(state).map_err(|e| Error::io(&self.path, e))
     }
 
     /// Attach a compressed checkpoint taken after `trials` trials: periodic,

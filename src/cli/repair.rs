@@ -1,0 +1,83 @@
+//! `cgrail repair`: arguments -> [`cgrail::record::RepairPlan`], report.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use cgrail::record::reader::ranges_text;
+
+/// Arguments of `cgrail repair` (the help text is on [`super::Command::Repair`]).
+#[derive(Debug, clap::Args)]
+#[command(after_help = "\
+Exit codes:
+  0  repaired (OUT is byte-identical to the undamaged recording), or nothing to repair
+  2  refused: the header or config is unreadable, another cgrail version made the file,
+     an intact trial does not re-execute identically, or the rebuilt file does not agree
+     with every intact part of the damaged one (nothing is written); or an error
+
+Examples:
+  cgrail doctor run.mcap                      # what is damaged
+  cgrail repair run.mcap -o run.fixed.mcap    # rebuild it
+  cgrail replay run.fixed.mcap                # exit 0: every trial verified")]
+pub struct RepairArgs {
+    /// The damaged or cut recording (only read).
+    #[arg(value_name = "FILE")]
+    pub file: PathBuf,
+
+    /// Where the rebuilt recording goes.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+
+    /// Replace OUT if it exists.
+    #[arg(long)]
+    pub force: bool,
+
+    /// Print the report as one JSON object.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Run `cgrail repair`.
+pub fn run(args: RepairArgs) -> anyhow::Result<ExitCode> {
+    let plan = cgrail::record::RepairPlan {
+        input: args.file,
+        output: args.output,
+        force: args.force,
+    };
+    let mut bar = super::record::Progress::new("repairing");
+    let report = cgrail::record::repair(&plan, &mut |d, t| bar.update(d, t))?;
+    bar.finish();
+    if args.json {
+        println!(
+            "{}",
+            serde_json::to_value(&report).expect("a report serialises")
+        );
+    }
+    let p = plan.input.display();
+    match &report.output {
+        None => eprintln!("cgrail: {p}: {}; nothing written", report.header_check),
+        Some(out) => {
+            let cps: Vec<String> = report
+                .rebuilt_checkpoints
+                .iter()
+                .map(|c| c.to_string())
+                .collect();
+            eprintln!(
+                "cgrail: repaired {p} into {} ({} trials, {} bytes): rebuilt trials {}, \
+                 checkpoints {}; re-executed {} trials, {} intact ones matched; {}",
+                out.display(),
+                report.trials,
+                report.bytes,
+                ranges_text(&report.rebuilt),
+                if cps.is_empty() {
+                    "none".into()
+                } else {
+                    cps.join(", ")
+                },
+                report.reexecuted,
+                report.checked,
+                report.header_check
+            );
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

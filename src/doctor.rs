@@ -1,0 +1,440 @@
+//! `cgrail doctor`: what in a recording is intact, what is damaged, and
+//! what can be done about it.
+//!
+//! Every region of the file ([`crate::record::scan`]) with its check (the
+//! CRC of every chunk and attachment, the data-section CRC, the summary
+//! CRC), whether the header and config are intact, the intact and lost
+//! trial ranges, and which checkpoints are usable (intact, decompress, and
+//! restore the trial count they name). The file is only read.
+
+use std::path::{Path, PathBuf};
+
+use serde::Serialize;
+
+use crate::error::{Error, Result};
+use crate::record::reader::{Damage, TrialRange, ranges_text};
+use crate::record::scan::{self, DataCrc, Status};
+use crate::record::schema;
+
+/// Version tag of the JSON format.
+pub const FORMAT: &str = "cgrail-doctor/1";
+
+/// One region of the file.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct RegionReport {
+    /// First byte.
+    pub offset: u64,
+    /// Length in bytes.
+    pub len: u64,
+    /// What it is, e.g. `chunk (trials 0..100)`, `attachment 'config.toml'`.
+    pub part: String,
+    /// `crc-ok`, `no-crc` (header, metadata, magic: checked by the
+    /// data-section CRC), `inconsistent` (content intact, a header field
+    /// wrong) or `damaged`.
+    pub check: &'static str,
+    /// What is wrong, when something is.
+    pub message: Option<String>,
+}
+
+/// Whether the header (MCAP header and metadata records) and the config
+/// are intact.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PartCheck {
+    /// Readable at all.
+    pub readable: bool,
+    /// Readable and checked by a CRC (the data-section CRC for the header
+    /// and metadata, the attachment's own CRC for the config).
+    pub intact: bool,
+    /// Details.
+    pub message: String,
+}
+
+/// The result of [`doctor`].
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct DoctorReport {
+    /// [`FORMAT`].
+    pub format: &'static str,
+    /// The file.
+    pub path: PathBuf,
+    /// Its size.
+    pub bytes: u64,
+    /// True when nothing is damaged and nothing is lost (an interrupted but
+    /// closed recording is intact).
+    pub intact: bool,
+    /// Every region, in file order.
+    pub regions: Vec<RegionReport>,
+    /// `match`, or what is wrong with the data-section CRC.
+    pub data_crc: String,
+    /// `match`, or why the summary and footer are not usable.
+    pub summary_crc: String,
+    /// A single flipped bit located with the data-section CRC (undone when reading).
+    pub corrected: Option<String>,
+    /// The MCAP header and the `cgrail` and provenance metadata records.
+    pub header: PartCheck,
+    /// The config (metadata and `config.toml` attachment).
+    pub config: PartCheck,
+    /// Trials the run asks for (null when the header is unreadable).
+    pub requested: Option<u64>,
+    /// Trials the file should hold.
+    pub expected: Option<u64>,
+    /// Intact trial ranges (end exclusive).
+    pub intact_trials: Vec<TrialRange>,
+    /// Lost trial ranges.
+    pub lost_trials: Vec<TrialRange>,
+    /// Checkpoints (trial counts) that are intact and restore.
+    pub usable_checkpoints: Vec<u64>,
+    /// Intact checkpoints that do not restore, with why.
+    pub unusable_checkpoints: Vec<String>,
+    /// Every damaged part, with the trials lost with it.
+    pub damage: Vec<Damage>,
+    /// Why the recording cannot be read, when it cannot.
+    pub error: Option<String>,
+    /// What to do next.
+    pub advice: String,
+}
+
+/// Examine the recording at `path`.
+pub fn doctor(path: &Path) -> Result<DoctorReport> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    Ok(doctor_bytes(path, &bytes))
+}
+
+/// [`doctor`] of a recording's bytes (`path` names it).
+pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
+    let s = scan::scan(bytes);
+    let read = if bytes.is_empty() {
+        Err(Error::Format {
+            path: path.to_path_buf(),
+            message: "the file is empty".into(),
+        })
+    } else {
+        crate::record::read_scanned(path, &s)
+    };
+    let chunk_label = |offset: u64, len: u64| -> Option<String> {
+        if let Some(c) = s
+            .chunks
+            .iter()
+            .find(|c| s.regions[c.region].offset == offset)
+        {
+            return Some(format!(
+                "chunk (trials {}..{})",
+                c.header.message_start_time,
+                c.header.message_end_time + 1
+            ));
+        }
+        let idx = s.summary.as_ref()?;
+        if let Some(c) = idx
+            .chunk_indexes
+            .iter()
+            .find(|c| c.chunk_start_offset == offset)
+        {
+            return Some(format!(
+                "chunk (trials {}..{})",
+                c.message_start_time,
+                c.message_end_time + 1
+            ));
+        }
+        idx.attachment_indexes
+            .iter()
+            .find(|a| a.offset == offset && a.length == len)
+            .map(|a| format!("attachment '{}'", a.name))
+    };
+    let regions: Vec<RegionReport> = s
+        .regions
+        .iter()
+        .map(|r| {
+            let (check, message) = match &r.status {
+                Status::Intact => ("crc-ok", None),
+                Status::Unchecked => ("no-crc", None),
+                Status::Inconsistent(m) => ("inconsistent", Some(m.clone())),
+                Status::Damaged(m) => ("damaged", Some(m.clone())),
+            };
+            RegionReport {
+                offset: r.offset,
+                len: r.len,
+                part: chunk_label(r.offset, r.len).unwrap_or_else(|| r.part.to_string()),
+                check,
+                message,
+            }
+        })
+        .collect();
+    let data_crc = match &s.data_crc {
+        DataCrc::Match => "match".to_string(),
+        DataCrc::Mismatch { stored, computed } => {
+            format!("mismatch: stored {stored:08x}, computed {computed:08x}")
+        }
+        DataCrc::Unavailable(why) => format!("unavailable: {why}"),
+    };
+    let summary_crc = match (&s.summary, &s.summary_problem) {
+        (Some(_), _) => "match".to_string(),
+        (None, Some(p)) => p.clone(),
+        (None, None) => "unavailable: the file ends before its summary".into(),
+    };
+    let corrected = s.corrected.map(|f| {
+        let part = s
+            .region_at(f.offset)
+            .map_or("file".to_string(), |r| r.part.to_string());
+        format!(
+            "bit {} of byte {} ({part}) was flipped; the data-section CRC locates it, and \
+             readers undo it",
+            f.bit, f.offset
+        )
+    });
+    let p = path.display();
+    let mut report = DoctorReport {
+        format: FORMAT,
+        path: path.to_path_buf(),
+        bytes: bytes.len() as u64,
+        intact: false,
+        regions,
+        data_crc,
+        summary_crc,
+        corrected,
+        header: PartCheck {
+            readable: false,
+            intact: false,
+            message: String::new(),
+        },
+        config: PartCheck {
+            readable: false,
+            intact: false,
+            message: String::new(),
+        },
+        requested: None,
+        expected: None,
+        intact_trials: vec![],
+        lost_trials: vec![],
+        usable_checkpoints: vec![],
+        unusable_checkpoints: vec![],
+        damage: vec![],
+        error: None,
+        advice: String::new(),
+    };
+    let rec = match read {
+        Ok(r) => r,
+        Err(e) => {
+            let msg = match e {
+                Error::Format { message, .. } => message,
+                other => other.to_string(),
+            };
+            report.header.message = format!("unreadable: {msg}");
+            report.config.message = "unknown: the header is unreadable".into();
+            report.error = Some(msg);
+            report.advice = format!(
+                "{p} cannot be read or repaired without its header and config: record the run \
+                 again (the regions above show what survived)"
+            );
+            return report;
+        }
+    };
+    let header_damage: Vec<&Damage> = rec
+        .damage
+        .iter()
+        .filter(|d| {
+            !d.corrected
+                && (d.part == "header"
+                    || d.part == "magic"
+                    || d.part.starts_with("metadata")
+                    || d.part == "data section"
+                    || d.part.contains("header or metadata"))
+        })
+        .collect();
+    let h = &rec.header;
+    let what = format!(
+        "cgrail {}, {} seed {}, {} trials, format {}",
+        h.cgrail_version, h.spec.system, h.spec.seed, h.spec.trials, h.format_version
+    );
+    report.header = PartCheck {
+        readable: true,
+        intact: header_damage.is_empty() && s.data_crc == DataCrc::Match,
+        message: if !header_damage.is_empty() {
+            let parts: Vec<String> = header_damage
+                .iter()
+                .map(|d| format!("{}: {}", d.part, d.message))
+                .collect();
+            format!("readable ({what}) but damaged: {}", parts.join("; "))
+        } else if s.data_crc == DataCrc::Match {
+            format!("intact ({what}; checked by the data-section CRC)")
+        } else if let Some(c) = &report.corrected {
+            format!("intact after correction ({what}): {c}")
+        } else if matches!(s.data_crc, DataCrc::Mismatch { .. }) {
+            format!(
+                "readable ({what}); the data-section CRC cannot vouch for it while other parts \
+                 of the data section are damaged (`cgrail repair` checks it against the rebuilt \
+                 file)"
+            )
+        } else {
+            format!(
+                "readable ({what}), not checked by any CRC ({})",
+                report.data_crc
+            )
+        },
+    };
+    if s.corrected.is_some() && header_damage.is_empty() {
+        report.header.intact = true;
+    }
+    let attachment = s
+        .attachments
+        .iter()
+        .find(|a| a.header.name == schema::CONFIG_ATTACHMENT);
+    let meta_config = s
+        .metadata
+        .iter()
+        .find(|(_, m)| m.name == schema::METADATA_NAME)
+        .and_then(|(_, m)| m.metadata.get("config"));
+    report.config = match (attachment, meta_config) {
+        (Some(a), Some(m)) if a.data == m.as_bytes() => PartCheck {
+            readable: true,
+            intact: true,
+            message: "intact: the metadata's config equals the config.toml attachment, whose \
+                      CRC matches"
+                .into(),
+        },
+        (Some(_), _) => PartCheck {
+            readable: true,
+            intact: true,
+            message: "the config.toml attachment is intact (CRC) and used; the metadata's copy \
+                      differs or is lost"
+                .into(),
+        },
+        (None, Some(_)) => PartCheck {
+            readable: true,
+            intact: report.header.intact,
+            message: "the config.toml attachment is damaged; the metadata's copy is used".into(),
+        },
+        (None, None) => PartCheck {
+            readable: true,
+            intact: false,
+            message: "both copies damaged".into(),
+        },
+    };
+    report.requested = Some(h.spec.trials);
+    report.expected = Some(rec.expected);
+    report.intact_trials = rec.intact();
+    report.lost_trials = rec.lost.clone();
+    for c in &rec.checkpoints {
+        let restored = c.state(path).and_then(|st| {
+            let e = crate::experiment::Experiment::restore(&h.spec, &st)?;
+            if e.next_trial_index() == c.trials {
+                Ok(())
+            } else {
+                Err(Error::Invalid(format!(
+                    "restores trial {}",
+                    e.next_trial_index()
+                )))
+            }
+        });
+        match restored {
+            Ok(()) => report.usable_checkpoints.push(c.trials),
+            Err(e) => report
+                .unusable_checkpoints
+                .push(format!("{}: {e}", c.name())),
+        }
+    }
+    report.damage = rec.damage.clone();
+    report.intact = rec.damage.is_empty() && rec.lost.is_empty();
+    report.advice = if report.intact {
+        if rec.expected < h.spec.trials {
+            format!(
+                "intact, but unfinished ({} of {} trials): `cgrail record --resume {p}` completes it",
+                rec.expected, h.spec.trials
+            )
+        } else {
+            "intact: nothing to do".into()
+        }
+    } else if h.cgrail_version != env!("CARGO_PKG_VERSION") {
+        format!(
+            "damaged; it was made by cgrail {}: repair it with that version \
+             (`cgrail repair {p} -o FIXED.mcap`)",
+            h.cgrail_version
+        )
+    } else {
+        format!(
+            "damaged: `cgrail repair {p} -o FIXED.mcap` rebuilds it byte for byte by \
+             re-execution (lost: {}); meanwhile readers use the intact trials",
+            ranges_text(&rec.lost)
+        )
+    };
+    report
+}
+
+/// The report as text for people.
+pub fn to_text(r: &DoctorReport) -> String {
+    let mut o = format!(
+        "{}: {} ({} bytes)\n",
+        r.path.display(),
+        if r.error.is_some() {
+            "UNREADABLE"
+        } else if r.intact {
+            "intact"
+        } else {
+            "DAMAGED"
+        },
+        r.bytes
+    );
+    o += "  bytes                 part                                   check\n";
+    for g in &r.regions {
+        let range = format!("{}..{}", g.offset, g.offset + g.len);
+        let check = match g.check {
+            "crc-ok" => "CRC ok".to_string(),
+            "no-crc" => "ok (no CRC of its own)".to_string(),
+            "inconsistent" => format!(
+                "CRC ok, INCONSISTENT: {}",
+                g.message.as_deref().unwrap_or("")
+            ),
+            _ => format!("DAMAGED: {}", g.message.as_deref().unwrap_or("")),
+        };
+        o += &format!("  {range:<21} {:<38} {check}\n", g.part);
+    }
+    o += &format!("data-section CRC: {}\n", r.data_crc);
+    o += &format!("summary CRC: {}\n", r.summary_crc);
+    if let Some(c) = &r.corrected {
+        o += &format!("corrected: {c}\n");
+    }
+    o += &format!("header: {}\n", r.header.message);
+    o += &format!("config: {}\n", r.config.message);
+    if let (Some(req), Some(exp)) = (r.requested, r.expected) {
+        o += &format!(
+            "trials: {exp} expected of {req} requested; intact {}; lost {}\n",
+            ranges_text(&r.intact_trials),
+            ranges_text(&r.lost_trials)
+        );
+        let cps: Vec<String> = r.usable_checkpoints.iter().map(|c| c.to_string()).collect();
+        o += &format!(
+            "usable checkpoints: {}\n",
+            if cps.is_empty() {
+                "none".into()
+            } else {
+                cps.join(", ")
+            }
+        );
+        for u in &r.unusable_checkpoints {
+            o += &format!("unusable checkpoint: {u}\n");
+        }
+    }
+    if !r.damage.is_empty() {
+        o += "damage:\n";
+        for d in &r.damage {
+            let lost = if d.lost.is_empty() {
+                String::new()
+            } else {
+                format!("; lost trials {}", ranges_text(&d.lost))
+            };
+            let fixed = if d.corrected { " (corrected)" } else { "" };
+            o += &format!(
+                "  - {}{fixed} at byte {} ({} bytes): {}{lost}\n",
+                d.part, d.offset, d.len, d.message
+            );
+        }
+    }
+    if let Some(e) = &r.error {
+        o += &format!("error: {e}\n");
+    }
+    o += &format!("next: {}\n", r.advice);
+    o
+}
+
+/// The report as one JSON object.
+pub fn to_json(r: &DoctorReport) -> String {
+    serde_json::to_string_pretty(r).expect("a report serialises")
+}

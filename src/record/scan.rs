@@ -1,0 +1,1004 @@
+//! A walk over a recording's bytes that keeps every intact record, checks
+//! every CRC, and finds its way past damage.
+//!
+//! [`scan`] knows MCAP, not cgrail: it splits a file into [`Region`]s
+//! (the leading magic, the header, metadata records, attachments, chunks,
+//! the data end record, the summary, the footer, the trailing magic, and
+//! unreadable bytes), says for each whether it is intact, has no CRC of its
+//! own, or is damaged, and hands back the content of the intact ones.
+//! [`super::reader`] turns that into a [`super::Recording`].
+//!
+//! # Design
+//!
+//! - **Nothing unchecked is used.** A chunk is used only when it
+//!   decompresses to exactly its stated size and the CRC of that matches;
+//!   an attachment only when its CRC matches. The header and metadata
+//!   records have no CRC of their own (MCAP gives them none); they are
+//!   parsed strictly (every length must add up to the record's length) and
+//!   are checked, with everything else, by the data-section CRC in the
+//!   data end record. A record must never claim more bytes than the file
+//!   holds.
+//! - **Resynchronising after damage.** When the summary and footer are
+//!   intact (the footer's summary CRC matches), the summary's chunk,
+//!   attachment and metadata indexes say exactly where every record of the
+//!   data section starts, and the walk continues at the next of them.
+//!   Otherwise it scans forward byte by byte for the next offset at which a
+//!   chunk or attachment starts whose CRC checks (or, before the first
+//!   chunk, a strictly parsed cgrail metadata record). Unchecked bytes are
+//!   never a reason to accept a record: an opcode and a length only make an
+//!   offset worth checking.
+//! - **One flipped bit where no other CRC looks.** When every chunk and
+//!   attachment is intact but the data-section CRC does not match, the
+//!   damage lies in bytes that only that CRC covers (the header, the
+//!   metadata, a chunk's or attachment's framing). CRC-32 is linear, so the
+//!   difference between the stored and the computed CRC is the syndrome of
+//!   the error; a single flipped bit among those few kB has a unique
+//!   syndrome. [`scan`] looks for it, and if exactly one bit explains the
+//!   difference and flipping it back leaves every region intact, it
+//!   returns the scan of the corrected bytes with [`Scan::corrected`] set.
+//!   (A CRC-32 tells single bits apart within about 11 kB; the candidates
+//!   are the first few kB of the file and a few dozen bytes per chunk.)
+
+use std::collections::BTreeMap;
+use std::ops::Range;
+
+use mcap::records::{self, Record, op};
+
+/// Largest uncompressed chunk accepted (a cgrail chunk is a few hundred kB at most).
+const MAX_CHUNK_BYTES: u64 = 1 << 30;
+
+/// Bytes of a damaged region's start that may hold a located flipped bit.
+const FRAMING_CANDIDATES: u64 = 64;
+
+/// What a region of the file is.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Part {
+    /// The 8-byte MCAP magic at the start.
+    Magic,
+    /// The MCAP header record (profile, library).
+    Header,
+    /// A metadata record, by name.
+    Metadata(String),
+    /// An attachment, by name.
+    Attachment(String),
+    /// A chunk of messages.
+    Chunk,
+    /// The data end record (holds the data-section CRC).
+    DataEnd,
+    /// The summary section (schemas, channels, statistics, indexes).
+    Summary,
+    /// The footer record.
+    Footer,
+    /// The 8-byte MCAP magic at the end.
+    EndMagic,
+    /// Bytes that form no record that checks; `guess` names what the first
+    /// byte's opcode (or the position) suggests.
+    Unreadable {
+        /// E.g. "chunk", "attachment checkpoint-00000100 (name as read)".
+        guess: String,
+    },
+}
+
+impl std::fmt::Display for Part {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Part::Magic => write!(f, "magic"),
+            Part::Header => write!(f, "header"),
+            Part::Metadata(n) => write!(f, "metadata '{n}'"),
+            Part::Attachment(n) => write!(f, "attachment '{n}'"),
+            Part::Chunk => write!(f, "chunk"),
+            Part::DataEnd => write!(f, "data end"),
+            Part::Summary => write!(f, "summary"),
+            Part::Footer => write!(f, "footer"),
+            Part::EndMagic => write!(f, "end magic"),
+            Part::Unreadable { guess } => write!(f, "unreadable bytes ({guess})"),
+        }
+    }
+}
+
+/// How much a region can be trusted.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Status {
+    /// Its CRC matches.
+    Intact,
+    /// Parsed strictly, but it has no CRC of its own (header, metadata,
+    /// data end, magic): the data-section CRC checks it.
+    Unchecked,
+    /// Its content is intact (CRC) and used, but a field outside the CRC
+    /// disagrees with it (e.g. a chunk's stated trial range).
+    Inconsistent(String),
+    /// Not used.
+    Damaged(String),
+}
+
+impl Status {
+    /// Intact, unchecked or inconsistent: its content is used.
+    pub fn usable(&self) -> bool {
+        !matches!(self, Status::Damaged(_))
+    }
+}
+
+/// A byte range of the file and what it holds.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Region {
+    /// First byte.
+    pub offset: u64,
+    /// Length in bytes.
+    pub len: u64,
+    /// What it is.
+    pub part: Part,
+    /// Whether it checks.
+    pub status: Status,
+}
+
+impl Region {
+    /// The byte range.
+    pub fn range(&self) -> Range<u64> {
+        self.offset..self.offset + self.len
+    }
+}
+
+/// An intact attachment.
+#[derive(Debug, Clone)]
+pub struct FoundAttachment {
+    /// Index into [`Scan::regions`].
+    pub region: usize,
+    /// Its header (name, log time, media type).
+    pub header: records::AttachmentHeader,
+    /// Its data.
+    pub data: Vec<u8>,
+}
+
+/// An intact chunk's records (schemas, channels, messages).
+#[derive(Debug)]
+pub struct FoundChunk {
+    /// Index into [`Scan::regions`].
+    pub region: usize,
+    /// Its header.
+    pub header: records::ChunkHeader,
+    /// The records it holds, in order.
+    pub records: Vec<Record<'static>>,
+}
+
+/// The summary section, when the footer's CRC of it matches.
+#[derive(Debug, Default)]
+pub struct Summary {
+    /// Its first byte.
+    pub start: u64,
+    /// Statistics record.
+    pub statistics: Option<records::Statistics>,
+    /// Schema records: header and data.
+    pub schemas: Vec<(records::SchemaHeader, Vec<u8>)>,
+    /// Channel records.
+    pub channels: Vec<records::Channel>,
+    /// Chunk indexes.
+    pub chunk_indexes: Vec<records::ChunkIndex>,
+    /// Attachment indexes.
+    pub attachment_indexes: Vec<records::AttachmentIndex>,
+    /// Metadata indexes.
+    pub metadata_indexes: Vec<records::MetadataIndex>,
+}
+
+/// The data-section CRC check.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum DataCrc {
+    /// The stored CRC equals the CRC of the data section.
+    Match,
+    /// They differ.
+    Mismatch {
+        /// Stored in the data end record.
+        stored: u32,
+        /// Computed from the bytes.
+        computed: u32,
+    },
+    /// No stored CRC to compare with (a cut file), with why.
+    Unavailable(String),
+}
+
+/// A single flipped bit that [`scan`] located and undid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flip {
+    /// Byte offset in the file.
+    pub offset: u64,
+    /// Bit within the byte (0 = least significant).
+    pub bit: u8,
+}
+
+/// The result of [`scan`].
+#[derive(Debug)]
+pub struct Scan {
+    /// File length in bytes.
+    pub len: u64,
+    /// The whole file, in order, as regions.
+    pub regions: Vec<Region>,
+    /// The MCAP header record, when readable.
+    pub header: Option<records::Header>,
+    /// Readable metadata records, in file order, with their region index.
+    pub metadata: Vec<(usize, records::Metadata)>,
+    /// Intact attachments, in file order.
+    pub attachments: Vec<FoundAttachment>,
+    /// Intact chunks, in file order.
+    pub chunks: Vec<FoundChunk>,
+    /// Offset of the data end record, when known.
+    pub data_end: Option<u64>,
+    /// The data-section CRC check.
+    pub data_crc: DataCrc,
+    /// The summary section, when its CRC matches.
+    pub summary: Option<Summary>,
+    /// Why the summary and footer are not usable, when they are not.
+    pub summary_problem: Option<String>,
+    /// A single flipped bit that was located and undone: every other field
+    /// describes the corrected bytes.
+    pub corrected: Option<Flip>,
+}
+
+impl Scan {
+    /// The region holding byte `offset`.
+    pub fn region_at(&self, offset: u64) -> Option<&Region> {
+        self.regions.iter().find(|r| r.range().contains(&offset))
+    }
+
+    /// True when every region is intact or unchecked and the data-section
+    /// CRC matches: nothing is damaged (a cut file is not intact).
+    pub fn is_intact(&self) -> bool {
+        self.corrected.is_none()
+            && self.data_crc == DataCrc::Match
+            && self
+                .regions
+                .iter()
+                .all(|r| matches!(r.status, Status::Intact | Status::Unchecked))
+    }
+}
+
+/// Walk `bytes` as an MCAP file (see the module doc).
+pub fn scan(bytes: &[u8]) -> Scan {
+    let first = walk(bytes);
+    let DataCrc::Mismatch { stored, computed } = first.data_crc else {
+        return first;
+    };
+    // Look for one flipped bit among the bytes no other CRC covers.
+    let Some(de) = first.data_end else {
+        return first;
+    };
+    let candidates = unchecked_bytes(&first);
+    let Some(flip) = locate_flip(bytes, de as usize, stored ^ computed, &candidates) else {
+        return first;
+    };
+    let mut fixed = bytes.to_vec();
+    fixed[flip.offset as usize] ^= 1 << flip.bit;
+    let mut second = walk(&fixed);
+    let clean = second.data_crc == DataCrc::Match
+        && second
+            .regions
+            .iter()
+            .filter(|r| r.offset < de)
+            .all(|r| r.status.usable());
+    if !clean {
+        return first;
+    }
+    second.corrected = Some(flip);
+    second
+}
+
+/// The byte ranges of the data section that only the data-section CRC covers.
+fn unchecked_bytes(s: &Scan) -> Vec<Range<u64>> {
+    let de = s.data_end.unwrap_or(0);
+    let mut out = Vec::new();
+    for r in s.regions.iter().filter(|r| r.offset < de) {
+        let end = r.range().end.min(de);
+        let take = match (&r.part, &r.status) {
+            (Part::Magic | Part::Header | Part::Metadata(_), _) => r.len,
+            (Part::Unreadable { .. }, _) => {
+                // Before the first chunk or attachment (header, metadata): all of it.
+                let head = !s.regions.iter().any(|q| {
+                    q.offset < r.offset && matches!(q.part, Part::Chunk | Part::Attachment(_))
+                });
+                if head { r.len } else { FRAMING_CANDIDATES }
+            }
+            // Opcode, length and the chunk header fields (the CRC covers
+            // only the decompressed records).
+            (Part::Chunk, _) => FRAMING_CANDIDATES,
+            // Opcode and length (the CRC covers the rest).
+            (Part::Attachment(_), _) => 9,
+            _ => 0,
+        };
+        out.push(r.offset..(r.offset + take).min(end));
+    }
+    out
+}
+
+/// The CRC-32 (IEEE, reflected) byte table.
+fn crc_table() -> [u32; 256] {
+    let mut t = [0u32; 256];
+    for (i, e) in t.iter_mut().enumerate() {
+        let mut c = i as u32;
+        for _ in 0..8 {
+            c = if c & 1 == 1 {
+                0xEDB8_8320 ^ (c >> 1)
+            } else {
+                c >> 1
+            };
+        }
+        *e = c;
+    }
+    t
+}
+
+/// The one bit among `candidates` (byte ranges below `len`) whose flip
+/// changes the CRC-32 of `bytes[..len]` by `syndrome`, if exactly one does.
+///
+/// For two messages of equal length, `crc(a) ^ crc(b)` is the CRC register
+/// (zero start, no final xor) of `a ^ b`; for a single bit `j` at byte `k`
+/// that is `Z^(len-1-k)(T[1 << j])`, with `Z` one zero byte's step.
+pub fn locate_flip(
+    bytes: &[u8],
+    len: usize,
+    syndrome: u32,
+    candidates: &[Range<u64>],
+) -> Option<Flip> {
+    if syndrome == 0 || len == 0 || len > bytes.len() {
+        return None;
+    }
+    let t = crc_table();
+    let mut ranges: Vec<Range<u64>> = candidates
+        .iter()
+        .filter(|r| r.start < r.end && r.start < len as u64)
+        .cloned()
+        .collect();
+    ranges.sort_by_key(|r| r.start);
+    let lowest = ranges.first()?.start as usize;
+    // ranges[..open] start at or before k (k only decreases).
+    let mut open = ranges.len();
+    let mut v: [u32; 8] = std::array::from_fn(|j| t[1 << j]);
+    let mut found = None;
+    let mut k = len - 1;
+    loop {
+        while open > 0 && ranges[open - 1].start > k as u64 {
+            open -= 1;
+        }
+        if open > 0
+            && ranges[..open]
+                .iter()
+                .rev()
+                .take(2)
+                .any(|r| r.contains(&(k as u64)))
+        {
+            for (j, &s) in v.iter().enumerate() {
+                if s == syndrome {
+                    if found.is_some() {
+                        return None; // two bits explain it: ambiguous
+                    }
+                    found = Some(Flip {
+                        offset: k as u64,
+                        bit: j as u8,
+                    });
+                }
+            }
+        }
+        if k == lowest {
+            break;
+        }
+        for s in &mut v {
+            *s = (*s >> 8) ^ t[(*s & 0xff) as usize];
+        }
+        k -= 1;
+    }
+    found
+}
+
+/// One pass over the file (no correction).
+fn walk(b: &[u8]) -> Scan {
+    let len = b.len() as u64;
+    let mut s = Scan {
+        len,
+        regions: Vec::new(),
+        header: None,
+        metadata: Vec::new(),
+        attachments: Vec::new(),
+        chunks: Vec::new(),
+        data_end: None,
+        data_crc: DataCrc::Unavailable("the file ends before its data end record".into()),
+        summary: None,
+        summary_problem: None,
+        corrected: None,
+    };
+    if b.len() < 8 {
+        s.regions.push(Region {
+            offset: 0,
+            len,
+            part: Part::Magic,
+            status: Status::Damaged("the file is shorter than the MCAP magic".into()),
+        });
+        return s;
+    }
+    s.regions.push(Region {
+        offset: 0,
+        len: 8,
+        part: Part::Magic,
+        status: if b.starts_with(mcap::MAGIC) {
+            Status::Unchecked
+        } else {
+            Status::Damaged("not the MCAP magic".into())
+        },
+    });
+    let tail = tail(b);
+    let (limit, starts) = match &tail {
+        Ok(t) => (t.data_end as usize, t.starts.clone()),
+        Err(_) => (b.len(), Vec::new()),
+    };
+    let mut pos = 8usize;
+    let mut seen_content = false;
+    while pos < limit {
+        match record_at(b, pos, limit, !seen_content) {
+            Ok(found) => {
+                let end = found.end;
+                let region = s.regions.len();
+                match found.content {
+                    Content::Header(h) => {
+                        s.regions
+                            .push(region_of(pos, end, Part::Header, Status::Unchecked));
+                        s.header = Some(h);
+                    }
+                    Content::Metadata(m) => {
+                        s.regions.push(region_of(
+                            pos,
+                            end,
+                            Part::Metadata(m.name.clone()),
+                            Status::Unchecked,
+                        ));
+                        s.metadata.push((region, m));
+                    }
+                    Content::Attachment(header, data) => {
+                        seen_content = true;
+                        s.regions.push(region_of(
+                            pos,
+                            end,
+                            Part::Attachment(header.name.clone()),
+                            Status::Intact,
+                        ));
+                        s.attachments.push(FoundAttachment {
+                            region,
+                            header,
+                            data,
+                        });
+                    }
+                    Content::Chunk(header, records, note) => {
+                        seen_content = true;
+                        let status = match note {
+                            Some(n) => Status::Inconsistent(n),
+                            None => Status::Intact,
+                        };
+                        s.regions.push(region_of(pos, end, Part::Chunk, status));
+                        s.chunks.push(FoundChunk {
+                            region,
+                            header,
+                            records,
+                        });
+                    }
+                    Content::DataEnd => {
+                        s.regions
+                            .push(region_of(pos, end, Part::DataEnd, Status::Unchecked));
+                        s.data_end = Some(pos as u64);
+                        pos = end;
+                        break;
+                    }
+                }
+                pos = end;
+            }
+            Err(why) => {
+                let next = resync(b, pos + 1, limit, &starts, !seen_content);
+                let guess = guess(b, pos, pos == 8 || (!seen_content && s.header.is_some()));
+                s.regions.push(region_of(
+                    pos,
+                    next,
+                    Part::Unreadable { guess },
+                    Status::Damaged(why),
+                ));
+                pos = next;
+            }
+        }
+    }
+    match tail {
+        Ok(t) => {
+            if s.data_end.is_none() {
+                // The walk stopped where the summary says the data end record is.
+                let de = t.data_end as usize;
+                let ok = b.get(de) == Some(&op::DATA_END) && read_u64(b, de + 1) == Some(4);
+                s.regions.push(region_of(
+                    de,
+                    de + 13,
+                    Part::DataEnd,
+                    if ok {
+                        Status::Unchecked
+                    } else {
+                        Status::Damaged("not a data end record".into())
+                    },
+                ));
+                s.data_end = Some(de as u64);
+            }
+            s.regions.push(region_of(
+                t.data_end as usize + 13,
+                t.footer as usize,
+                Part::Summary,
+                Status::Intact,
+            ));
+            s.regions.push(region_of(
+                t.footer as usize,
+                b.len() - 8,
+                Part::Footer,
+                Status::Intact,
+            ));
+            s.regions.push(region_of(
+                b.len() - 8,
+                b.len(),
+                Part::EndMagic,
+                if b.ends_with(mcap::MAGIC) {
+                    Status::Unchecked
+                } else {
+                    Status::Damaged("not the MCAP magic".into())
+                },
+            ));
+            s.summary = Some(t.summary);
+        }
+        Err(why) => {
+            if s.data_end.is_some() && pos < b.len() {
+                s.regions.push(region_of(
+                    pos,
+                    b.len(),
+                    Part::Summary,
+                    Status::Damaged(why.clone()),
+                ));
+            }
+            if s.data_end.is_some() {
+                s.summary_problem = Some(if pos < b.len() {
+                    why
+                } else {
+                    "the file ends after its data end record, without a summary or footer".into()
+                });
+            }
+        }
+    }
+    if let Some(de) = s.data_end {
+        let de = de as usize;
+        s.data_crc = match read_u32(b, de + 9) {
+            Some(stored) if stored != 0 => {
+                let computed = crc32fast::hash(&b[..de]);
+                if stored == computed {
+                    DataCrc::Match
+                } else {
+                    DataCrc::Mismatch { stored, computed }
+                }
+            }
+            Some(_) => DataCrc::Unavailable("the data end record holds no CRC".into()),
+            None => DataCrc::Unavailable("the data end record is cut".into()),
+        };
+    }
+    s
+}
+
+fn region_of(start: usize, end: usize, part: Part, status: Status) -> Region {
+    Region {
+        offset: start as u64,
+        len: (end - start) as u64,
+        part,
+        status,
+    }
+}
+
+/// What unreadable bytes at `pos` probably were (for messages only).
+fn guess(b: &[u8], pos: usize, head: bool) -> String {
+    match b.get(pos) {
+        Some(&op::CHUNK) => "chunk".into(),
+        Some(&op::ATTACHMENT) => {
+            // The name as read, unverified: only to say which it was.
+            let mut c = Cur::new(&b[pos + 9.min(b.len() - pos)..]);
+            let name = c.u64().and_then(|_| c.u64()).and_then(|_| c.string());
+            match name {
+                Some(n) if n.len() <= 64 && n.chars().all(|c| c.is_ascii_graphic()) => {
+                    format!("attachment, named '{n}' as read")
+                }
+                _ => "attachment".into(),
+            }
+        }
+        Some(&op::METADATA) => "metadata".into(),
+        Some(&op::HEADER) if pos == 8 => "header".into(),
+        Some(&op::DATA_END) => "data end".into(),
+        _ if head => "header or metadata".into(),
+        _ => "unknown".into(),
+    }
+}
+
+/// What a record at a position turned out to be.
+struct Found {
+    end: usize,
+    content: Content,
+}
+
+enum Content {
+    Header(records::Header),
+    Metadata(records::Metadata),
+    Attachment(records::AttachmentHeader, Vec<u8>),
+    Chunk(records::ChunkHeader, Vec<Record<'static>>, Option<String>),
+    DataEnd,
+}
+
+/// Parse and check the record at `pos`; `head` allows a header and
+/// metadata records (only before the first chunk or attachment).
+fn record_at(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found, String> {
+    let opcode = *b.get(pos).ok_or("the file ends here")?;
+    let rlen = read_u64(b, pos + 1).ok_or("a record's opcode and length are cut off")?;
+    let end = (pos as u64 + 9)
+        .checked_add(rlen)
+        .filter(|&e| e <= limit as u64)
+        .ok_or_else(|| {
+            format!(
+                "a record (opcode 0x{opcode:02x}) claims {rlen} bytes, more than the file holds after it"
+            )
+        })? as usize;
+    let body = &b[pos + 9..end];
+    let content = match opcode {
+        op::HEADER if pos == 8 => Content::Header(parse_header(body).ok_or("a malformed header")?),
+        op::METADATA if head => {
+            Content::Metadata(parse_metadata(body).ok_or("a malformed metadata record")?)
+        }
+        op::ATTACHMENT => {
+            let (h, data) = parse_attachment(body)?;
+            Content::Attachment(h, data)
+        }
+        op::CHUNK => {
+            let (h, records, note) = open_chunk(body)?;
+            Content::Chunk(h, records, note)
+        }
+        op::DATA_END if rlen == 4 => Content::DataEnd,
+        other => {
+            return Err(format!(
+                "no record cgrail writes here (opcode 0x{other:02x})"
+            ));
+        }
+    };
+    Ok(Found { end, content })
+}
+
+/// The next offset after damage where the walk should try again.
+fn resync(b: &[u8], from: usize, limit: usize, starts: &[u64], head: bool) -> usize {
+    if !starts.is_empty() {
+        // The summary's indexes are CRC-checked: the next record starts there.
+        return starts
+            .iter()
+            .map(|&s| s as usize)
+            .find(|&s| s >= from && s <= limit)
+            .unwrap_or(limit);
+    }
+    for q in from..limit {
+        let opcode = b[q];
+        let plausible = match opcode {
+            op::CHUNK | op::ATTACHMENT => true,
+            op::METADATA => head,
+            _ => false,
+        };
+        if !plausible {
+            continue;
+        }
+        let Some(rlen) = read_u64(b, q + 1) else {
+            break;
+        };
+        if rlen > (limit - q - 9.min(limit - q)) as u64 {
+            continue;
+        }
+        match record_at(b, q, limit, head) {
+            Ok(Found {
+                content: Content::Metadata(m),
+                ..
+            }) if m.name == super::schema::METADATA_NAME
+                || m.name == super::schema::PROVENANCE_NAME =>
+            {
+                return q;
+            }
+            Ok(Found {
+                content: Content::Attachment(..) | Content::Chunk(..),
+                ..
+            }) => return q,
+            _ => {}
+        }
+    }
+    limit
+}
+
+/// The summary and footer, when the footer's CRC of them matches.
+struct Tail {
+    /// Offset of the data end record.
+    data_end: u64,
+    /// Offset of the footer record.
+    footer: u64,
+    /// Starts of the data section's records, from the indexes (sorted), and
+    /// the data end.
+    starts: Vec<u64>,
+    summary: Summary,
+}
+
+fn tail(b: &[u8]) -> Result<Tail, String> {
+    let n = b.len();
+    if n < 8 + 13 + 29 + 8 {
+        return Err("the file is too short for a summary and footer".into());
+    }
+    let footer = n - 8 - 29;
+    if b[footer] != op::FOOTER || read_u64(b, footer + 1) != Some(20) {
+        return Err("no footer record before the end magic".into());
+    }
+    let summary_start = read_u64(b, footer + 9).ok_or("cut footer")? as usize;
+    let crc = read_u32(b, footer + 25).ok_or("cut footer")?;
+    if crc == 0 {
+        return Err("the footer holds no summary CRC".into());
+    }
+    if summary_start < 8 + 13 || summary_start > footer {
+        return Err(format!(
+            "the footer's summary start {summary_start} is outside the file"
+        ));
+    }
+    if crc32fast::hash(&b[summary_start..footer + 25]) != crc {
+        return Err("the summary CRC does not match: the summary or footer is damaged".into());
+    }
+    let mut summary = Summary {
+        start: summary_start as u64,
+        ..Default::default()
+    };
+    let mut p = summary_start;
+    while p < footer {
+        let opcode = b[p];
+        let rlen = read_u64(b, p + 1).ok_or("a cut summary record")? as usize;
+        let end = (p + 9)
+            .checked_add(rlen)
+            .filter(|&e| e <= footer)
+            .ok_or("a summary record runs past the footer")?;
+        let rec = mcap::parse_record(opcode, &b[p + 9..end])
+            .map_err(|e| format!("a summary record does not parse: {e}"))?;
+        match rec {
+            Record::Statistics(st) => summary.statistics = Some(st),
+            Record::Schema { header, data } => summary.schemas.push((header, data.into_owned())),
+            Record::Channel(c) => summary.channels.push(c),
+            Record::ChunkIndex(c) => summary.chunk_indexes.push(c),
+            Record::AttachmentIndex(a) => summary.attachment_indexes.push(a),
+            Record::MetadataIndex(m) => summary.metadata_indexes.push(m),
+            _ => {}
+        }
+        p = end;
+    }
+    let data_end = summary_start as u64 - 13;
+    let mut starts: Vec<u64> = summary
+        .chunk_indexes
+        .iter()
+        .map(|c| c.chunk_start_offset)
+        .chain(summary.attachment_indexes.iter().map(|a| a.offset))
+        .chain(summary.metadata_indexes.iter().map(|m| m.offset))
+        .filter(|&s| s >= 8 && s < data_end)
+        .chain([data_end])
+        .collect();
+    starts.sort_unstable();
+    starts.dedup();
+    Ok(Tail {
+        data_end,
+        footer: footer as u64,
+        starts,
+        summary,
+    })
+}
+
+fn read_u64(b: &[u8], at: usize) -> Option<u64> {
+    let s = b.get(at..at.checked_add(8)?)?;
+    Some(u64::from_le_bytes(s.try_into().ok()?))
+}
+
+fn read_u32(b: &[u8], at: usize) -> Option<u32> {
+    let s = b.get(at..at.checked_add(4)?)?;
+    Some(u32::from_le_bytes(s.try_into().ok()?))
+}
+
+/// A bounds-checked little-endian cursor (no allocation from unchecked lengths).
+struct Cur<'a> {
+    b: &'a [u8],
+    p: usize,
+}
+
+impl<'a> Cur<'a> {
+    fn new(b: &'a [u8]) -> Self {
+        Cur { b, p: 0 }
+    }
+    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
+        let s = self.b.get(self.p..self.p.checked_add(n)?)?;
+        self.p += n;
+        Some(s)
+    }
+    fn u32(&mut self) -> Option<u32> {
+        Some(u32::from_le_bytes(self.bytes(4)?.try_into().ok()?))
+    }
+    fn u64(&mut self) -> Option<u64> {
+        Some(u64::from_le_bytes(self.bytes(8)?.try_into().ok()?))
+    }
+    fn string(&mut self) -> Option<String> {
+        let n = self.u32()? as usize;
+        String::from_utf8(self.bytes(n)?.to_vec()).ok()
+    }
+    fn done(&self) -> bool {
+        self.p == self.b.len()
+    }
+}
+
+fn parse_header(body: &[u8]) -> Option<records::Header> {
+    let mut c = Cur::new(body);
+    let profile = c.string()?;
+    let library = c.string()?;
+    c.done().then_some(records::Header { profile, library })
+}
+
+fn parse_metadata(body: &[u8]) -> Option<records::Metadata> {
+    let mut c = Cur::new(body);
+    let name = c.string()?;
+    let map_len = c.u32()? as usize;
+    let mut m = Cur::new(c.bytes(map_len)?);
+    let mut metadata = BTreeMap::new();
+    while !m.done() {
+        let k = m.string()?;
+        let v = m.string()?;
+        if metadata.insert(k, v).is_some() {
+            return None;
+        }
+    }
+    c.done().then_some(records::Metadata { name, metadata })
+}
+
+fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>), String> {
+    let bad = || "a malformed attachment".to_string();
+    let mut c = Cur::new(body);
+    let log_time = c.u64().ok_or_else(bad)?;
+    let create_time = c.u64().ok_or_else(bad)?;
+    let name = c.string().ok_or_else(bad)?;
+    let media_type = c.string().ok_or_else(bad)?;
+    let n = c.u64().ok_or_else(bad)?;
+    let data = c
+        .bytes(usize::try_from(n).map_err(|_| bad())?)
+        .ok_or_else(bad)?;
+    let covered = c.p;
+    let crc = c.u32().ok_or_else(bad)?;
+    if !c.done() {
+        return Err(bad());
+    }
+    if crc == 0 {
+        return Err("an attachment without a CRC".into());
+    }
+    if crc32fast::hash(&body[..covered]) != crc {
+        return Err(format!("the CRC of attachment '{name}' does not match"));
+    }
+    let header = records::AttachmentHeader {
+        log_time,
+        create_time,
+        name,
+        media_type,
+    };
+    Ok((header, data.to_vec()))
+}
+
+type OpenChunk = (records::ChunkHeader, Vec<Record<'static>>, Option<String>);
+
+/// Decompress and check a chunk; the note says which header field disagrees
+/// with its (CRC-checked) content.
+fn open_chunk(body: &[u8]) -> Result<OpenChunk, String> {
+    let bad = || "a malformed chunk header".to_string();
+    let mut c = Cur::new(body);
+    let message_start_time = c.u64().ok_or_else(bad)?;
+    let message_end_time = c.u64().ok_or_else(bad)?;
+    let uncompressed_size = c.u64().ok_or_else(bad)?;
+    let uncompressed_crc = c.u32().ok_or_else(bad)?;
+    let compression = c.string().ok_or_else(bad)?;
+    let compressed_size = c.u64().ok_or_else(bad)?;
+    let data = c
+        .bytes(usize::try_from(compressed_size).map_err(|_| bad())?)
+        .ok_or_else(bad)?;
+    if !c.done() {
+        return Err(bad());
+    }
+    if uncompressed_crc == 0 {
+        return Err("a chunk without a CRC".into());
+    }
+    if uncompressed_size > MAX_CHUNK_BYTES {
+        return Err(format!(
+            "a chunk claims {uncompressed_size} uncompressed bytes"
+        ));
+    }
+    let raw = match compression.as_str() {
+        "zstd" => {
+            use std::io::Read;
+            let mut out = Vec::new();
+            let d = zstd::stream::read::Decoder::with_buffer(data)
+                .map_err(|e| format!("a chunk does not decompress: {e}"))?;
+            d.take(uncompressed_size + 1)
+                .read_to_end(&mut out)
+                .map_err(|e| format!("a chunk does not decompress: {e}"))?;
+            out
+        }
+        "" => data.to_vec(),
+        other => return Err(format!("a chunk compressed with unknown '{other}'")),
+    };
+    if raw.len() as u64 != uncompressed_size {
+        return Err(format!(
+            "a chunk decompresses to {} bytes, not the {uncompressed_size} it states",
+            raw.len()
+        ));
+    }
+    if crc32fast::hash(&raw) != uncompressed_crc {
+        return Err("a chunk's CRC does not match".into());
+    }
+    let mut records = Vec::new();
+    let mut p = 0usize;
+    let (mut first, mut last) = (None, None);
+    while p < raw.len() {
+        let opcode = raw[p];
+        let rlen = read_u64(&raw, p + 1).ok_or("a chunk's records are cut")? as usize;
+        let end = (p + 9)
+            .checked_add(rlen)
+            .filter(|&e| e <= raw.len())
+            .ok_or("a record in a chunk runs past its end")?;
+        let rec = mcap::parse_record(opcode, &raw[p + 9..end])
+            .map_err(|e| format!("a record in a chunk does not parse: {e}"))?;
+        match &rec {
+            Record::Message { header, .. } => {
+                first.get_or_insert(header.log_time);
+                last = Some(header.log_time);
+            }
+            Record::Schema { .. } | Record::Channel(_) => {}
+            _ => return Err("a chunk holds a record cgrail does not write there".into()),
+        }
+        records.push(rec.into_owned());
+        p = end;
+    }
+    let header = records::ChunkHeader {
+        message_start_time,
+        message_end_time,
+        uncompressed_size,
+        uncompressed_crc,
+        compression,
+        compressed_size,
+    };
+    let note = match (first, last) {
+        (Some(f), Some(l)) if (f, l) != (message_start_time, message_end_time) => Some(format!(
+            "its header says messages {message_start_time}..={message_end_time}, it holds {f}..={l}"
+        )),
+        _ => None,
+    };
+    Ok((header, records, note))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn locate_flip_finds_a_single_bit_by_its_crc_syndrome() {
+        let data: Vec<u8> = (0..20_000u32)
+            .map(|i| (i.wrapping_mul(2_654_435_761u32) >> 13) as u8)
+            .collect();
+        let crc = crc32fast::hash(&data);
+        let head = 0..5000u64;
+        for (k, j) in [(0usize, 0u8), (17, 3), (1999, 7), (4000, 5)] {
+            let mut d = data.clone();
+            d[k] ^= 1 << j;
+            let syndrome = crc ^ crc32fast::hash(&d);
+            let got = locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head));
+            assert_eq!(
+                got,
+                Some(Flip {
+                    offset: k as u64,
+                    bit: j
+                }),
+                "byte {k} bit {j}"
+            );
+        }
+        // A bit outside the candidates is not claimed by one inside.
+        let mut d = data.clone();
+        d[15_000] ^= 4;
+        let syndrome = crc ^ crc32fast::hash(&d);
+        assert_eq!(
+            locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head)),
+            None
+        );
+    }
+}

@@ -1,0 +1,434 @@
+//! Issue #12: a flipped bit inside a checkpoint ended the readable prefix
+//! although the later chunks were intact, and `cgrail replay` exited 0
+//! ("verified", with a warning) on 59 of 60 damaged files.
+//!
+//! Here one bit is flipped at sampled offsets of every region of a small
+//! recording (header, metadata, each chunk, each attachment, data end,
+//! summary, footer, both magics), and the file is cut at every record
+//! boundary and in the middle of every record. For each damaged file:
+//! nothing panics; the reader keeps every trial and checkpoint that lies
+//! outside the damaged record (and no trial it returns differs from the
+//! original); replay never says `verified`; doctor names the damaged part;
+//! repair gives back the original bytes whenever the header and config are
+//! intact (and otherwise refuses rather than write anything else).
+
+use std::ops::Range;
+use std::path::Path;
+use std::sync::atomic::AtomicBool;
+
+use cgrail::agent::System;
+use cgrail::experiment::{RunSpec, TrialRecord};
+use cgrail::record::scan::{self, Part, Region};
+use cgrail::record::{self, CheckpointPolicy, RecordPlan};
+use cgrail::replay::{self, ReplayPlan, Status};
+
+use crate::util::{TempDir, cgrail};
+
+/// Trials of the recording damaged here.
+const TRIALS: u64 = 200;
+/// Trials between checkpoints: 4 chunks and 3 checkpoints.
+const EVERY: u64 = 50;
+
+struct Fixture {
+    bytes: Vec<u8>,
+    records: Vec<TrialRecord>,
+    checkpoints: Vec<u64>,
+    regions: Vec<Region>,
+    /// Trial range of each chunk region, by region offset.
+    chunk_trials: Vec<(Range<u64>, Range<u64>)>,
+}
+
+fn fixture() -> &'static Fixture {
+    static F: std::sync::OnceLock<Fixture> = std::sync::OnceLock::new();
+    F.get_or_init(|| {
+        let dir = TempDir::new("damage-fixture");
+        let plan = RecordPlan {
+            spec: RunSpec {
+                system: System::CGrail,
+                seed: 12,
+                trials: TRIALS,
+                config: Default::default(),
+            },
+            output: dir.path("a.mcap"),
+            force: true,
+            checkpoints: CheckpointPolicy {
+                every: EVERY,
+                budget_bytes: 1 << 40,
+            },
+        };
+        record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+        let bytes = std::fs::read(&plan.output).unwrap();
+        let r = record::read_bytes(Path::new("a.mcap"), &bytes).unwrap();
+        assert!(r.is_complete());
+        let s = scan::scan(&bytes);
+        assert!(s.is_intact());
+        let chunk_trials = s
+            .chunks
+            .iter()
+            .map(|c| {
+                let reg = &s.regions[c.region];
+                (
+                    reg.range(),
+                    c.header.message_start_time..c.header.message_end_time + 1,
+                )
+            })
+            .collect::<Vec<_>>();
+        assert_eq!(chunk_trials.len(), 4, "{:?}", s.regions);
+        Fixture {
+            checkpoints: r.checkpoints.iter().map(|c| c.trials).collect(),
+            records: r.records,
+            regions: s.regions,
+            chunk_trials,
+            bytes,
+        }
+    })
+}
+
+impl Fixture {
+    fn region_of(&self, offset: u64) -> &Region {
+        self.regions
+            .iter()
+            .find(|r| r.range().contains(&offset))
+            .unwrap()
+    }
+
+    /// The trials a reader may lose when byte `offset` is damaged: those of
+    /// the chunk holding it.
+    fn may_lose(&self, offset: u64) -> Range<u64> {
+        self.chunk_trials
+            .iter()
+            .find(|(bytes, _)| bytes.contains(&offset))
+            .map_or(0..0, |(_, t)| t.clone())
+    }
+
+    /// Is `offset` in the header or the metadata (which have no CRC)?
+    fn in_metadata(&self, offset: u64) -> bool {
+        matches!(self.region_of(offset).part, Part::Metadata(_))
+    }
+
+    /// Before the config attachment: the only place whose damage may make
+    /// the file unreadable.
+    fn in_head(&self, offset: u64) -> bool {
+        matches!(
+            self.region_of(offset).part,
+            Part::Magic | Part::Header | Part::Metadata(_)
+        )
+    }
+}
+
+/// A few offsets of every region: its framing, its interior, its end.
+fn sampled_offsets(f: &Fixture) -> Vec<u64> {
+    let mut v = Vec::new();
+    for r in &f.regions {
+        let (a, n) = (r.offset, r.len);
+        if n <= 32 {
+            v.extend(a..a + n);
+            continue;
+        }
+        v.extend(a..a + 12); // opcode, length, the first fields
+        v.extend((1..8).map(|k| a + 12 + (n - 14) * k / 8)); // interior
+        v.extend([a + n - 2, a + n - 1]);
+    }
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// What every reader must do with damaged bytes; returns the recording if
+/// it was readable.
+fn check_read(
+    f: &Fixture,
+    bytes: &[u8],
+    what: &str,
+    may_lose: Range<u64>,
+) -> Option<record::Recording> {
+    let r = record::read_bytes(Path::new("damaged.mcap"), bytes).ok()?;
+    // No trial differs from the original, and none outside the damage is lost.
+    for rec in &r.records {
+        assert_eq!(
+            *rec, f.records[rec.trial as usize],
+            "{what}: trial {}",
+            rec.trial
+        );
+    }
+    let held: Vec<u64> = r.records.iter().map(|x| x.trial).collect();
+    let want: Vec<u64> = (0..TRIALS).filter(|t| !may_lose.contains(t)).collect();
+    let missing: Vec<&u64> = want
+        .iter()
+        .filter(|t| held.binary_search(t).is_err())
+        .collect();
+    assert!(
+        missing.is_empty(),
+        "{what}: lost intact trials {missing:?}; damage {:?}",
+        r.damage
+    );
+    // The lost ranges are exactly what is not held.
+    let lost: u64 = r.lost.iter().map(|l| l.to - l.from).sum();
+    assert_eq!(lost + r.trials(), r.expected, "{what}");
+    // Checkpoints read are the original ones.
+    for c in &r.checkpoints {
+        assert!(
+            f.checkpoints.contains(&c.trials),
+            "{what}: checkpoint {}",
+            c.trials
+        );
+    }
+    Some(r)
+}
+
+#[test]
+fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_exactly() {
+    let f = fixture();
+    let offsets = sampled_offsets(f);
+    assert!(offsets.len() > 250, "{} offsets", offsets.len());
+    let (mut unreadable, mut corrected, mut repaired, mut refused) = (0, 0, 0, 0);
+    let t0 = std::time::Instant::now();
+    for (i, &off) in offsets.iter().enumerate() {
+        let bit = (i % 8) as u8;
+        let mut b = f.bytes.clone();
+        b[off as usize] ^= 1 << bit;
+        let region = f.region_of(off);
+        let what = format!("bit {bit} of byte {off} ({})", region.part);
+        let Some(r) = check_read(f, &b, &what, f.may_lose(off)) else {
+            assert!(f.in_head(off), "{what}: unreadable");
+            unreadable += 1;
+            continue;
+        };
+        // Every single flip is noticed.
+        assert!(r.is_damaged(), "{what}: not noticed");
+        // A checkpoint whose attachment is not hit survives.
+        let checkpoints: Vec<u64> = r.checkpoints.iter().map(|c| c.trials).collect();
+        let hit = match &region.part {
+            Part::Attachment(name) => name
+                .strip_prefix("checkpoint-")
+                .map(|n| n.parse::<u64>().unwrap()),
+            _ => None,
+        };
+        for c in &f.checkpoints {
+            assert!(
+                Some(*c) == hit || checkpoints.contains(c),
+                "{what}: checkpoint {c} lost"
+            );
+        }
+        // Replay never says verified. (A whole replay re-executes 200
+        // trials: every eighth flip gets one, the others replay from the
+        // last checkpoint, which must not say verified either.)
+        let plan = ReplayPlan {
+            path: "damaged.mcap".into(),
+            from: (i % 8 != 0).then_some(TRIALS - EVERY),
+            ..Default::default()
+        };
+        let rep = replay::replay_recording(&r, &plan, &mut |_, _| {}).unwrap();
+        assert_ne!(rep.status, Status::Verified, "{what}");
+        assert_ne!(rep.status.exit_code(), 0, "{what}");
+        assert_ne!(
+            rep.status,
+            Status::Diverged,
+            "{what}: a flip made replay diverge"
+        );
+        // Doctor names the damaged part: a damage entry holds the offset.
+        let d = cgrail::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
+        assert!(!d.intact, "{what}: doctor says intact");
+        let named = d.damage.iter().find(|x| {
+            x.part != "data section" && (x.offset..x.offset + x.len.max(1)).contains(&off)
+        });
+        assert!(named.is_some(), "{what}: doctor names {:?}", d.damage);
+        if d.damage.iter().any(|x| x.corrected) {
+            corrected += 1;
+        }
+        // Repair gives the original bytes (or, when the metadata is hit, refuses).
+        match record::repair_bytes(Path::new("damaged.mcap"), &b, &mut |_, _| {}) {
+            Ok((Some(out), _)) => {
+                assert!(out == f.bytes, "{what}: repair wrote other bytes");
+                repaired += 1;
+            }
+            Ok((None, _)) => panic!("{what}: repair found nothing to repair"),
+            Err(e) => {
+                assert!(f.in_metadata(off), "{what}: repair refused: {e}");
+                assert!(e.to_string().contains("cannot repair"), "{e}");
+                refused += 1;
+            }
+        }
+    }
+    eprintln!(
+        "{} flips in {:.1} s: {unreadable} unreadable, {corrected} corrected while reading, \
+         {repaired} repaired to the original bytes, {refused} refused",
+        offsets.len(),
+        t0.elapsed().as_secs_f64()
+    );
+}
+
+#[test]
+fn a_cut_at_every_record_boundary_and_mid_record_keeps_every_whole_record() {
+    let f = fixture();
+    let mut cuts: Vec<u64> = Vec::new();
+    for r in &f.regions {
+        cuts.extend([r.offset, r.offset + 1, r.offset + 9, r.offset + r.len / 2]);
+    }
+    cuts.retain(|&c| c > 0 && c < f.bytes.len() as u64);
+    cuts.sort_unstable();
+    cuts.dedup();
+    let boundaries: Vec<u64> = f.regions.iter().map(|r| r.offset).collect();
+    let mut repaired = 0;
+    for &cut in &cuts {
+        let b = &f.bytes[..cut as usize];
+        let what = format!("cut at byte {cut} ({})", f.region_of(cut).part);
+        // Only whole chunks before the cut count as intact.
+        let whole: u64 = f
+            .chunk_trials
+            .iter()
+            .filter(|(bytes, _)| bytes.end <= cut)
+            .map(|(_, t)| t.end - t.start)
+            .sum();
+        let Some(r) = check_read(f, b, &what, whole..TRIALS) else {
+            assert!(f.in_head(cut) || cut <= 8, "{what}: unreadable");
+            continue;
+        };
+        assert_eq!(r.trials(), whole, "{what}");
+        assert_eq!(r.records[..], f.records[..whole as usize], "{what}");
+        assert!(r.is_damaged(), "{what}: not noticed");
+        let w = r.warning().unwrap();
+        assert!(
+            w.contains("truncated") || w.contains("damaged"),
+            "{what}: {w}"
+        );
+        let rep = replay::replay_recording(
+            &r,
+            &ReplayPlan {
+                path: "cut.mcap".into(),
+                ..Default::default()
+            },
+            &mut |_, _| {},
+        )
+        .unwrap();
+        assert_eq!(rep.status, Status::Incomplete, "{what}");
+        let d = cgrail::doctor::doctor_bytes(Path::new("cut.mcap"), b);
+        assert!(!d.intact, "{what}");
+        // Repair completes it into the original bytes.
+        // (A cut inside the metadata loses the provenance record: repair refuses.)
+        if boundaries.contains(&cut) || cut == f.regions[f.regions.len() / 2].offset + 9 {
+            match record::repair_bytes(Path::new("cut.mcap"), b, &mut |_, _| {}) {
+                Ok((out, report)) => {
+                    assert!(out.unwrap() == f.bytes, "{what}: {report:?}");
+                    repaired += 1;
+                }
+                Err(e) => assert!(f.in_head(cut - 1), "{what}: {e}"),
+            }
+        }
+    }
+    assert!(cuts.len() > 60, "{} cuts", cuts.len());
+    assert!(repaired >= 12, "{repaired} repairs");
+}
+
+#[test]
+fn the_binary_exits_2_on_a_damaged_file_and_repairs_it() {
+    let f = fixture();
+    let dir = TempDir::new("damage-cli");
+    let bad = dir.path("bad.mcap");
+    let fixed = dir.path("fixed.mcap");
+    // One flip in the middle of each chunk and each attachment.
+    for r in f
+        .regions
+        .iter()
+        .filter(|r| matches!(r.part, Part::Chunk | Part::Attachment(_)))
+    {
+        let mut b = f.bytes.clone();
+        b[(r.offset + r.len / 2) as usize] ^= 0x20;
+        std::fs::write(&bad, &b).unwrap();
+        let o = cgrail().arg("replay").arg(&bad).output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{}: {err}", r.part);
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(err.contains("verified") && err.contains("missing"), "{err}");
+        let o = cgrail()
+            .arg("replay")
+            .arg(&bad)
+            .arg("--partial")
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let o = cgrail().arg("doctor").arg(&bad).output().unwrap();
+        assert_eq!(o.status.code(), Some(2));
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            out.contains(&format!("{}..{}", r.offset, r.offset + r.len)),
+            "{out}"
+        );
+        let o = cgrail()
+            .arg("repair")
+            .arg(&bad)
+            .arg("-o")
+            .arg(&fixed)
+            .arg("--force")
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        assert!(std::fs::read(&fixed).unwrap() == f.bytes, "{}", r.part);
+    }
+    let o = cgrail().arg("replay").arg(&fixed).output().unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let o = cgrail()
+        .arg("doctor")
+        .arg(&fixed)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["intact"], true);
+    assert_eq!(v["usable_checkpoints"], serde_json::json!(f.checkpoints));
+}
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(192))]
+    /// Fuzzing the reader: arbitrary edits (flipped, overwritten, deleted,
+    /// inserted bytes, a cut) never panic, and whatever is read is the
+    /// original: every trial and checkpoint equals the one recorded.
+    #[test]
+    fn the_reader_survives_arbitrary_byte_edits(
+        edits in proptest::collection::vec((0.0f64..1.0, 0u8..4, proptest::num::u8::ANY, 1usize..64), 1..4),
+        cut in proptest::option::of(0.0f64..1.0),
+    ) {
+        let f = fixture();
+        let mut b = f.bytes.clone();
+        for &(pos, kind, byte, n) in &edits {
+            let i = ((pos * b.len() as f64) as usize).min(b.len().saturating_sub(1));
+            match kind {
+                0 => b[i] ^= byte | 1,
+                1 => { let end = (i + n).min(b.len()); b[i..end].fill(byte); }
+                2 => { let end = (i + n).min(b.len()); b.drain(i..end); }
+                _ => { b.splice(i..i, std::iter::repeat_n(byte, n)); }
+            }
+            if b.is_empty() { break; }
+        }
+        if let Some(c) = cut {
+            b.truncate((c * b.len() as f64) as usize);
+        }
+        if let Ok(r) = record::read_bytes(Path::new("fuzzed.mcap"), &b) {
+            let mut last = None;
+            for rec in &r.records {
+                proptest::prop_assert_eq!(rec, &f.records[rec.trial as usize]);
+                proptest::prop_assert!(last.is_none_or(|l| l < rec.trial));
+                last = Some(rec.trial);
+            }
+            let original = record::read_bytes(Path::new("a.mcap"), &f.bytes).unwrap();
+            for c in &r.checkpoints {
+                let o = original.checkpoints.iter().find(|o| o.trials == c.trials);
+                proptest::prop_assert_eq!(Some(c), o);
+            }
+            let lost: u64 = r.lost.iter().map(|l| l.to - l.from).sum();
+            proptest::prop_assert_eq!(lost + r.trials(), r.expected);
+        }
+        let _ = cgrail::doctor::doctor_bytes(Path::new("fuzzed.mcap"), &b);
+    }
+}
