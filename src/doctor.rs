@@ -119,7 +119,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             return Some(format!(
                 "chunk (trials {}..{})",
                 c.header.message_start_time,
-                c.header.message_end_time + 1
+                c.header.message_end_time.saturating_add(1)
             ));
         }
         let idx = s.summary.as_ref()?;
@@ -131,7 +131,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             return Some(format!(
                 "chunk (trials {}..{})",
                 c.message_start_time,
-                c.message_end_time + 1
+                c.message_end_time.saturating_add(1)
             ));
         }
         idx.attachment_indexes

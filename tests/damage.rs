@@ -432,3 +432,220 @@ proptest::proptest! {
         let _ = cgrail::doctor::doctor_bytes(Path::new("fuzzed.mcap"), &b);
     }
 }
+
+/// The byte range of the first region that `pick` accepts.
+fn region(f: &Fixture, pick: impl Fn(&Part) -> bool) -> Range<usize> {
+    let r = f.regions.iter().find(|r| pick(&r.part)).unwrap();
+    r.offset as usize..(r.offset + r.len) as usize
+}
+
+#[test]
+fn repair_refuses_what_it_cannot_rebuild_exactly_and_writes_nothing() {
+    let f = fixture();
+    let dir = TempDir::new("damage-refuse");
+    let bad = dir.path("bad.mcap");
+    let out = dir.path("out.mcap");
+    let refused = |bytes: &[u8], needle: &str| {
+        std::fs::write(&bad, bytes).unwrap();
+        let o = cgrail()
+            .arg("repair")
+            .arg(&bad)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains(needle), "{needle}: {err}");
+        assert_eq!(err.lines().count(), 1, "{err}");
+        assert!(!out.exists());
+    };
+    // The cgrail metadata overwritten: the run is unknown.
+    let mut b = f.bytes.clone();
+    b[region(f, |p| *p == Part::Metadata("cgrail".into()))].fill(0);
+    refused(&b, "before its metadata");
+    // Two flipped bits in the metadata (the seed and the provenance): it
+    // still parses, but the data-section CRC says it is not the original.
+    let mut b = f.bytes.clone();
+    let meta = region(f, |p| *p == Part::Metadata("cgrail".into()));
+    let seed = meta.start + find(&b[meta.clone()], b"seed\x02\x00\x00\x0012") + 9;
+    b[seed] ^= 1; // "12" -> "13"
+    let prov = region(f, |p| *p == Part::Metadata("cgrail.provenance".into()));
+    b[prov.end - 1] ^= 4;
+    refused(&b, "header or metadata records");
+    // Replay does not call that a divergence of the code.
+    let o = cgrail().arg("replay").arg(&bad).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).contains("may be the damage"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    // Another cgrail version's recording (here: one that says so), cut.
+    let r = record::read_bytes(Path::new("a.mcap"), &f.bytes).unwrap();
+    let mut header = r.header.clone();
+    header.cgrail_version = "0.0.1".into();
+    let other = dir.path("other.mcap");
+    record::write_recording(&other, &header, &r.records, &r.checkpoints).unwrap();
+    let b = std::fs::read(&other).unwrap();
+    refused(&b[..b.len() / 2], "made by cgrail 0.0.1");
+    // Nothing to repair: exit 0, nothing written.
+    std::fs::write(&bad, &f.bytes).unwrap();
+    let o = cgrail()
+        .arg("repair")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to repair"));
+    assert!(!out.exists());
+}
+
+fn find(hay: &[u8], needle: &[u8]) -> usize {
+    hay.windows(needle.len())
+        .position(|w| w == needle)
+        .unwrap_or_else(|| panic!("{:?} not found", String::from_utf8_lossy(needle)))
+}
+
+#[test]
+fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
+    let f = fixture();
+    let dir = TempDir::new("damage-readers");
+    let good = dir.path("good.mcap");
+    let bad = dir.path("bad.mcap");
+    std::fs::write(&good, &f.bytes).unwrap();
+    // Damage the second chunk (trials 50..100) and the first checkpoint.
+    let (chunk, lost) = f.chunk_trials[1].clone();
+    let mut b = f.bytes.clone();
+    b[(chunk.start + chunk.end) as usize / 2] ^= 1;
+    let cp = region(f, |p| *p == Part::Attachment("checkpoint-00000050".into()));
+    b[cp.start + 100] ^= 0x80;
+    std::fs::write(&bad, &b).unwrap();
+    assert_eq!(lost, 50..100);
+
+    let o = cgrail()
+        .args(["summarize", "--format", "json", "--every", "10"])
+        .arg(&bad)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("lost: 50..100"));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let run = &v["runs"][0];
+    assert_eq!(run["trials"], TRIALS - 50);
+    assert_eq!(run["lost"], serde_json::json!([{"from": 50, "to": 100}]));
+    assert_eq!(
+        run["intact"],
+        serde_json::json!([{"from": 0, "to": 50}, {"from": 100, "to": 200}])
+    );
+    // The curve has points after the gap, none inside it, and they are the
+    // metric over the intact trials only.
+    let points: Vec<u64> = run["curve"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|p| p["trials"].as_u64().unwrap())
+        .collect();
+    assert!(points.contains(&200) && points.contains(&50));
+    assert!(!points.iter().any(|&t| t > 50 && t < 101), "{points:?}");
+    let intact: Vec<TrialRecord> = f
+        .records
+        .iter()
+        .filter(|r| !lost.contains(&r.trial))
+        .cloned()
+        .collect();
+    let want = cgrail::metrics::curve(&intact, 10);
+    assert_eq!(
+        run["curve"][points.len() - 1]["perf"][0].as_f64(),
+        Some(want.last().unwrap().perf[0])
+    );
+    let steps: u64 = intact.iter().map(|r| u64::from(r.steps)).sum();
+    assert_eq!(run["learning_steps"], steps);
+
+    // diff against the undamaged file: no divergence over the common trials.
+    let o = cgrail()
+        .arg("diff")
+        .arg(&good)
+        .arg(&bad)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["first_divergence"].is_null());
+    assert_eq!(v["common"], TRIALS - 50);
+    assert_eq!(v["lost"][1], serde_json::json!([{"from": 50, "to": 100}]));
+
+    // export: one row per intact trial.
+    let csv = dir.path("bad.csv");
+    let o = cgrail()
+        .arg("export")
+        .arg(&bad)
+        .args(["--format", "csv", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let trials: Vec<u64> = text
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect();
+    assert_eq!(trials, intact.iter().map(|r| r.trial).collect::<Vec<_>>());
+
+    // doctor: both parts, the lost trials, the usable checkpoints.
+    let o = cgrail()
+        .arg("doctor")
+        .arg(&bad)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["lost_trials"],
+        serde_json::json!([{"from": 50, "to": 100}])
+    );
+    assert_eq!(v["usable_checkpoints"], serde_json::json!([100, 150]));
+    assert_eq!(v["header"]["readable"], true);
+    assert_eq!(v["config"]["intact"], true);
+    let parts: Vec<&str> = v["damage"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d["part"].as_str().unwrap())
+        .collect();
+    assert_eq!(
+        parts,
+        ["attachment 'checkpoint-00000050'", "chunk (trials 50..100)"]
+    );
+    // Repair restores the checkpoint from trial 0 and the chunk from it.
+    let fixed = dir.path("fixed.mcap");
+    let o = cgrail()
+        .arg("repair")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&fixed)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(std::fs::read(&fixed).unwrap() == f.bytes);
+    // An unreadable file: doctor exits 2 and says why.
+    std::fs::write(&bad, b"not a recording at all").unwrap();
+    let o = cgrail().arg("doctor").arg(&bad).output().unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("UNREADABLE"));
+}

@@ -456,10 +456,12 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
                     problem = Some(format!("trial {} does not decode: {e}", mh.log_time));
                     break;
                 }
-                Ok(r) if r.trial != mh.log_time || r.trial < due => {
+                Ok(r)
+                    if r.trial != mh.log_time || r.trial < due || r.trial >= header.spec.trials =>
+                {
                     problem = Some(format!(
-                        "found trial {} (log time {}) where trial {due} or later was due",
-                        r.trial, mh.log_time
+                        "found trial {} (log time {}) where one of trials {due}..{} was due",
+                        r.trial, mh.log_time, header.spec.trials
                     ));
                     break;
                 }
@@ -552,7 +554,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
             return Some(format!(
                 "chunk (trials {}..{})",
                 c.message_start_time,
-                c.message_end_time + 1
+                c.message_end_time.saturating_add(1)
             ));
         }
         sm.attachment_indexes
