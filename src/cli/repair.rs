@@ -63,7 +63,8 @@ pub fn run(args: RepairArgs) -> anyhow::Result<ExitCode> {
                 .collect();
             eprintln!(
                 "cgrail: repaired {p} into {} ({} trials, {} bytes): rebuilt trials {}, \
-                 checkpoints {}; re-executed {} trials, {} intact ones matched; {}",
+                 checkpoints {}; re-executed {} trials ({} of them intact in the file and \
+                 identical); {}",
                 out.display(),
                 report.trials,
                 report.bytes,

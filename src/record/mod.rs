@@ -33,6 +33,11 @@
 //! `replay --from T` start near `T` and let `record --resume` continue a cut
 //! recording. A file written by `record --resume` equals the uncut one.
 //!
+//! A cut or damaged file loses only what is damaged: [`scan`] walks it
+//! record by record, checking every CRC and finding its way past damage,
+//! [`reader`] keeps every intact trial and checkpoint and lists what is
+//! lost, and [`repair`] rebuilds the original bytes by re-execution.
+//!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
 //! ([`export`]) writes a JSON copy for Foxglove and other MCAP tools.
 //!
