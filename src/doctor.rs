@@ -42,9 +42,12 @@ pub struct RegionReport {
 pub struct PartCheck {
     /// Readable at all.
     pub readable: bool,
-    /// Readable and checked by a CRC (the data-section CRC for the header
-    /// and metadata, the attachment's own CRC for the config).
+    /// Readable, and no damage was found in it.
     pub intact: bool,
+    /// A CRC vouches for it: the data-section CRC for the header and
+    /// metadata (it cannot while other parts of the data section are
+    /// damaged), the attachment's own CRC for the config.
+    pub crc_checked: bool,
     /// Details.
     pub message: String,
 }
@@ -193,11 +196,13 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         header: PartCheck {
             readable: false,
             intact: false,
+            crc_checked: false,
             message: String::new(),
         },
         config: PartCheck {
             readable: false,
             intact: false,
+            crc_checked: false,
             message: String::new(),
         },
         requested: None,
@@ -244,9 +249,12 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         "cgrail {}, {} seed {}, {} trials, format {}",
         h.cgrail_version, h.spec.system, h.spec.seed, h.spec.trials, h.format_version
     );
+    let header_checked =
+        header_damage.is_empty() && (s.data_crc == DataCrc::Match || s.corrected.is_some());
     report.header = PartCheck {
         readable: true,
-        intact: header_damage.is_empty() && s.data_crc == DataCrc::Match,
+        intact: header_damage.is_empty(),
+        crc_checked: header_checked,
         message: if !header_damage.is_empty() {
             let parts: Vec<String> = header_damage
                 .iter()
@@ -270,9 +278,6 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             )
         },
     };
-    if s.corrected.is_some() && header_damage.is_empty() {
-        report.header.intact = true;
-    }
     let attachment = s
         .attachments
         .iter()
@@ -286,6 +291,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         (Some(a), Some(m)) if a.data == m.as_bytes() => PartCheck {
             readable: true,
             intact: true,
+            crc_checked: true,
             message: "intact: the metadata's config equals the config.toml attachment, whose \
                       CRC matches"
                 .into(),
@@ -293,6 +299,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         (Some(_), _) => PartCheck {
             readable: true,
             intact: true,
+            crc_checked: true,
             message: "the config.toml attachment is intact (CRC) and used; the metadata's copy \
                       differs or is lost"
                 .into(),
@@ -300,11 +307,13 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         (None, Some(_)) => PartCheck {
             readable: true,
             intact: report.header.intact,
+            crc_checked: report.header.crc_checked,
             message: "the config.toml attachment is damaged; the metadata's copy is used".into(),
         },
         (None, None) => PartCheck {
             readable: true,
             intact: false,
+            crc_checked: false,
             message: "both copies damaged".into(),
         },
     };
