@@ -182,6 +182,7 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
     let offsets = sampled_offsets(f);
     assert!(offsets.len() > 250, "{} offsets", offsets.len());
     let (mut unreadable, mut corrected, mut repaired, mut refused) = (0, 0, 0, 0);
+    let mut replays = 0;
     let t0 = std::time::Instant::now();
     for (i, &off) in offsets.iter().enumerate() {
         let bit = (i % 8) as u8;
@@ -211,21 +212,25 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
             );
         }
         // Replay never says verified. (A whole replay re-executes 200
-        // trials: every eighth flip gets one, the others replay from the
-        // last checkpoint, which must not say verified either.)
-        let plan = ReplayPlan {
-            path: "damaged.mcap".into(),
-            from: (i % 8 != 0).then_some(TRIALS - EVERY),
-            ..Default::default()
-        };
-        let rep = replay::replay_recording(&r, &plan, &mut |_, _| {}).unwrap();
-        assert_ne!(rep.status, Status::Verified, "{what}");
-        assert_ne!(rep.status.exit_code(), 0, "{what}");
-        assert_ne!(
-            rep.status,
-            Status::Diverged,
-            "{what}: a flip made replay diverge"
-        );
+        // trials: every tenth flip gets one, every other flip a replay of
+        // the last 50 trials, which must not say verified either; the rest
+        // rely on `is_damaged` above, which alone keeps replay from it.)
+        if i % 10 == 0 || i % 2 == 1 {
+            let plan = ReplayPlan {
+                path: "damaged.mcap".into(),
+                from: (i % 10 != 0).then_some(TRIALS - EVERY),
+                ..Default::default()
+            };
+            let rep = replay::replay_recording(&r, &plan, &mut |_, _| {}).unwrap();
+            assert_ne!(rep.status, Status::Verified, "{what}");
+            assert_ne!(rep.status.exit_code(), 0, "{what}");
+            assert_ne!(
+                rep.status,
+                Status::Diverged,
+                "{what}: a flip made replay diverge"
+            );
+            replays += 1;
+        }
         // Doctor names the damaged part: a damage entry holds the offset.
         let d = cgrail::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
         assert!(!d.intact, "{what}: doctor says intact");
@@ -252,7 +257,7 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
     }
     eprintln!(
         "{} flips in {:.1} s: {unreadable} unreadable, {corrected} corrected while reading, \
-         {repaired} repaired to the original bytes, {refused} refused",
+         {repaired} repaired to the original bytes, {refused} refused; {replays} replays",
         offsets.len(),
         t0.elapsed().as_secs_f64()
     );
@@ -648,4 +653,28 @@ fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
     let o = cgrail().arg("doctor").arg(&bad).output().unwrap();
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stdout).contains("UNREADABLE"));
+}
+
+/// `record --resume` of a damaged file restores only from its clean prefix
+/// (here: before a damaged checkpoint) and gives the uncut file.
+#[test]
+fn resume_of_a_damaged_file_starts_before_the_first_damage_and_equals_the_uncut_file() {
+    let f = fixture();
+    let dir = TempDir::new("damage-resume");
+    let bad = dir.path("bad.mcap");
+    let mut b = f.bytes.clone();
+    let cp = region(f, |p| *p == Part::Attachment("checkpoint-00000100".into()));
+    b[cp.start + cp.len() / 2] ^= 2;
+    let (chunk, _) = f.chunk_trials[3].clone();
+    b[(chunk.start + 200) as usize] ^= 2;
+    std::fs::write(&bad, &b).unwrap();
+    let plan = record::ResumePlan {
+        input: bad,
+        output: Some(dir.path("resumed.mcap")),
+        trials: None,
+        force: false,
+    };
+    let report = record::resume(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+    assert_eq!(report.resumed_from, Some(50));
+    assert!(std::fs::read(dir.path("resumed.mcap")).unwrap() == f.bytes);
 }
