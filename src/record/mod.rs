@@ -36,7 +36,7 @@
 //! A cut or damaged file loses only what is damaged: [`scan`] walks it
 //! record by record, checking every CRC and finding its way past damage,
 //! [`reader`] keeps every intact trial and checkpoint and lists what is
-//! lost, and [`repair`] rebuilds the original bytes by re-execution.
+//! lost, and [`repair()`] rebuilds the original bytes by re-execution.
 //!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
 //! ([`export`]) writes a JSON copy for Foxglove and other MCAP tools.
