@@ -6,7 +6,9 @@
 //!   change maps), the base that `agent` and `sim` share.
 //! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
 //! - [`metrics`]: the performance metric of Section IV-B.
-//! - [`record`]: MCAP recordings of those records.
+//! - [`record`]: MCAP recordings of those records; reading what survives damage,
+//!   and `repair` by re-execution.
+//! - [`doctor`]: what in a recording is intact and what is damaged.
 //! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
 //!
 //! [`compare`] holds the field-by-field comparison of two trial records
@@ -19,6 +21,7 @@ pub mod agent;
 pub mod compare;
 pub mod config;
 pub mod diff;
+pub mod doctor;
 pub mod error;
 pub mod eval;
 pub mod experiment;

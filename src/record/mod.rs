@@ -33,6 +33,11 @@
 //! `replay --from T` start near `T` and let `record --resume` continue a cut
 //! recording. A file written by `record --resume` equals the uncut one.
 //!
+//! A cut or damaged file loses only what is damaged: [`scan`] walks it
+//! record by record, checking every CRC and finding its way past damage,
+//! [`reader`] keeps every intact trial and checkpoint and lists what is
+//! lost, and [`repair()`] rebuilds the original bytes by re-execution.
+//!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
 //! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other MCAP tools.
 //!
@@ -45,10 +50,13 @@
 
 pub mod reader;
 pub mod recorder;
+pub mod repair;
+pub mod scan;
 pub mod schema;
 pub mod writer;
 
-pub use reader::{Checkpoint, Damage, Recording, read, read_bytes};
+pub use reader::{Checkpoint, Damage, Recording, TrialRange, read, read_bytes, read_scanned};
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
+pub use repair::{RepairPlan, RepairReport, repair, repair_bytes};
 pub use schema::{CheckpointPolicy, FORMAT_VERSION, RecordingHeader};
 pub use writer::{RecordingWriter, write_recording};
