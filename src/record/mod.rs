@@ -36,10 +36,12 @@
 //! A cut or damaged file loses only what is damaged: [`scan`] walks it
 //! record by record, checking every CRC and finding its way past damage,
 //! [`reader`] keeps every intact trial and checkpoint and lists what is
-//! lost, and [`repair()`] rebuilds the original bytes by re-execution.
+//! lost ([`damage`]), and [`repair()`] rebuilds the original bytes by
+//! re-execution.
 //!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
-//! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other MCAP tools.
+//! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other
+//! MCAP tools.
 //!
 //! # Design
 //!
@@ -48,6 +50,7 @@
 //! name, and the reader can skip them without decoding. They are compressed
 //! by cgrail because MCAP does not compress attachments.
 
+pub mod damage;
 pub mod reader;
 pub mod recorder;
 pub mod repair;
