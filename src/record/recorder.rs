@@ -349,7 +349,7 @@ fn drive(
         }
         let rec = exp.step_trial();
         if let Ok(i) = expected.binary_search_by_key(&rec.trial, |r| r.trial)
-            && let Some(d) = crate::diff::first_field_difference(&expected[i], &rec)
+            && let Some(d) = crate::compare::first_field_difference(&expected[i], &rec)
         {
             return Err(Error::Invalid(format!(
                 "the resumed run differs from the cut recording at trial {}, field `{}` \

@@ -305,7 +305,7 @@ impl Engine<'_> {
         let r = e.step_trial();
         self.stats.reexecuted += 1;
         if let Some(old) = self.rec.record(r.trial) {
-            if let Some(d) = crate::diff::first_field_difference(old, &r) {
+            if let Some(d) = crate::compare::first_field_difference(old, &r) {
                 return Err(self.refusal(format!(
                     "re-executing trial {} gives field `{}` = {} where the intact recording \
                      holds {}: this build does not reproduce it (its dynamics differ, or the \

@@ -33,19 +33,18 @@ pub mod svg;
 use nalgebra::Point3;
 use serde::{Deserialize, Serialize};
 
-use crate::config::{check_range, check_range_u};
 use crate::error::{Error, Result};
+use crate::validate::{check_range, check_range_u};
 
 pub use arm::{ArmModel, ArmPose};
 pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
 pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present, parse_context};
 
-/// Number of box obstacles (three per target).
-pub const N_OBSTACLES: usize = 9;
+/// Number of box obstacles (three per target), the context's bits
+/// ([`crate::percept`]).
+pub use crate::percept::{N_CONTEXTS, N_OBSTACLES};
 /// Number of target spheres.
 pub const N_SPHERES: usize = 3;
-/// Number of contexts (obstacle presence vectors).
-pub const N_CONTEXTS: usize = 1 << N_OBSTACLES;
 
 /// One of the two arms.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
@@ -567,31 +566,31 @@ impl World {
         self.poses[a] = self.arms[a].pose(&self.q[a]);
         let touch = self.scene.touch(&self.poses[a].scoop, self.context);
         let mut change = None;
-        if let Some(Touch::Sphere(i)) = touch {
-            if !self.lit[i as usize] {
-                self.lit[i as usize] = true;
-                // Only the lit sphere's rectangle can change (see `camera`).
-                let region = self.camera.sphere_rect(i as usize);
-                let mut prev = Frame::new();
-                let mut next = Frame::new();
-                self.camera.render_region(
-                    &self.scene,
-                    self.context,
-                    &lit_before,
-                    &before,
-                    region,
-                    &mut prev,
-                );
-                self.camera.render_region(
-                    &self.scene,
-                    self.context,
-                    &self.lit,
-                    &self.poses,
-                    region,
-                    &mut next,
-                );
-                change = ChangeMap::between(&prev, &next);
-            }
+        if let Some(Touch::Sphere(i)) = touch
+            && !self.lit[i as usize]
+        {
+            self.lit[i as usize] = true;
+            // Only the lit sphere's rectangle can change (see `camera`).
+            let region = self.camera.sphere_rect(i as usize);
+            let mut prev = Frame::new();
+            let mut next = Frame::new();
+            self.camera.render_region(
+                &self.scene,
+                self.context,
+                &lit_before,
+                &before,
+                region,
+                &mut prev,
+            );
+            self.camera.render_region(
+                &self.scene,
+                self.context,
+                &self.lit,
+                &self.poses,
+                region,
+                &mut next,
+            );
+            change = ChangeMap::between(&prev, &next);
         }
         StepResult { touch, change }
     }
