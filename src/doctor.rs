@@ -125,22 +125,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
                 c.header.message_end_time.saturating_add(1)
             ));
         }
-        let idx = s.summary.as_ref()?;
-        if let Some(c) = idx
-            .chunk_indexes
-            .iter()
-            .find(|c| c.chunk_start_offset == offset)
-        {
-            return Some(format!(
-                "chunk (trials {}..{})",
-                c.message_start_time,
-                c.message_end_time.saturating_add(1)
-            ));
-        }
-        idx.attachment_indexes
-            .iter()
-            .find(|a| a.offset == offset && a.length == len)
-            .map(|a| format!("attachment '{}'", a.name))
+        s.index_label(offset, Some(len))
     };
     let regions: Vec<RegionReport> = s
         .regions

@@ -599,31 +599,26 @@ fn step_reports_the_touch_of_a_placed_sensor_through_the_arm() {
     // Drive the real arm onto each sphere (in the default world and the
     // legacy one), and onto an obstacle (in the legacy world, whose middle
     // plates lie across the direct reaches).
-    let mut w = world();
-    for (t, arms) in REACHING_ARMS.iter().enumerate() {
-        for &arm in arms.iter() {
-            let plan = plan_reach(&w, arm, t, 0, &PlanOptions::default()).unwrap();
-            let (touch, steps) = replay(&mut w, arm, 0, &plan.deltas).unwrap();
-            assert_eq!(touch, Touch::Sphere(t as u8));
-            assert_eq!(steps, plan.deltas.len());
-        }
-    }
-    let mut w = legacy();
-    for (t, arms) in REACHING_ARMS.iter().enumerate() {
-        for &arm in arms.iter() {
-            let plan = plan_reach(&w, arm, t, 0, &PlanOptions::default()).unwrap();
-            let (touch, steps) = replay(&mut w, arm, 0, &plan.deltas).unwrap();
-            assert_eq!(touch, Touch::Sphere(t as u8));
-            assert_eq!(steps, plan.deltas.len());
-            let direct = direct_reach(&w, arm, t, 4.0).unwrap();
-            let middle = obstacle_index(t, 1);
-            if t == 1 || arm == REACHING_ARMS[t][0] {
-                let hit = replay(&mut w, arm, 1 << middle, &direct);
-                assert_eq!(
-                    hit.map(|h| h.0),
-                    Some(Touch::Obstacle(middle as u8)),
-                    "target {t} {arm:?}"
-                );
+    for (mut w, blocking) in [(world(), false), (legacy(), true)] {
+        for (t, arms) in REACHING_ARMS.iter().enumerate() {
+            for &arm in arms.iter() {
+                let plan = plan_reach(&w, arm, t, 0, &PlanOptions::default()).unwrap();
+                let (touch, steps) = replay(&mut w, arm, 0, &plan.deltas).unwrap();
+                assert_eq!(touch, Touch::Sphere(t as u8));
+                assert_eq!(steps, plan.deltas.len());
+                if !blocking {
+                    continue;
+                }
+                let direct = direct_reach(&w, arm, t, 4.0).unwrap();
+                let middle = obstacle_index(t, 1);
+                if t == 1 || arm == REACHING_ARMS[t][0] {
+                    let hit = replay(&mut w, arm, 1 << middle, &direct);
+                    assert_eq!(
+                        hit.map(|h| h.0),
+                        Some(Touch::Obstacle(middle as u8)),
+                        "target {t} {arm:?}"
+                    );
+                }
             }
         }
     }

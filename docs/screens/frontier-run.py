@@ -1,23 +1,38 @@
-# The frontier of claim 3 on the w0-close family (README, "The frontier of claim 3"):
+# The frontier of claim 3 (README, "The frontier of claim 3"), on one of two families:
 # python3 docs/screens/frontier-run.py 0.015,0.02,0.025,0.03,0.035,0.045,0.055,0.07
-# (after cargo build --release --examples; about 1 min per point on 2 cores).
-# Each point: the middle plates square with half-size h; cgrail probe, then Bandit and C-GRAIL,
-# seeds 0..4, 20,000 trials. Result: docs/screens/frontier-middle-plate.json.
+#   the w0-close family (ungated detector, side plates out of reach);
+#   result docs/screens/frontier-middle-plate.json;
+# python3 docs/screens/frontier-run.py default 0.015,0.02,0.025,0.03,0.035,0.045
+#   the default world (gated detector, all nine plates near);
+#   result docs/screens/frontier-default-middle-plate.json.
+# (After cargo build --release --examples; about 1-2 min per point on 2 cores.)
+# Each point: every sphere's middle plate square with half-size h; cgrail probe, then Bandit
+# and C-GRAIL, seeds 0..4, 20,000 trials; one JSON row per point on stdout.
 import json, subprocess, os, sys
-os.makedirs("/tmp/cgrail-frontier", exist_ok=True)
+default = sys.argv[1] == "default"
+tmp = "/tmp/cgrail-frontier" + ("-default" if default else "")
+os.makedirs(tmp, exist_ok=True)
 root=os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
-hs=[float(x) for x in sys.argv[1].split(",")]
+hs=[float(x) for x in sys.argv[2 if default else 1].split(",")]
 rows=[]
 for h in hs:
     name=f"m{int(round(h*1000)):03d}"
-    cfg=f"""[world]
+    if default:
+        side=f"[[0.015, 0.004, 0.015], [{h}, {h}, 0.004], [0.015, 0.004, 0.015]]"
+        centre=f"[[0.01, 0.01, 0.004], [{h}, {h}, 0.004], [0.01, 0.01, 0.004]]"
+        cfg=f"[world]\nsphere_obstacle_half_extents = [{side}, {centre}, {side}]\n"
+    else:
+        cfg=f"""[agent]
+scd_expert_level = 0.0
+
+[world]
 sphere_centres = [[0.25, 0.1, 0.06], [0.36, 0.0, 0.09], [0.25, -0.1, 0.06]]
 obstacle_offsets = [[0.0, 0.0, 1.0], [0.0, 0.0, -0.045], [0.0, 0.3, 1.0]]
 obstacle_half_extents = [[0.015, 0.004, 0.015], [{h}, {h}, 0.004], [0.015, 0.004, 0.015]]
 """
-    path=f"/tmp/cgrail-frontier/{name}.toml"; open(path,'w').write(cfg)
+    path=f"{tmp}/{name}.toml"; open(path,'w').write(cfg)
     pj=json.loads(subprocess.run([root+'/target/release/cgrail','probe','--config',path,'--format','json'],capture_output=True,text=True,check=True).stdout)
-    out=f"/tmp/cgrail-frontier/out-{name}"
+    out=f"{tmp}/out-{name}"
     subprocess.run([root+'/target/release/examples/claims','--config',path,'--seeds','0..5','--trials','20000','--threads','2','--systems','bandit,c-grail','--out',out],capture_output=True,text=True,check=True)
     def perf(system, trial):
         vals=[]
@@ -38,4 +53,4 @@ obstacle_half_extents = [[0.015, 0.004, 0.015], [{h}, {h}, 0.004], [0.015, 0.004
              bandit_20k=perf('bandit',20000), cgrail_10k=perf('c-grail',10000), cgrail_20k=perf('c-grail',20000), cgrail_ctx=sum(cg_ctx)/5,
              P={p:pj['properties'][p]['holds'] for p in ['P1','P2','P3','P4']})
     rows.append(row); print(json.dumps(row), flush=True)
-json.dump(rows, open("/tmp/cgrail-frontier/rows-" + sys.argv[1].replace(",","_") + ".json","w"), indent=1)
+json.dump(rows, open(f"{tmp}/rows-" + sys.argv[-1].replace(",","_") + ".json","w"), indent=1)

@@ -482,26 +482,8 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
     checkpoints.retain(|c| c.trials <= expected);
 
     // Every damaged part, in file order.
-    let index_label = |offset: u64| -> Option<String> {
-        let sm = s.summary.as_ref()?;
-        if let Some(c) = sm
-            .chunk_indexes
-            .iter()
-            .find(|c| c.chunk_start_offset == offset)
-        {
-            return Some(format!(
-                "chunk (trials {}..{})",
-                c.message_start_time,
-                c.message_end_time.saturating_add(1)
-            ));
-        }
-        sm.attachment_indexes
-            .iter()
-            .find(|a| a.offset == offset)
-            .map(|a| format!("attachment '{}'", a.name))
-    };
     let label = |r: &scan::Region| -> String {
-        if let Some(l) = index_label(r.offset) {
+        if let Some(l) = s.index_label(r.offset, None) {
             return l;
         }
         match &r.part {

@@ -235,6 +235,27 @@ pub struct Scan {
 }
 
 impl Scan {
+    /// What the intact summary's indexes call the record at `offset` (of
+    /// `len` bytes, when given): `chunk (trials a..b)` or `attachment 'name'`.
+    pub fn index_label(&self, offset: u64, len: Option<u64>) -> Option<String> {
+        let sm = self.summary.as_ref()?;
+        if let Some(c) = sm
+            .chunk_indexes
+            .iter()
+            .find(|c| c.chunk_start_offset == offset)
+        {
+            return Some(format!(
+                "chunk (trials {}..{})",
+                c.message_start_time,
+                c.message_end_time.saturating_add(1)
+            ));
+        }
+        sm.attachment_indexes
+            .iter()
+            .find(|a| a.offset == offset && len.is_none_or(|l| a.length == l))
+            .map(|a| format!("attachment '{}'", a.name))
+    }
+
     /// The region holding byte `offset`.
     pub fn region_at(&self, offset: u64) -> Option<&Region> {
         self.regions.iter().find(|r| r.range().contains(&offset))
