@@ -24,6 +24,19 @@ use cgrail::replay::{self, ReplayPlan, Status};
 
 use crate::util::{TempDir, cgrail};
 
+/// Run the binary with `args`, assert its exit code (naming `what` and its
+/// stderr on failure), and return its output.
+fn expect(code: i32, what: &str, args: &[&dyn AsRef<std::ffi::OsStr>]) -> std::process::Output {
+    let o = cgrail().args(args).output().unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(code),
+        "{what}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// Trials of the recording damaged here.
 const TRIALS: u64 = 200;
 /// Trials between checkpoints: 4 chunks and 3 checkpoints.
@@ -345,18 +358,7 @@ fn the_binary_exits_2_on_a_damaged_file_and_repairs_it() {
         assert_eq!(o.status.code(), Some(2), "{}: {err}", r.part);
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains("verified") && err.contains("missing"), "{err}");
-        let o = cgrail()
-            .arg("replay")
-            .arg(&bad)
-            .arg("--partial")
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let o = expect(0, "replay", &[&"replay", &bad, &"--partial"]);
         let o = cgrail().arg("doctor").arg(&bad).output().unwrap();
         assert_eq!(o.status.code(), Some(2));
         let out = String::from_utf8_lossy(&o.stdout);
@@ -364,20 +366,7 @@ fn the_binary_exits_2_on_a_damaged_file_and_repairs_it() {
             out.contains(&format!("{}..{}", r.offset, r.offset + r.len)),
             "{out}"
         );
-        let o = cgrail()
-            .arg("repair")
-            .arg(&bad)
-            .arg("-o")
-            .arg(&fixed)
-            .arg("--force")
-            .output()
-            .unwrap();
-        assert_eq!(
-            o.status.code(),
-            Some(0),
-            "{}",
-            String::from_utf8_lossy(&o.stderr)
-        );
+        let o = expect(0, "repair", &[&"repair", &bad, &"-o", &fixed, &"--force"]);
         assert!(std::fs::read(&fixed).unwrap() == f.bytes, "{}", r.part);
     }
     let o = cgrail().arg("replay").arg(&fixed).output().unwrap();
@@ -585,18 +574,10 @@ fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
 
     // export: one row per intact trial.
     let csv = dir.path("bad.csv");
-    let o = cgrail()
-        .arg("export")
-        .arg(&bad)
-        .args(["--format", "csv", "-o"])
-        .arg(&csv)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
+    let o = expect(
+        0,
+        "export",
+        &[&"export", &bad, &"--format", &"csv", &"-o", &csv],
     );
     let text = std::fs::read_to_string(&csv).unwrap();
     let trials: Vec<u64> = text
@@ -634,19 +615,7 @@ fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
     );
     // Repair restores the checkpoint from trial 0 and the chunk from it.
     let fixed = dir.path("fixed.mcap");
-    let o = cgrail()
-        .arg("repair")
-        .arg(&bad)
-        .arg("-o")
-        .arg(&fixed)
-        .output()
-        .unwrap();
-    assert_eq!(
-        o.status.code(),
-        Some(0),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    let o = expect(0, "repair", &[&"repair", &bad, &"-o", &fixed]);
     assert!(std::fs::read(&fixed).unwrap() == f.bytes);
     // An unreadable file: doctor exits 2 and says why.
     std::fs::write(&bad, b"not a recording at all").unwrap();
