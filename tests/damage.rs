@@ -358,7 +358,7 @@ fn the_binary_exits_2_on_a_damaged_file_and_repairs_it() {
         assert_eq!(o.status.code(), Some(2), "{}: {err}", r.part);
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(err.contains("verified") && err.contains("missing"), "{err}");
-        let o = expect(0, "replay", &[&"replay", &bad, &"--partial"]);
+        expect(0, "replay", &[&"replay", &bad, &"--partial"]);
         let o = cgrail().arg("doctor").arg(&bad).output().unwrap();
         assert_eq!(o.status.code(), Some(2));
         let out = String::from_utf8_lossy(&o.stdout);
@@ -366,7 +366,7 @@ fn the_binary_exits_2_on_a_damaged_file_and_repairs_it() {
             out.contains(&format!("{}..{}", r.offset, r.offset + r.len)),
             "{out}"
         );
-        let o = expect(0, "repair", &[&"repair", &bad, &"-o", &fixed, &"--force"]);
+        expect(0, "repair", &[&"repair", &bad, &"-o", &fixed, &"--force"]);
         assert!(std::fs::read(&fixed).unwrap() == f.bytes, "{}", r.part);
     }
     let o = cgrail().arg("replay").arg(&fixed).output().unwrap();
@@ -574,7 +574,7 @@ fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
 
     // export: one row per intact trial.
     let csv = dir.path("bad.csv");
-    let o = expect(
+    expect(
         0,
         "export",
         &[&"export", &bad, &"--format", &"csv", &"-o", &csv],
@@ -615,7 +615,7 @@ fn summarize_diff_and_export_use_every_intact_trial_and_name_the_gap() {
     );
     // Repair restores the checkpoint from trial 0 and the chunk from it.
     let fixed = dir.path("fixed.mcap");
-    let o = expect(0, "repair", &[&"repair", &bad, &"-o", &fixed]);
+    expect(0, "repair", &[&"repair", &bad, &"-o", &fixed]);
     assert!(std::fs::read(&fixed).unwrap() == f.bytes);
     // An unreadable file: doctor exits 2 and says why.
     std::fs::write(&bad, b"not a recording at all").unwrap();
