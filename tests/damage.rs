@@ -441,15 +441,8 @@ fn repair_refuses_what_it_cannot_rebuild_exactly_and_writes_nothing() {
     let out = dir.path("out.mcap");
     let refused = |bytes: &[u8], needle: &str| {
         std::fs::write(&bad, bytes).unwrap();
-        let o = cgrail()
-            .arg("repair")
-            .arg(&bad)
-            .arg("-o")
-            .arg(&out)
-            .output()
-            .unwrap();
+        let o = expect(2, "repair", &[&"repair", &bad, &"-o", &out]);
         let err = String::from_utf8_lossy(&o.stderr);
-        assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(err.contains(needle), "{needle}: {err}");
         assert_eq!(err.lines().count(), 1, "{err}");
         assert!(!out.exists());
@@ -468,8 +461,7 @@ fn repair_refuses_what_it_cannot_rebuild_exactly_and_writes_nothing() {
     b[prov.end - 1] ^= 4;
     refused(&b, "header or metadata records");
     // Replay does not call that a divergence of the code.
-    let o = cgrail().arg("replay").arg(&bad).output().unwrap();
-    assert_eq!(o.status.code(), Some(2));
+    let o = expect(2, "replay", &[&"replay", &bad]);
     assert!(
         String::from_utf8_lossy(&o.stdout).contains("may be the damage"),
         "{}",
@@ -485,14 +477,7 @@ fn repair_refuses_what_it_cannot_rebuild_exactly_and_writes_nothing() {
     refused(&b[..b.len() / 2], "made by cgrail 0.0.1");
     // Nothing to repair: exit 0, nothing written.
     std::fs::write(&bad, &f.bytes).unwrap();
-    let o = cgrail()
-        .arg("repair")
-        .arg(&bad)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(0));
+    let o = expect(0, "repair", &[&"repair", &bad, &"-o", &out]);
     assert!(String::from_utf8_lossy(&o.stderr).contains("nothing to repair"));
     assert!(!out.exists());
 }
