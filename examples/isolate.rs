@@ -1,0 +1,213 @@
+//! One goal learned alone: the C-GRAIL agent in a world where only sphere
+//! `--goal` lights up (touching another sphere still ends the trial, with
+//! the Appendix's reward for another sphere, but it is never discovered as
+//! a goal), so every trial after its discovery pursues that one goal with
+//! the real agent code (context detector, expert selection, transfer).
+//! Answers in seconds how often a goal's experts learn it and how often they
+//! retreat (learn to avoid it), per seed, without the other goals' timing.
+//!
+//! ```sh
+//! cargo run --release --example isolate -- 0..40 1500 [config.toml] [--goal 1] [--threads 2]
+//! ```
+//!
+//! `--mask 0bBITS` keeps only those plates (the drawn context AND the mask);
+//! `--pass-other-spheres` lets the sensor pass through the other spheres
+//! (they neither end the trial nor reward it): mechanism tests.
+//!
+//! Per seed: the trial of discovery, successes in the goal's first 300
+//! attempts, success over its last 500 attempts, goal-contexts; then the
+//! share of seeds below 0.1 over the last 500 attempts (retreat) and the
+//! mean.
+use cgrail::agent::{Agent, System};
+use cgrail::experiment::{Env, Outcome, SimEnv, Streams, run_trial};
+use cgrail::rng::Stream;
+use cgrail::sim::{ChangeMap, World};
+
+struct Isolated {
+    inner: SimEnv,
+    target: u8,
+    mask: u16,
+    other_ends: bool,
+}
+
+impl Env for Isolated {
+    type Map = ChangeMap;
+    fn draw_context(&self, stream: &mut Stream) -> u16 {
+        self.inner.draw_context(stream)
+    }
+    fn reset(&mut self, context: u16) {
+        self.inner.reset(context & self.mask)
+    }
+    fn joints(&self, arm: u8) -> [f64; 4] {
+        self.inner.joints(arm)
+    }
+    fn step(&mut self, arm: u8, delta: [f64; 4]) -> (Option<Outcome>, Option<ChangeMap>) {
+        let (touch, ch) = self.inner.step(arm, delta);
+        match touch {
+            Some(Outcome::Sphere(s)) if s != self.target && self.other_ends => (touch, None),
+            Some(Outcome::Sphere(s)) if s != self.target => (None, None),
+            _ => (touch, ch),
+        }
+    }
+    fn joint_limits(&self) -> [(f64, f64); 4] {
+        self.inner.joint_limits()
+    }
+    fn max_delta(&self) -> [f64; 4] {
+        self.inner.max_delta()
+    }
+    fn max_steps(&self) -> u32 {
+        self.inner.max_steps()
+    }
+}
+
+#[derive(Clone, Copy, Default)]
+struct SeedResult {
+    discovered: Option<u64>,
+    first300: u32,
+    last_rate: f64,
+    contexts: usize,
+    attempts: u64,
+    /// How the goal's first 300 attempts ended: plate 0..9, another sphere,
+    /// time-out, success.
+    early_ends: [u32; 12],
+}
+
+fn run_seed(config: &cgrail::Config, system: System, target: u8, mask: u16, other_ends: bool, seed: u64, trials: u64) -> SeedResult {
+    let world = World::new(&config.world).unwrap();
+    let inner = SimEnv {
+        world,
+        max_steps: config.world.max_steps,
+    };
+    let mut env = Isolated { inner, target, mask, other_ends };
+    let mut agent: Agent<ChangeMap> =
+        Agent::new(system, &config.agent, env.joint_limits(), env.max_delta());
+    let mut streams = Streams::new(seed);
+    let mut digest = 0u64;
+    let mut res = SeedResult::default();
+    let mut outcomes: Vec<bool> = Vec::new();
+    for t in 0..trials {
+        let r = run_trial(t, &mut agent, &mut env, &mut streams, &mut digest);
+        if !r.discovered_goals.is_empty() && res.discovered.is_none() {
+            res.discovered = Some(t);
+        }
+        if r.goal.is_some() {
+            if outcomes.len() < 300 {
+                let k = if r.success {
+                    11
+                } else {
+                    match r.outcome {
+                        Outcome::Obstacle(p) => p as usize,
+                        Outcome::Sphere(_) => 9,
+                        Outcome::Timeout => 10,
+                    }
+                };
+                res.early_ends[k] += 1;
+            }
+            outcomes.push(r.success);
+        }
+    }
+    res.attempts = outcomes.len() as u64;
+    res.first300 = outcomes.iter().take(300).filter(|&&s| s).count() as u32;
+    let tail = &outcomes[outcomes.len().saturating_sub(500)..];
+    res.last_rate = tail.iter().filter(|&&s| s).count() as f64 / tail.len().max(1) as f64;
+    res.contexts = agent.context_count();
+    res
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let (a, b) = args[0].split_once("..").expect("seeds as A..B");
+    let (s0, s1): (u64, u64) = (a.parse().unwrap(), b.parse().unwrap());
+    let trials: u64 = args[1].parse().unwrap();
+    let mut config = cgrail::Config::default();
+    let mut target = 1u8;
+    let mut threads = 2usize;
+    let mut system = System::CGrail;
+    let mut quiet = false;
+    let mut mask = 0x1ffu16;
+    let mut other_ends = true;
+    let mut i = 2;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--goal" => {
+                target = args[i + 1].parse().unwrap();
+                i += 1;
+            }
+            "--threads" => {
+                threads = args[i + 1].parse().unwrap();
+                i += 1;
+            }
+            "--system" => {
+                system = args[i + 1].parse().unwrap();
+                i += 1;
+            }
+            "--quiet" => quiet = true,
+            "--mask" => {
+                mask = u16::from_str_radix(args[i + 1].trim_start_matches("0b"), 2).unwrap();
+                i += 1;
+            }
+            "--pass-other-spheres" => other_ends = false,
+            p => config = cgrail::Config::from_toml_file(std::path::Path::new(p)).unwrap(),
+        }
+        i += 1;
+    }
+    let seeds: Vec<u64> = (s0..s1).collect();
+    let mut results = vec![SeedResult::default(); seeds.len()];
+    let chunk = seeds.len().div_ceil(threads.max(1));
+    std::thread::scope(|sc| {
+        for (ss, rs) in seeds.chunks(chunk).zip(results.chunks_mut(chunk)) {
+            let config = &config;
+            sc.spawn(move || {
+                for (s, r) in ss.iter().zip(rs.iter_mut()) {
+                    *r = run_seed(config, system, target, mask, other_ends, *s, trials);
+                }
+            });
+        }
+    });
+    let mut retreat = 0;
+    let mut sum = 0.0;
+    for (s, r) in seeds.iter().zip(&results) {
+        if !quiet {
+            println!(
+                "seed {s}: discovered {:?} attempts {} first300 {} last500 {:.2} contexts {}",
+                r.discovered, r.attempts, r.first300, r.last_rate, r.contexts
+            );
+        }
+        if r.last_rate < 0.1 {
+            retreat += 1;
+        }
+        sum += r.last_rate;
+    }
+    let below = |x: f64| results.iter().filter(|r| r.last_rate < x).count();
+    let mut sorted: Vec<f64> = results.iter().map(|r| r.last_rate).collect();
+    sorted.sort_by(f64::total_cmp);
+    let first300: f64 =
+        results.iter().map(|r| r.first300 as f64).sum::<f64>() / results.len() as f64;
+    for (name, keep) in [("learning", false), ("retreating", true)] {
+        let group: Vec<&SeedResult> =
+            results.iter().filter(|r| (r.last_rate < 0.1) == keep).collect();
+        let mut ends = [0u32; 12];
+        for r in &group {
+            for k in 0..12 {
+                ends[k] += r.early_ends[k];
+            }
+        }
+        let n = group.len().max(1) as f64;
+        println!(
+            "  {name} seeds ({}): first 300 attempts end, per seed: plates {:?} other sphere {:.1} time-out {:.1} success {:.1}",
+            group.len(),
+            ends[..9].iter().map(|&c| (c as f64 / n * 10.0).round() / 10.0).collect::<Vec<_>>(),
+            ends[9] as f64 / n,
+            ends[10] as f64 / n,
+            ends[11] as f64 / n
+        );
+    }
+    println!(
+        "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}",
+        seeds.len(),
+        below(0.3),
+        below(0.5),
+        sum / seeds.len() as f64,
+        sorted[sorted.len() / 10],
+    );
+}

@@ -1,0 +1,126 @@
+//! What an untrained expert's exploration is worth to each goal: for each
+//! arm and each sphere taken as the pursued goal, the mean discounted return
+//! of random exploration (the Appendix's rewards: +1 the pursued sphere, 0
+//! another sphere, -1 a plate, -0.5 at the time-out, discount 0.99), exact
+//! over the 512 contexts of every rollout (the probe's traces), and which
+//! plates take the plate touches.
+//!
+//! ```sh
+//! cargo run --release --example returns -- [config.toml] [--rollouts N] [--sd SD]
+//! ```
+//!
+//! A negative return for a goal means that, before any success, the critic
+//! learns that moving is worse than staying put (a time-out 800 steps away
+//! is worth -0.5 * 0.99^800 = -0.0002): the retreat.
+use cgrail::agent::expert::JOINTS;
+use cgrail::probe::{End, rollout};
+use cgrail::rng::{Stream, StreamId};
+use cgrail::sim::{Arm, N_CONTEXTS, N_OBSTACLES, N_SPHERES, World};
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let mut config = cgrail::Config::default();
+    let mut rollouts = 2000u64;
+    let mut sd = 2.0;
+    let mut i = 0;
+    while i < args.len() {
+        match args[i].as_str() {
+            "--rollouts" => {
+                rollouts = args[i + 1].parse().unwrap();
+                i += 1;
+            }
+            "--sd" => {
+                sd = args[i + 1].parse().unwrap();
+                i += 1;
+            }
+            p => config = cgrail::Config::from_toml_file(std::path::Path::new(p)).unwrap(),
+        }
+        i += 1;
+    }
+    let world = World::new(&config.world).unwrap();
+    let a = &config.agent;
+    let gamma: f64 = a.discount;
+    for arm in Arm::ALL {
+        let mut rng = Stream::for_job(0, StreamId::Probe, arm.index() as u64);
+        // returns[goal], sphere touches, plate touches by plate, timeouts,
+        // discounted weights of sphere and plate touches.
+        let mut ret = [0.0f64; N_SPHERES];
+        let mut sph = [0u64; N_SPHERES];
+        let mut sph_disc = [0.0f64; N_SPHERES];
+        let mut pl = [0u64; N_OBSTACLES];
+        let mut pl_disc = [0.0f64; N_OBSTACLES];
+        let mut to = 0u64;
+        let mut n = 0u64;
+        for _ in 0..rollouts {
+            let tr = rollout(
+                &world,
+                config.world.max_steps,
+                arm,
+                [0.5; JOINTS],
+                sd,
+                a.noise_ema,
+                &mut rng,
+            );
+            for ctx in 0..N_CONTEXTS as u16 {
+                n += 1;
+                let (end, step) = tr.in_context(ctx);
+                let disc = libm::pow(gamma, (step - 1) as f64);
+                match end {
+                    End::Sphere(s) => {
+                        sph[s as usize] += 1;
+                        sph_disc[s as usize] += disc;
+                        ret[s as usize] += disc * a.reward_goal;
+                        for (g, r) in ret.iter_mut().enumerate() {
+                            if g != s as usize {
+                                *r += disc * a.reward_other_sphere;
+                            }
+                        }
+                    }
+                    End::Plate(p) => {
+                        pl[p as usize] += 1;
+                        pl_disc[p as usize] += disc;
+                        for r in ret.iter_mut() {
+                            *r += disc * a.reward_obstacle;
+                        }
+                    }
+                    End::Timeout => {
+                        to += 1;
+                        for r in ret.iter_mut() {
+                            *r += disc * a.reward_timeout;
+                        }
+                    }
+                }
+            }
+        }
+        let nf = n as f64;
+        println!(
+            "{arm:?} arm, {rollouts} rollouts x 512 contexts, sd {sd}: timeouts {:.3}",
+            to as f64 / nf
+        );
+        for s in 0..N_SPHERES {
+            println!(
+                "  sphere {s}: touched {:.3} (discounted {:.4}); return if pursued {:+.4}",
+                sph[s] as f64 / nf,
+                sph_disc[s] / nf,
+                ret[s] / nf
+            );
+        }
+        for s in 0..N_SPHERES {
+            let k = 3 * s;
+            println!(
+                "  plates of sphere {s} (left, middle, right): touched {:.3} {:.3} {:.3} (discounted {:.4} {:.4} {:.4})",
+                pl[k] as f64 / nf,
+                pl[k + 1] as f64 / nf,
+                pl[k + 2] as f64 / nf,
+                pl_disc[k] / nf,
+                pl_disc[k + 1] / nf,
+                pl_disc[k + 2] / nf
+            );
+        }
+        println!(
+            "  all plates: touched {:.3} (discounted {:.4})",
+            pl.iter().sum::<u64>() as f64 / nf,
+            pl_disc.iter().sum::<f64>() / nf
+        );
+    }
+}
