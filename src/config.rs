@@ -5,8 +5,22 @@
 //! appendix values where the paper gives one, and cgrail's documented choice
 //! where it does not. A config file is TOML with the same shape; fields left
 //! out keep their defaults.
+//!
+//! # One way to say each thing
+//!
+//! [`Config::to_toml`] (what `cgrail config` prints and a recording stores)
+//! holds every field, and no field of it is overridden by another: changing
+//! any one changes the run (tested as a property over every field, in
+//! `tests/config.rs`). The one input shorthand is the shared plate layout
+//! of [`crate::sim::WorldConfig`] (`obstacle_offsets`,
+//! `obstacle_half_extents`: the same plates at every sphere); a file that
+//! gives it together with the per-sphere field it abbreviates is refused,
+//! naming both. Recordings written before that rule hold both (the
+//! per-sphere field won); [`Config::from_recorded_toml`] reads them as
+//! they ran.
 
 use serde::{Deserialize, Serialize};
+use std::collections::BTreeMap;
 use std::path::Path;
 
 use crate::error::{Error, Result};
@@ -32,25 +46,32 @@ impl Config {
 
     /// Parse a TOML config and validate it.
     ///
-    /// A `[world]` table that gives the shared plate layout
-    /// (`obstacle_offsets`, `obstacle_half_extents`) but not its per-sphere
-    /// counterpart means that layout for every sphere: the default world's
-    /// per-sphere placement never overrides what the file says.
+    /// A `[world]` table may give the shared plate layout
+    /// (`obstacle_offsets`, `obstacle_half_extents`) as shorthand for the
+    /// same layout at every sphere, but not together with its per-sphere
+    /// counterpart (`sphere_obstacle_offsets`,
+    /// `sphere_obstacle_half_extents`): that is refused, naming both.
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
-        let bad = |e: toml::de::Error| Error::ConfigFile {
-            path: path.to_path_buf(),
-            message: e.to_string().trim_end().replace('\n', " "),
-        };
-        let mut cfg: Config = toml::from_str(text).map_err(bad)?;
-        let table: toml::Table = toml::from_str(text).map_err(bad)?;
-        let world = table.get("world").and_then(|w| w.as_table());
-        let given = |key: &str| world.is_some_and(|w| w.contains_key(key));
-        if given("obstacle_offsets") && !given("sphere_obstacle_offsets") {
-            cfg.world.sphere_obstacle_offsets = None;
+        let cfg: Config = toml::from_str(text).map_err(|e| bad_file(path, e))?;
+        cfg.validate()?;
+        Ok(cfg)
+    }
+
+    /// Parse the config stored in a recording and validate it. As
+    /// [`Config::from_toml_str`], except that a recording written before
+    /// the one-way rule may hold a shorthand beside its per-sphere field:
+    /// the per-sphere field is what that run used, so the shorthand is
+    /// dropped.
+    pub fn from_recorded_toml(text: &str, path: &Path) -> Result<Self> {
+        let mut table: toml::Table = toml::from_str(text).map_err(|e| bad_file(path, e))?;
+        if let Some(world) = table.get_mut("world").and_then(|w| w.as_table_mut()) {
+            for (short, per) in crate::sim::SHORTHANDS {
+                if world.contains_key(per) {
+                    world.remove(short);
+                }
+            }
         }
-        if given("obstacle_half_extents") && !given("sphere_obstacle_half_extents") {
-            cfg.world.sphere_obstacle_half_extents = None;
-        }
+        let cfg: Config = table.try_into().map_err(|e| bad_file(path, e))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -61,8 +82,68 @@ impl Config {
         Self::from_toml_str(&text, path)
     }
 
-    /// The config as TOML text (what `record` attaches to a recording).
+    /// The config as TOML text: every field, each said one way (what
+    /// `cgrail config` prints and `record` stores in a recording). It reads
+    /// back to the same config and the same text.
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a Config always serialises to TOML")
+    }
+
+    /// A short name of the config: the first 16 hex digits of the blake3
+    /// hash of [`Config::to_toml`]. Two configs have the same fingerprint
+    /// exactly when they say the same (up to a 2^-64 chance).
+    pub fn fingerprint(&self) -> String {
+        blake3::hash(self.to_toml().as_bytes()).to_hex()[..16].to_string()
+    }
+
+    /// Every field by dotted path (`world.max_steps`), an array as one
+    /// value, each as TOML text (what `cgrail diff` compares).
+    pub fn settings(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        flatten("", &self.as_toml_value(), false, &mut m);
+        m
+    }
+
+    /// Every leaf by path, array elements by index
+    /// (`world.sphere_centres[1][2]`), each as TOML text (what `cgrail
+    /// summarize` labels groups with).
+    pub fn leaf_settings(&self) -> BTreeMap<String, String> {
+        let mut m = BTreeMap::new();
+        flatten("", &self.as_toml_value(), true, &mut m);
+        m
+    }
+
+    fn as_toml_value(&self) -> toml::Value {
+        toml::Value::try_from(self).expect("a Config always serialises to TOML")
+    }
+}
+
+fn bad_file(path: &Path, e: toml::de::Error) -> Error {
+    Error::ConfigFile {
+        path: path.to_path_buf(),
+        message: e.to_string().trim_end().replace('\n', " "),
+    }
+}
+
+fn flatten(prefix: &str, v: &toml::Value, elements: bool, out: &mut BTreeMap<String, String>) {
+    match v {
+        toml::Value::Table(t) => {
+            for (k, v) in t {
+                let key = if prefix.is_empty() {
+                    k.clone()
+                } else {
+                    format!("{prefix}.{k}")
+                };
+                flatten(&key, v, elements, out);
+            }
+        }
+        toml::Value::Array(a) if elements => {
+            for (i, v) in a.iter().enumerate() {
+                flatten(&format!("{prefix}[{i}]"), v, elements, out);
+            }
+        }
+        other => {
+            out.insert(prefix.to_string(), other.to_string());
+        }
     }
 }

@@ -194,8 +194,7 @@ fn settings_difference(a: &Recording, b: &Recording) -> Vec<SettingDifference> {
         m.insert("system".to_string(), h.spec.system.to_string());
         m.insert("seed".to_string(), h.spec.seed.to_string());
         m.insert("trials".to_string(), h.spec.trials.to_string());
-        let config = toml::Value::try_from(&h.spec.config).unwrap_or(toml::Value::Boolean(false));
-        flatten_toml("", &config, &mut m);
+        m.extend(h.spec.config.settings());
         m
     };
     let (ma, mb) = (flat(a), flat(b));
@@ -222,24 +221,6 @@ fn settings_difference(a: &Recording, b: &Recording) -> Vec<SettingDifference> {
         }
     }
     out
-}
-
-fn flatten_toml(prefix: &str, v: &toml::Value, out: &mut BTreeMap<String, String>) {
-    match v {
-        toml::Value::Table(t) => {
-            for (k, v) in t {
-                let key = if prefix.is_empty() {
-                    k.clone()
-                } else {
-                    format!("{prefix}.{k}")
-                };
-                flatten_toml(&key, v, out);
-            }
-        }
-        other => {
-            out.insert(prefix.to_string(), other.to_string());
-        }
-    }
 }
 
 fn curve_effects(a: &[TrialRecord], b: &[TrialRecord]) -> Vec<GoalEffect> {

@@ -24,17 +24,27 @@ pub const GOAL_NAMES: [&str; SPHERES] = [
     "goal 3 (right sphere)",
 ];
 
-/// Mean, min and max over seeds of one goal's curve, point by point.
-/// Curves are aligned by index and cut to the shortest.
+/// Mean, min and max over seeds of one goal's curve, point by point, at
+/// the trial counts every curve has (a cut or damaged run has fewer).
 pub fn spread(seeds: &[Vec<CurvePoint>], sphere: usize) -> Vec<(u64, f64, f64, f64)> {
-    let n = seeds.iter().map(Vec::len).min().unwrap_or(0);
-    (0..n)
-        .map(|i| {
-            let vals: Vec<f64> = seeds.iter().map(|c| c[i].perf[sphere]).collect();
+    let Some(first) = seeds.first() else {
+        return vec![];
+    };
+    first
+        .iter()
+        .filter_map(|p| {
+            let vals: Vec<f64> = seeds
+                .iter()
+                .map(|c| {
+                    c.binary_search_by_key(&p.trials, |q| q.trials)
+                        .ok()
+                        .map(|i| c[i].perf[sphere])
+                })
+                .collect::<Option<Vec<f64>>>()?;
             let mean = vals.iter().sum::<f64>() / vals.len() as f64;
             let lo = vals.iter().copied().fold(f64::INFINITY, f64::min);
             let hi = vals.iter().copied().fold(f64::NEG_INFINITY, f64::max);
-            (seeds[0][i].trials, mean, lo, hi)
+            Some((p.trials, mean, lo, hi))
         })
         .collect()
 }
@@ -84,7 +94,10 @@ pub fn learning_curves_svg(
                 .max(1);
             let mut chart = ChartBuilder::on(area)
                 .caption(
-                    format!("{title} ({} seeds)", seeds.len()),
+                    match seeds.len() {
+                        1 => format!("{title} (1 seed)"),
+                        n => format!("{title} ({n} seeds)"),
+                    },
                     ("sans-serif", 20),
                 )
                 .margin(12)

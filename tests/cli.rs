@@ -532,7 +532,7 @@ fn summarize_reports_in_three_stable_formats() {
     let o = run(&["summarize", astr, "--format", "json"]);
     assert_eq!(code(&o), 0, "{}", stderr(&o));
     let v = json(&o);
-    assert_eq!(v["format"], "cgrail-summary/1");
+    assert_eq!(v["format"], "cgrail-summary/2");
     assert_eq!(v["every"], 8);
     let r = &v["runs"][0];
     assert_eq!(r["trials"], 400);

@@ -33,9 +33,8 @@ const REACH: [f64; 4] = [0.5, 0.5, 0.0, 1.0];
 /// of that touch.
 fn blocked_world() -> (WorldConfig, ChangeMap) {
     let mut cfg = WorldConfig {
-        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
-        sphere_obstacle_offsets: None,
-        sphere_obstacle_half_extents: None,
+        sphere_obstacle_offsets: [[[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]]; 3],
+        sphere_obstacle_half_extents: [WorldConfig::default().sphere_obstacle_half_extents[0]; 3],
         ..Default::default()
     };
     let mut w = World::new(&cfg).unwrap();
@@ -52,8 +51,10 @@ fn blocked_world() -> (WorldConfig, ChangeMap) {
     };
     let p = path[path.len() - 10];
     let c = w.scene().spheres[0];
-    cfg.obstacle_offsets[1] = [p.x - c.x, p.y - c.y, p.z - c.z];
-    cfg.obstacle_half_extents[1] = [0.01, 0.01, 0.003];
+    for t in 0..3 {
+        cfg.sphere_obstacle_offsets[t][1] = [p.x - c.x, p.y - c.y, p.z - c.z];
+        cfg.sphere_obstacle_half_extents[t][1] = [0.01, 0.01, 0.003];
+    }
     World::new(&cfg).unwrap();
     (cfg, map)
 }

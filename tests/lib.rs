@@ -24,6 +24,10 @@ mod golden;
 mod fixtures;
 // `eval`: a scripted agent's blocked reach, threads, nothing changed, CLI.
 mod eval;
+// Issue #19 item 2: every config field said one way, printed, and acted on.
+mod config;
+// Issue #19 item 1: summarize groups runs by system and settings.
+mod summarize;
 // `probe`: traces agree with World::step in every context; P1-P4 judged.
 mod probe;
 // The step loop allocates nothing (a counting allocator).

@@ -96,9 +96,8 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
     // sphere's middle plate across it (centred on where the reach is ten
     // steps before the touch), the side plates out of reach.
     let mut cfg = WorldConfig {
-        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]],
-        sphere_obstacle_offsets: None,
-        sphere_obstacle_half_extents: None,
+        sphere_obstacle_offsets: [[[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.3, 1.0]]; 3],
+        sphere_obstacle_half_extents: [WorldConfig::default().sphere_obstacle_half_extents[0]; 3],
         ..Default::default()
     };
     let o = [0.5, 0.5, 0.0, 1.0];
@@ -112,8 +111,10 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
     }
     let p = w.scoop_centre(Arm::Left);
     let c = w.scene().spheres[0];
-    cfg.obstacle_offsets[1] = [p.x - c.x, p.y - c.y, p.z - c.z];
-    cfg.obstacle_half_extents[1] = [0.01, 0.01, 0.003];
+    for t in 0..3 {
+        cfg.sphere_obstacle_offsets[t][1] = [p.x - c.x, p.y - c.y, p.z - c.z];
+        cfg.sphere_obstacle_half_extents[t][1] = [0.01, 0.01, 0.003];
+    }
     let t = trace(&cfg, Arm::Left, o, 0.0, 1);
     assert_eq!(t.sphere, Some(0));
     for i in (0..9).filter(|&i| i != 1) {
@@ -149,9 +150,8 @@ fn a_plate_across_a_reach_blocks_it_exactly_where_it_is_present() {
 #[test]
 fn plates_out_of_reach_are_never_touched() {
     let cfg = WorldConfig {
-        obstacle_offsets: [[0.0, 0.0, 1.0], [0.0, 0.0, 1.2], [0.0, 0.3, 1.0]],
-        sphere_obstacle_offsets: None,
-        sphere_obstacle_half_extents: None,
+        sphere_obstacle_offsets: [[[0.0, 0.0, 1.0], [0.0, 0.0, 1.2], [0.0, 0.3, 1.0]]; 3],
+        sphere_obstacle_half_extents: [WorldConfig::default().sphere_obstacle_half_extents[0]; 3],
         ..Default::default()
     };
     let report = probe::probe(&cfg, &AgentConfig::default(), &small()).unwrap();

@@ -299,11 +299,13 @@ fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
             "joint {j}: {q0:?} -> {q1:?}"
         );
     }
-    // The default (all ones) is the scalar range exactly, and a config
-    // leaves the field out, so configs written before it read the same.
+    // The default (all ones) is the scalar range exactly; the dump prints
+    // it (every field), and a config written before it existed reads as all ones.
     assert_eq!(world().max_delta(), [0.75f64.to_radians(); 4]);
     let text = ::cgrail::Config::default().to_toml();
-    assert!(!text.contains("joint_delta_scale"), "{text}");
+    assert!(text.contains("joint_delta_scale = [1.0, 1.0, 1.0, 1.0]"), "{text}");
+    let old = ::cgrail::Config::from_toml_str("[world]\nmax_steps = 700\n", std::path::Path::new("x.toml")).unwrap();
+    assert_eq!(old.world.joint_delta_scale, [1.0; 4]);
     let scaled = ::cgrail::Config {
         world: cfg.clone(),
         ..Default::default()
@@ -317,30 +319,27 @@ fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
 
 #[test]
 fn per_sphere_obstacle_fields_place_each_spheres_plates() {
-    let mut cfg = WorldConfig {
-        sphere_obstacle_offsets: None,
-        sphere_obstacle_half_extents: None,
-        ..WorldConfig::default()
-    };
-    // Not given: the shared pattern, and configs leave the fields out.
+    let mut cfg = WorldConfig::default();
+    let side = cfg.sphere_obstacle_offsets[0];
+    let side_half = cfg.sphere_obstacle_half_extents[0];
+    cfg.set_shared_plates(side, side_half);
+    // The shared layout is the per-sphere fields with it three times, and
+    // the dump says it that way (there is no other).
     let text = ::cgrail::Config {
         world: cfg.clone(),
         ..Default::default()
     }
     .to_toml();
-    assert!(!text.contains("sphere_obstacle"), "{text}");
+    assert!(text.contains("sphere_obstacle_offsets"), "{text}");
+    assert!(!text.contains("\nobstacle_offsets"), "{text}");
     let shared = Scene::new(&cfg);
-    let mut offsets = [cfg.obstacle_offsets; 3];
-    let mut halves = [cfg.obstacle_half_extents; 3];
-    // The same values per sphere give the same scene.
-    cfg.sphere_obstacle_offsets = Some(offsets);
-    cfg.sphere_obstacle_half_extents = Some(halves);
-    assert_eq!(Scene::new(&cfg).obstacles, shared.obstacles);
+    let mut offsets = [side; 3];
+    let mut halves = [side_half; 3];
     // One sphere's plate moved and resized: only that obstacle changes.
     offsets[1][1] = [-0.03, 0.0, -0.05];
     halves[1][1] = [0.02, 0.02, 0.004];
-    cfg.sphere_obstacle_offsets = Some(offsets);
-    cfg.sphere_obstacle_half_extents = Some(halves);
+    cfg.sphere_obstacle_offsets = offsets;
+    cfg.sphere_obstacle_half_extents = halves;
     let scene = Scene::new(&cfg);
     for i in 0..N_OBSTACLES {
         if i == obstacle_index(1, 1) {
@@ -361,11 +360,11 @@ fn per_sphere_obstacle_fields_place_each_spheres_plates() {
     assert_eq!(back.world, cfg);
     // A plate inside its sphere is refused, naming the per-sphere field.
     offsets[2][0] = [0.0, 0.0, 0.0];
-    cfg.sphere_obstacle_offsets = Some(offsets);
+    cfg.sphere_obstacle_offsets = offsets;
     let e = World::new(&cfg).unwrap_err().to_string();
     assert!(e.contains("world.sphere_obstacle_offsets[2][0]"), "{e}");
     offsets[2][0] = [0.0, 0.0, 9.0];
-    cfg.sphere_obstacle_offsets = Some(offsets);
+    cfg.sphere_obstacle_offsets = offsets;
     let e = World::new(&cfg).unwrap_err().to_string();
     assert!(e.contains("world.sphere_obstacle_offsets[2][0][2]"), "{e}");
 }
@@ -396,8 +395,9 @@ fn a_step_moves_the_sensor_less_than_an_obstacle_is_thick() {
     // thinnest obstacle plus the sensor's diameter, so no touch is skipped.
     let cfg = WorldConfig::default();
     let thinnest = cfg
-        .obstacle_half_extents
+        .sphere_obstacle_half_extents
         .iter()
+        .flatten()
         .flat_map(|h| h.iter())
         .fold(f64::MAX, |a, &b| a.min(2.0 * b));
     let bound = thinnest + 2.0 * cfg.sensor_radius;
@@ -1058,11 +1058,8 @@ fn bad_world_config_names_the_field() {
     bad(&|c| c.joint_max_deg[1] = -10.0, "world.joint_max_deg[1]");
     bad(&|c| c.sphere_radius = -0.01, "world.sphere_radius");
     bad(
-        &|c| {
-            c.sphere_obstacle_offsets = None;
-            c.obstacle_offsets[1] = [0.0, 0.0, 0.0];
-        },
-        "world.obstacle_offsets[1]",
+        &|c| c.sphere_obstacle_offsets[0][1] = [0.0, 0.0, 0.0],
+        "world.sphere_obstacle_offsets[0][1]",
     );
     bad(
         &|c| c.camera_target = [0.0, 0.0, 0.0],
@@ -1089,7 +1086,7 @@ fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
     let w = parse(
         "[world]\nobstacle_offsets = [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]\n",
     );
-    assert_eq!(w.sphere_obstacle_offsets, None);
+    assert_eq!(w.sphere_obstacle_offsets, [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]; 3]);
     assert_eq!(
         w.sphere_obstacle_half_extents,
         d.sphere_obstacle_half_extents
@@ -1101,7 +1098,6 @@ fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
     let w = parse(
         "[world]\nobstacle_half_extents = [[0.01, 0.004, 0.01], [0.01, 0.01, 0.004], [0.01, 0.004, 0.01]]\n",
     );
-    assert_eq!(w.sphere_obstacle_half_extents, None);
     assert_eq!(w.sphere_obstacle_offsets, d.sphere_obstacle_offsets);
     assert_eq!(w.obstacle_geometry(1, 0).1, [0.01, 0.004, 0.01]);
     // Nothing about plates given: the default per-sphere layout.
@@ -1109,15 +1105,19 @@ fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
         parse("[world]\nmax_steps = 700\n").sphere_obstacle_offsets,
         d.sphere_obstacle_offsets
     );
-    // Both given: the per-sphere field wins.
+    // Both given: refused, naming both (tests/config.rs); a recording
+    // made before that rule reads with the per-sphere field, as it ran.
     let both = "[world]\nobstacle_offsets = [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]\n\
         sphere_obstacle_offsets = [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]], \
         [[0.0, 0.07, 0.0], [0.0, 0.0, -0.05], [0.0, -0.07, 0.0]], \
         [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]]\n";
-    assert_eq!(parse(both).obstacle_geometry(1, 0).0, [0.0, 0.07, 0.0]);
-    // The legacy screen keeps its own plates.
+    let e = cgrail::Config::from_toml_str(both, path).unwrap_err().to_string();
+    assert!(e.contains("world.obstacle_offsets") && e.contains("world.sphere_obstacle_offsets"), "{e}");
+    let recorded = cgrail::Config::from_recorded_toml(both, path).unwrap().world;
+    assert_eq!(recorded.obstacle_geometry(1, 0).0, [0.0, 0.07, 0.0]);
+    // The legacy screen keeps its own plates, the same at every sphere.
     let legacy = legacy_config();
-    assert_eq!(legacy.sphere_obstacle_offsets, None);
+    assert_eq!(legacy.sphere_obstacle_offsets[0], legacy.sphere_obstacle_offsets[1]);
     assert_eq!(legacy.obstacle_geometry(1, 1).0, [-0.02, 0.0, -0.055]);
 }
 

@@ -10,9 +10,9 @@ use cgrail::summary;
 pub enum Format {
     /// A table for people.
     Text,
-    /// One JSON document (format `cgrail-summary/1`, see README).
+    /// One JSON document (format `cgrail-summary/2`, see README).
     Json,
-    /// One row per curve point: series,system,seed,trials,left,centre,right.
+    /// One row per curve point: series,system,seed,trials,left,centre,right,group.
     Csv,
 }
 
@@ -38,8 +38,9 @@ pub struct SummarizeArgs {
     #[arg(long, value_name = "N")]
     pub every: Option<u64>,
 
-    /// Also draw the learning curves (one panel per system, mean and
-    /// min..max over files) as SVG to FILE.
+    /// Also draw the learning curves (one panel per group of runs with the
+    /// same system and settings, labelled by what differs; mean and min..max
+    /// over its seeds) as SVG to FILE.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
 
@@ -90,6 +91,11 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
         }
     }
     let mut s = summary::summarize(&recs, args.every)?;
+    for a in &s.aggregates {
+        if let Some(cut) = &a.cut {
+            eprintln!("cgrail: note: {}: {cut}", a.label);
+        }
+    }
     let mut evals: Vec<Vec<cgrail::metrics::CurvePoint>> = Vec::new();
     if args.eval {
         for (f, run) in files.iter().zip(s.runs.iter_mut()) {
@@ -113,15 +119,16 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
         Format::Csv => print!("{}", summary::to_csv(&s)),
     }
     if let Some(out) = &args.plot {
-        // One panel per system.
+        // One panel per group (system and settings).
         let mut panels: Vec<(String, Vec<Vec<cgrail::metrics::CurvePoint>>)> = Vec::new();
         let mut panel_evals: Vec<Vec<Vec<cgrail::metrics::CurvePoint>>> = Vec::new();
         for (i, (r, run)) in recs.iter().zip(&s.runs).enumerate() {
             let curve = cgrail::metrics::curve(&r.records, s.every);
-            let k = match panels.iter().position(|(t, _)| *t == run.system) {
+            let label = &s.groups[run.group].label;
+            let k = match panels.iter().position(|(t, _)| t == label) {
                 Some(k) => k,
                 None => {
-                    panels.push((run.system.clone(), Vec::new()));
+                    panels.push((label.clone(), Vec::new()));
                     panel_evals.push(Vec::new());
                     panels.len() - 1
                 }
@@ -131,11 +138,14 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                 panel_evals[k].push(e.clone());
             }
         }
-        // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit, c-grail.
-        let rank = |name: &str| {
+        // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit,
+        // c-grail; the groups of one system in order of appearance.
+        let rank = |label: &str| {
+            let g = s.groups.iter().find(|g| g.label == label);
+            let system = g.map_or("", |g| g.system.as_str());
             cgrail::agent::System::ALL
                 .iter()
-                .position(|s| s.name() == name)
+                .position(|x| x.name() == system)
         };
         let mut order: Vec<usize> = (0..panels.len()).collect();
         order.sort_by_key(|&k| rank(&panels[k].0));

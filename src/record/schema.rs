@@ -237,7 +237,9 @@ impl RecordingHeader {
         let system: System = get("system")?
             .parse()
             .map_err(|e: crate::Error| e.to_string())?;
-        let config = crate::config::Config::from_toml_str(
+        // A recording keeps the config it ran with, also one written before
+        // the one-way rule (`Config::from_recorded_toml`).
+        let config = crate::config::Config::from_recorded_toml(
             get("config")?,
             std::path::Path::new("<recorded config>"),
         )

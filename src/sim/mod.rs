@@ -26,6 +26,7 @@
 
 pub mod arm;
 pub mod camera;
+mod file;
 pub mod plan;
 pub mod scene;
 pub mod svg;
@@ -38,6 +39,7 @@ use crate::validate::{check_range, check_range_u};
 
 pub use arm::{ArmModel, ArmPose};
 pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
+pub use file::SHORTHANDS;
 pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present, parse_context};
 
 /// Number of box obstacles (three per target), the context's bits
@@ -110,8 +112,19 @@ impl Arm {
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
 ///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
 ///   never skipped between two steps.
+///
+/// # One way to say each thing
+///
+/// Every field is printed by `cgrail config` and stored in a recording, and
+/// none overrides another. The plates are given per sphere
+/// (`sphere_obstacle_offsets`, `sphere_obstacle_half_extents`). A config
+/// file may instead give the shared layout `obstacle_offsets` /
+/// `obstacle_half_extents` (`[k]`, the same for every sphere): shorthand
+/// for the per-sphere field with that layout three times, never printed
+/// ([`SHORTHANDS`]). A file that gives a shorthand and its per-sphere field
+/// is refused, naming both.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default, deny_unknown_fields)]
+#[serde(try_from = "file::WorldConfigFile")]
 pub struct WorldConfig {
     /// Steps after which a trial ends without touch (default: `800`).
     pub max_steps: u32,
@@ -124,7 +137,6 @@ pub struct WorldConfig {
     /// elbow): joint `j` moves at most `max_delta_deg * joint_delta_scale[j]`
     /// a step. The paper remaps the commands "into a movement range specific
     /// for each joint" without giving the ranges (default: `[1.0, 1.0, 1.0, 1.0]`).
-    #[serde(skip_serializing_if = "is_unit_scale")]
     pub joint_delta_scale: [f64; 4],
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
     /// iCub's (default: `[-95.5, 0.0, -37.0, 5.5]`).
@@ -146,38 +158,30 @@ pub struct WorldConfig {
     /// Centres of the left, centre and right target spheres, metres
     /// (default: `[[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]]`).
     pub sphere_centres: [[f64; 3]; 3],
-    /// Offset of each target's obstacles from the sphere's centre, metres,
-    /// for k = 0 (left of it: behind, beside and above), 1 (middle: under
-    /// it), 2 (right of it); used for every sphere only when
-    /// `sphere_obstacle_offsets` is not given (the default world gives it)
-    /// (default: `[[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]]`).
-    pub obstacle_offsets: [[f64; 3]; 3],
-    /// Half extents (x, y, z) of the obstacles, metres, for k = 0, 1, 2, used
-    /// for every sphere only when `sphere_obstacle_half_extents` is not
-    /// given (the default world gives it):
-    /// side plates 3 cm long, 8 mm thick and 3 cm tall; a middle plate 3 cm
-    /// square and 8 mm thick. Larger plates, or plates nearer the reaches,
-    /// catch so many exploratory movements that an actor-critic learns to
-    /// avoid moving at all (README, "The world")
-    /// (default: `[[0.015, 0.004, 0.015], [0.015, 0.015, 0.004], [0.015, 0.004, 0.015]]`).
-    pub obstacle_half_extents: [[f64; 3]; 3],
-    /// Per-sphere obstacle placement, replacing `obstacle_offsets` for
-    /// every sphere when given: `[t][k]` is the offset of obstacle `k` of
-    /// sphere `t` from that sphere's centre. A config file that gives
-    /// `obstacle_offsets` but not this field means the shared layout for
-    /// every sphere (default: the side spheres as `obstacle_offsets`; the
-    /// centre's left and right plates above its left and right,
-    /// `[[0.01, 0.04, 0.07], [0.0, 0.0, -0.045], [0.01, -0.04, 0.07]]`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sphere_obstacle_offsets: Option<[[[f64; 3]; 3]; 3]>,
-    /// Per-sphere obstacle sizes, replacing `obstacle_half_extents` for
-    /// every sphere when given: `[t][k]` are the half extents of obstacle
-    /// `k` of sphere `t`. A config file that gives `obstacle_half_extents`
-    /// but not this field means the shared sizes for every sphere (default:
-    /// the side spheres as `obstacle_half_extents`; the centre's left and
-    /// right plates 2 cm square, `[0.01, 0.01, 0.004]`).
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub sphere_obstacle_half_extents: Option<[[[f64; 3]; 3]; 3]>,
+    /// Where each sphere's three obstacles are: `[t][k]` is the offset of
+    /// obstacle `k` of sphere `t` from that sphere's centre, metres, for
+    /// k = 0 (left of it), 1 (middle: under it), 2 (right of it). The side
+    /// spheres' left and right plates stand behind, beside and above the
+    /// sphere, every middle plate under its sphere, the centre's left and
+    /// right plates above its left and right. A config file may give
+    /// `obstacle_offsets = X` (`[k]`) instead, meaning `[X, X, X]`, but not
+    /// both (default: `[[[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05,
+    /// -0.05, 0.05]], [[0.01, 0.04, 0.07], [0.0, 0.0, -0.045], [0.01, -0.04,
+    /// 0.07]], [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05,
+    /// 0.05]]]`).
+    pub sphere_obstacle_offsets: [[[f64; 3]; 3]; 3],
+    /// Half extents (x, y, z) of each sphere's obstacles, metres, `[t][k]`
+    /// as `sphere_obstacle_offsets`: the side spheres' left and right
+    /// plates 3 cm long, 8 mm thick and 3 cm tall, every middle plate 3 cm
+    /// square and 8 mm thick, the centre's left and right plates 2 cm
+    /// square. Larger plates, or plates nearer the reaches, catch so many
+    /// exploratory movements that an actor-critic learns to avoid moving at
+    /// all (README, "The world"). A config file may give
+    /// `obstacle_half_extents = X` (`[k]`) instead, meaning `[X, X, X]`, but
+    /// not both (default: the side spheres `[[0.015, 0.004, 0.015], [0.015,
+    /// 0.015, 0.004], [0.015, 0.004, 0.015]]`, the centre `[[0.01, 0.01,
+    /// 0.004], [0.015, 0.015, 0.004], [0.01, 0.01, 0.004]]`).
+    pub sphere_obstacle_half_extents: [[[f64; 3]; 3]; 3],
     /// Where the camera is: about the robot's eyes (default: `[0.0, 0.0, 0.42]`).
     pub camera_position: [f64; 3],
     /// The point the camera looks at (default: `[0.28, 0.0, 0.06]`).
@@ -190,7 +194,7 @@ pub struct WorldConfig {
     pub arm_radius: [f64; 3],
 }
 
-/// The default plates of the side spheres (and the shared layout).
+/// The default plates of the side spheres.
 const SIDE_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]];
 const SIDE_HALF_EXTENTS: [[f64; 3]; 3] = [
     [0.015, 0.004, 0.015],
@@ -221,14 +225,8 @@ impl Default for WorldConfig {
             sensor_radius: 0.01,
             sphere_radius: 0.03,
             sphere_centres: [[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]],
-            obstacle_offsets: SIDE_OFFSETS,
-            obstacle_half_extents: SIDE_HALF_EXTENTS,
-            sphere_obstacle_offsets: Some([SIDE_OFFSETS, CENTRE_OFFSETS, SIDE_OFFSETS]),
-            sphere_obstacle_half_extents: Some([
-                SIDE_HALF_EXTENTS,
-                CENTRE_HALF_EXTENTS,
-                SIDE_HALF_EXTENTS,
-            ]),
+            sphere_obstacle_offsets: [SIDE_OFFSETS, CENTRE_OFFSETS, SIDE_OFFSETS],
+            sphere_obstacle_half_extents: [SIDE_HALF_EXTENTS, CENTRE_HALF_EXTENTS, SIDE_HALF_EXTENTS],
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
             camera_fov_deg: 50.0,
@@ -239,17 +237,20 @@ impl Default for WorldConfig {
 
 impl WorldConfig {
     /// Offset (from its sphere's centre) and half extents of obstacle `k`
-    /// of sphere `t`: the per-sphere fields where given, else the shared ones.
+    /// of sphere `t`.
     pub fn obstacle_geometry(&self, t: usize, k: usize) -> ([f64; 3], [f64; 3]) {
-        let o = match &self.sphere_obstacle_offsets {
-            Some(per) => per[t][k],
-            None => self.obstacle_offsets[k],
-        };
-        let h = match &self.sphere_obstacle_half_extents {
-            Some(per) => per[t][k],
-            None => self.obstacle_half_extents[k],
-        };
-        (o, h)
+        (
+            self.sphere_obstacle_offsets[t][k],
+            self.sphere_obstacle_half_extents[t][k],
+        )
+    }
+
+    /// The same plates, `offsets[k]` and `half_extents[k]`, at every sphere
+    /// (what a config file's `obstacle_offsets` / `obstacle_half_extents`
+    /// shorthand says).
+    pub fn set_shared_plates(&mut self, offsets: [[f64; 3]; 3], half_extents: [[f64; 3]; 3]) {
+        self.sphere_obstacle_offsets = [offsets; 3];
+        self.sphere_obstacle_half_extents = [half_extents; 3];
     }
 
     /// Check every field; the error names the first bad field and its range.
@@ -285,52 +286,21 @@ impl WorldConfig {
         check_range("world.scoop_length", self.scoop_length, 0.0, 0.3)?;
         check_range("world.sensor_radius", self.sensor_radius, 1e-4, 0.1)?;
         check_range("world.sphere_radius", self.sphere_radius, 1e-3, 0.2)?;
-        for (name, arr) in [
-            ("sphere_centres", &self.sphere_centres),
-            ("obstacle_offsets", &self.obstacle_offsets),
-        ] {
-            for (i, v) in arr.iter().enumerate() {
-                for (a, x) in v.iter().enumerate() {
-                    check_range(&format!("world.{name}[{i}][{a}]"), *x, -2.0, 2.0)?;
-                }
-            }
-        }
-        if let Some(per) = &self.sphere_obstacle_offsets {
-            for (t, ks) in per.iter().enumerate() {
-                for (k, v) in ks.iter().enumerate() {
-                    for (a, x) in v.iter().enumerate() {
-                        check_range(
-                            &format!("world.sphere_obstacle_offsets[{t}][{k}][{a}]"),
-                            *x,
-                            -2.0,
-                            2.0,
-                        )?;
-                    }
-                }
-            }
-        }
-        if let Some(per) = &self.sphere_obstacle_half_extents {
-            for (t, ks) in per.iter().enumerate() {
-                for (k, v) in ks.iter().enumerate() {
-                    for (a, x) in v.iter().enumerate() {
-                        check_range(
-                            &format!("world.sphere_obstacle_half_extents[{t}][{k}][{a}]"),
-                            *x,
-                            1e-3,
-                            0.5,
-                        )?;
-                    }
-                }
-            }
-        }
-        for (i, v) in self.obstacle_half_extents.iter().enumerate() {
+        for (i, v) in self.sphere_centres.iter().enumerate() {
             for (a, x) in v.iter().enumerate() {
-                check_range(
-                    &format!("world.obstacle_half_extents[{i}][{a}]"),
-                    *x,
-                    1e-3,
-                    0.5,
-                )?;
+                check_range(&format!("world.sphere_centres[{i}][{a}]"), *x, -2.0, 2.0)?;
+            }
+        }
+        for (name, per, lo, hi) in [
+            ("sphere_obstacle_offsets", &self.sphere_obstacle_offsets, -2.0, 2.0),
+            ("sphere_obstacle_half_extents", &self.sphere_obstacle_half_extents, 1e-3, 0.5),
+        ] {
+            for (t, ks) in per.iter().enumerate() {
+                for (k, v) in ks.iter().enumerate() {
+                    for (a, x) in v.iter().enumerate() {
+                        check_range(&format!("world.{name}[{t}][{k}][{a}]"), *x, lo, hi)?;
+                    }
+                }
             }
         }
         for a in 0..3 {
@@ -372,20 +342,14 @@ impl WorldConfig {
                 let outside = rel.abs() - o.half;
                 let gap = outside.map(|v| v.max(0.0)).norm();
                 if gap <= self.sphere_radius {
-                    let (field, value) = match &self.sphere_obstacle_offsets {
-                        Some(per) => (
-                            format!("world.sphere_obstacle_offsets[{}][{}]", i / 3, i % 3),
-                            format!("{:?}", per[i / 3][i % 3]),
-                        ),
-                        None => (
-                            format!("world.obstacle_offsets[{}]", i % 3),
-                            format!("{:?}", self.obstacle_offsets[i % 3]),
-                        ),
-                    };
+                    let (t, k) = (i / 3, i % 3);
                     return Err(Error::config(
-                        &field,
-                        value,
-                        format!("offsets that keep obstacle {i} clear of sphere {s}"),
+                        &format!("world.sphere_obstacle_offsets[{t}][{k}]"),
+                        format!("{:?}", self.sphere_obstacle_offsets[t][k]),
+                        format!(
+                            "offsets that keep obstacle {i} clear of sphere {s} (in a file that \
+                             gives the shared layout: world.obstacle_offsets[{k}])"
+                        ),
                     ));
                 }
             }
@@ -405,12 +369,6 @@ impl WorldConfig {
         }
         Ok(())
     }
-}
-
-/// Serde: leave the per-joint scale out of a config while it is all ones,
-/// so configs (and recordings) written before it existed read the same.
-fn is_unit_scale(s: &[f64; 4]) -> bool {
-    *s == [1.0; 4]
 }
 
 /// What one step did.

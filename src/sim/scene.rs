@@ -5,10 +5,9 @@
 //!
 //! - Obstacle `3 t + k` belongs to target `t` (0 left, 1 centre, 2 right
 //!   sphere) and sits at the sphere's centre plus
-//!   [`WorldConfig::obstacle_offsets`](super::WorldConfig::obstacle_offsets)`[k]`
-//!   (`k`: 0 left of it, 1 middle, 2 right of it), or at the per-sphere
-//!   offset `sphere_obstacle_offsets[t][k]` where that field is given
-//!   ([`WorldConfig::obstacle_geometry`](super::WorldConfig::obstacle_geometry)). Boxes are axis-aligned.
+//!   [`WorldConfig::sphere_obstacle_offsets`](super::WorldConfig::sphere_obstacle_offsets)`[t][k]`
+//!   (`k`: 0 left of it, 1 middle, 2 right of it;
+//!   [`WorldConfig::obstacle_geometry`](super::WorldConfig::obstacle_geometry)). Boxes are axis-aligned.
 //! - Touch is a parry3d-f64 intersection test between the sensor ball and
 //!   each *present* object (`Ball`–`Ball` for spheres, a point projection on
 //!   the `Cuboid` for boxes), each pruned first by a bounding-sphere test so

@@ -7,8 +7,6 @@ def cfg(name, centre, cl, cr, hc=F2):
 scd_expert_level = 0.2
 [world]
 sphere_centres = [[0.25, 0.1, 0.06], {centre}, [0.25, -0.1, 0.06]]
-obstacle_offsets = {side_off}
-obstacle_half_extents = {side_h}
 sphere_obstacle_offsets = {offs}
 sphere_obstacle_half_extents = {hs}
 """)

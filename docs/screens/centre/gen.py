@@ -8,8 +8,6 @@ def cfg(name, cl, cm, cr, hl, hm, hr, extra=""):
 scd_expert_level = 0.2
 [world]
 sphere_centres = [[0.25, 0.1, 0.06], [0.36, 0.0, 0.09], [0.25, -0.1, 0.06]]
-obstacle_offsets = {side_off}
-obstacle_half_extents = {side_h}
 sphere_obstacle_offsets = {offs}
 sphere_obstacle_half_extents = {hs}
 {extra}"""

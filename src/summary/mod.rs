@@ -5,8 +5,23 @@
 //! and 0.9, when each goal was discovered, its relevant features (the rcf
 //! bits the smart context detector set) and contexts, experts created,
 //! transfers, and the total learning steps (the sum of every trial's steps).
-//! Several runs (seeds) of a system add the mean, spread and a bootstrap
-//! confidence interval of its curves per trial, system by system.
+//! Several runs (seeds) of one experiment add the mean, spread and a
+//! bootstrap confidence interval of its curves per trial.
+//!
+//! # Which runs are seeds of one experiment
+//!
+//! Runs are grouped ([`group`]) by system *and* every setting: the whole
+//! config (world and agent, compared as [`crate::Config::to_toml`], the
+//! dump that says each thing one way) and the number of trials requested.
+//! Only the runs of one group are pooled, and they must differ in seed:
+//! the same run given twice (the same file, or the same system, settings
+//! and seed) is an error, since it would count as two seeds. Groups are
+//! shown side by side, each labelled by its system and the settings that
+//! differ between the groups (`world.max_steps = 700`, array elements as
+//! `world.sphere_centres[1][2] = 0.09`), as `cgrail diff` names a changed
+//! setting. A group whose runs hold different trials (a cut, damaged or
+//! unfinished recording) is aggregated over the curve points every run
+//! holds, and [`Aggregate::cut`] says so (also on stderr).
 //!
 //! # Design
 //!
@@ -27,12 +42,15 @@
 //! `cgrail repair` restores the lost trials exactly.
 //!
 //! The machine formats are stable: JSON is [`Summary`] serialised (its
-//! `format` field names the version, `cgrail-summary/1`); CSV has the
+//! `format` field names the version, `cgrail-summary/2`); CSV has the
 //! columns [`CSV_HEADER`], one row per curve point of every run, then for
-//! every system with several runs the rows `mean`, `sd`, `min`, `max`,
+//! every group with several runs the rows `mean`, `sd`, `min`, `max`,
 //! `ci_low`, `ci_high` (the 95% percentile-bootstrap interval of the mean
 //! over runs, [`BOOTSTRAP_RESAMPLES`] resamples from a fixed seed, so it is
 //! reproducible).
+
+pub mod group;
+mod text;
 
 use std::path::PathBuf;
 
@@ -43,11 +61,16 @@ use crate::metrics::{self, CurvePoint, SPHERES};
 use crate::record::reader::ranges_text;
 use crate::record::{Recording, TrialRange};
 
-/// Version tag of the JSON format.
-pub const FORMAT: &str = "cgrail-summary/1";
+pub use group::{Group, Setting};
+pub use text::{to_csv, to_json, to_text};
 
-/// The CSV columns.
-pub const CSV_HEADER: &str = "series,system,seed,trials,left,centre,right";
+/// Version tag of the JSON format (2: runs are grouped by system and
+/// settings; `groups`, `runs[].group` and the aggregates' `group`, `label`,
+/// `up_to` and `cut`).
+pub const FORMAT: &str = "cgrail-summary/2";
+
+/// The CSV columns (`group`: the label of the run's group).
+pub const CSV_HEADER: &str = "series,system,seed,trials,left,centre,right,group";
 
 /// Names of the target spheres, by index.
 pub const SPHERE_NAMES: [&str; SPHERES] = ["left", "centre", "right"];
@@ -95,6 +118,8 @@ pub struct RunSummary {
     pub system: String,
     /// The seed.
     pub seed: u64,
+    /// Index of its group in [`Summary::groups`].
+    pub group: usize,
     /// Intact trials summarised.
     pub trials: u64,
     /// Trials the run asked for.
@@ -195,13 +220,23 @@ pub struct ReachSpread {
     pub trials: Option<Spread>,
 }
 
-/// Several runs of one system together.
+/// The runs of one group (seeds of one system and settings) together.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Aggregate {
+    /// Index of the group in [`Summary::groups`].
+    pub group: usize,
+    /// The group's label ([`Group::label`]).
+    pub label: String,
     /// The system all these runs are of.
     pub system: String,
     /// Number of runs.
     pub runs: usize,
+    /// The last point of the aggregated curve (trials).
+    pub up_to: u64,
+    /// When the runs hold different trials (a cut, damaged or unfinished
+    /// recording): that the curve was cut to the points every run holds,
+    /// and which runs hold fewer; `None` when every run holds every point.
+    pub cut: Option<String>,
     /// Mean and spread per curve point (over the points all runs have).
     pub curve: Vec<SpreadPoint>,
     /// Trials to each threshold, per sphere.
@@ -217,10 +252,12 @@ pub struct Summary {
     pub window: u32,
     /// Trials between two curve points.
     pub every: u64,
+    /// Runs with the same system and settings, in order of first appearance.
+    pub groups: Vec<Group>,
     /// One entry per file, in the order given.
     pub runs: Vec<RunSummary>,
-    /// Mean, spread and bootstrap confidence intervals per system that has
-    /// more than one run, in order of first appearance.
+    /// Mean, spread and bootstrap confidence intervals per group that has
+    /// more than one run, in group order.
     pub aggregates: Vec<Aggregate>,
 }
 
@@ -238,40 +275,41 @@ pub fn default_every(trials: u64) -> u64 {
 }
 
 /// Summarise recordings already read; `every` as in [`default_every`] when `None`.
+///
+/// Refuses the same run given twice ([`group::group`]).
 pub fn summarize(recordings: &[Recording], every: Option<u64>) -> Result<Summary> {
     if recordings.is_empty() {
         return Err(Error::Invalid("summarize: no recordings given".into()));
     }
+    let (groups, of) = group::group(recordings)?;
     let longest = recordings.iter().map(Recording::end).max().unwrap_or(0);
     let every = every.unwrap_or_else(|| default_every(longest)).max(1);
-    let runs: Vec<RunSummary> = recordings.iter().map(|r| run_summary(r, every)).collect();
-    let mut systems: Vec<&str> = Vec::new();
-    for r in &runs {
-        if !systems.contains(&r.system.as_str()) {
-            systems.push(&r.system);
-        }
-    }
-    let aggregates = systems
+    let runs: Vec<RunSummary> = recordings
         .iter()
-        .map(|sys| {
-            runs.iter()
-                .filter(|r| r.system == *sys)
-                .cloned()
-                .collect::<Vec<_>>()
+        .zip(&of)
+        .map(|(r, &g)| run_summary(r, g, every))
+        .collect();
+    let aggregates = groups
+        .iter()
+        .enumerate()
+        .map(|(g, grp)| {
+            let members: Vec<RunSummary> = runs.iter().filter(|r| r.group == g).cloned().collect();
+            (g, grp, members)
         })
-        .filter(|group| group.len() > 1)
-        .map(|group| aggregate(&group))
+        .filter(|(_, _, members)| members.len() > 1)
+        .map(|(g, grp, members)| aggregate(g, &grp.label, &members))
         .collect();
     Ok(Summary {
         format: FORMAT,
         window: metrics::WINDOW,
         every,
+        groups,
         runs,
         aggregates,
     })
 }
 
-fn run_summary(rec: &Recording, every: u64) -> RunSummary {
+fn run_summary(rec: &Recording, group: usize, every: u64) -> RunSummary {
     let records = &rec.records;
     let fine = metrics::curve(records, 1);
     let last = fine.last().map_or([0.0; SPHERES], |p| p.perf);
@@ -347,6 +385,7 @@ fn run_summary(rec: &Recording, every: u64) -> RunSummary {
         file: rec.path.clone(),
         system: rec.header.spec.system.to_string(),
         seed: rec.header.spec.seed,
+        group,
         trials: rec.trials(),
         requested: rec.header.spec.trials,
         intact: rec.intact(),
@@ -395,12 +434,12 @@ fn resample_sets(n: usize) -> Vec<Vec<usize>> {
         .collect()
 }
 
-fn aggregate(runs: &[RunSummary]) -> Aggregate {
+fn aggregate(group: usize, label: &str, runs: &[RunSummary]) -> Aggregate {
     let sets = resample_sets(runs.len());
     // Only points every run has at the same trial count (a damaged run has
     // none inside its gaps).
     let has = |r: &RunSummary, t: u64| r.curve.binary_search_by_key(&t, |p| p.trials).ok();
-    let curve = runs[0]
+    let curve: Vec<SpreadPoint> = runs[0]
         .curve
         .iter()
         .map(|p| p.trials)
@@ -443,184 +482,49 @@ fn aggregate(runs: &[RunSummary]) -> Aggregate {
             });
         }
     }
+    let up_to = curve.last().map_or(0, |p| p.trials);
     Aggregate {
+        group,
+        label: label.to_string(),
         system: runs[0].system.clone(),
         runs: runs.len(),
+        up_to,
+        cut: cut_note(runs, up_to, curve.len()),
         curve,
         reach,
     }
 }
 
-fn opt(x: Option<u64>) -> String {
-    x.map_or_else(|| "never".into(), |t| t.to_string())
-}
 
-/// The summary as text for people.
-pub fn to_text(s: &Summary) -> String {
-    let mut o = String::new();
-    for r in &s.runs {
-        o += &format!(
-            "{}: {}, seed {}, {} of {} trials (cgrail {})\n",
-            r.file.display(),
-            r.system,
-            r.seed,
-            r.trials,
-            r.requested,
-            r.cgrail_version
-        );
-        if !r.lost.is_empty() {
-            o += &format!(
-                "  intact trials {}; lost {} (the figures below use the intact trials only)\n",
-                ranges_text(&r.intact),
-                ranges_text(&r.lost)
-            );
-        }
-        if let Some(w) = &r.warning {
-            o += &format!("  warning: {w}\n");
-        }
-        if let Some(ev) = &r.eval {
-            o += "  eval (success over all 512 contexts, L/C/R):";
-            for p in ev {
-                o += &format!(
-                    " {}: {:.2}/{:.2}/{:.2};",
-                    p.trials, p.perf[0], p.perf[1], p.perf[2]
-                );
-            }
-            o += "\n";
-        }
-        o += &format!(
-            "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
-            r.learning_steps,
-            r.contexts_created,
-            r.experts_created,
-            r.transfers,
-            r.transfers_copied
-        );
-        o += "  goal    discovered  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
-        for g in &r.goals {
-            let feats = if g.relevant_features.is_empty() {
-                "-".to_string()
-            } else {
-                g.relevant_features
-                    .iter()
-                    .map(|f| f.to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            };
-            o += &format!(
-                "  {:<7} {:<11} {:<9} {:<10} {:<11.3} {:<8} {:<8} {:<9} {:<8} {}\n",
-                g.name,
-                g.discovered_at
-                    .map_or("never".into(), |t| format!("trial {t}")),
-                g.attempts,
-                g.successes,
-                g.final_performance,
-                opt(g.trials_to_0_5),
-                opt(g.trials_to_0_9),
-                g.contexts,
-                g.experts,
-                feats
-            );
-        }
-        if !s.aggregates.iter().any(|a| a.system == r.system) {
-            o += &format!(
-                "  performance per goal (success over the last {} attempts per context, mean over contexts):\n",
-                s.window
-            );
-            o += "  trials    left    centre  right\n";
-            for p in &r.curve {
-                o += &format!(
-                    "  {:<9} {:<7.3} {:<7.3} {:.3}\n",
-                    p.trials, p.perf[0], p.perf[1], p.perf[2]
-                );
-            }
-        }
+/// What [`Aggregate::cut`] says: `None` when every run holds every point.
+fn cut_note(runs: &[RunSummary], up_to: u64, points: usize) -> Option<String> {
+    let last = |r: &RunSummary| r.curve.last().map_or(0, |p| p.trials);
+    let longest = runs.iter().map(last).max().unwrap_or(0);
+    let most = runs.iter().map(|r| r.curve.len()).max().unwrap_or(0);
+    if up_to == longest && points == most {
+        return None;
     }
-    for a in &s.aggregates {
-        o += &format!(
-            "{}: mean over {} runs (± sample sd; [95% bootstrap CI of the mean]; [min, max] for trials to reach):\n",
-            a.system, a.runs
-        );
-        for r in &a.reach {
-            let t = match &r.trials {
-                Some(t) => format!("{:.0} ± {:.0} [{:.0}, {:.0}]", t.mean, t.sd, t.min, t.max),
-                None => "-".into(),
-            };
-            o += &format!(
-                "  {:<7} to {}: reached in {} of {} runs, trials {}\n",
-                SPHERE_NAMES[r.sphere], r.threshold, r.reached, a.runs, t
-            );
-        }
-        o += "  trials    left                        centre                      right\n";
-        for p in &a.curve {
-            o += &format!("  {:<9}", p.trials);
-            for (x, ci) in p.perf.iter().zip(&p.ci) {
-                o += &format!(
-                    " {:<27}",
-                    format!(
-                        "{:.3} ± {:.3} [{:.3}, {:.3}]",
-                        x.mean, x.sd, ci.low, ci.high
-                    )
-                );
-            }
-            o = o.trim_end().to_string();
-            o += "\n";
-        }
-    }
-    o
-}
-
-/// The summary as CSV (see the module docs for the columns).
-pub fn to_csv(s: &Summary) -> String {
-    let mut o = format!("{CSV_HEADER}\n");
-    for r in &s.runs {
-        let file = csv_field(&r.file.display().to_string());
-        for p in &r.curve {
-            o += &format!(
-                "{file},{},{},{},{},{},{}\n",
-                r.system, r.seed, p.trials, p.perf[0], p.perf[1], p.perf[2]
-            );
-        }
-    }
-    for a in &s.aggregates {
-        type Pick = fn(&Spread, &Interval) -> f64;
-        let picks: [(&str, Pick); 6] = [
-            ("mean", |x, _| x.mean),
-            ("sd", |x, _| x.sd),
-            ("min", |x, _| x.min),
-            ("max", |x, _| x.max),
-            ("ci_low", |_, c| c.low),
-            ("ci_high", |_, c| c.high),
-        ];
-        for (name, f) in picks {
-            for p in &a.curve {
-                o += &format!(
-                    "{name},{},,{},{},{},{}\n",
-                    a.system,
-                    p.trials,
-                    f(&p.perf[0], &p.ci[0]),
-                    f(&p.perf[1], &p.ci[1]),
-                    f(&p.perf[2], &p.ci[2])
-                );
-            }
-        }
-    }
-    o
-}
-
-fn csv_field(s: &str) -> String {
-    if s.contains([',', '"', '\n']) {
-        format!("\"{}\"", s.replace('"', "\"\""))
+    let mut note = if points == 0 {
+        "no curve point is held by every run, so there is no mean curve".to_string()
     } else {
-        s.to_string()
+        format!("the mean curve is cut to the points every run holds (up to trial {up_to})")
+    };
+    let short: Vec<String> = runs
+        .iter()
+        .filter(|r| last(r) < longest || !r.lost.is_empty())
+        .map(|r| {
+            let mut x = format!("{} holds {} trials", r.file.display(), r.trials);
+            if !r.lost.is_empty() {
+                x += &format!(" (lost {})", ranges_text(&r.lost));
+            }
+            x
+        })
+        .collect();
+    if !short.is_empty() {
+        note += &format!(": {}; the longest goes to trial {longest}", short.join(", "));
     }
+    Some(note)
 }
-
-/// The summary as JSON (see [`Summary`]).
-pub fn to_json(s: &Summary) -> String {
-    serde_json::to_string_pretty(s).expect("a summary serialises")
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
