@@ -322,3 +322,50 @@ fn every_screen_config_in_docs_reads() {
     }
     assert!(n > 10, "{n} screens");
 }
+
+#[test]
+fn a_recording_with_a_config_in_the_old_form_repairs_to_its_own_bytes() {
+    // A recording written before the one-way rule stores the shared plate
+    // layout beside the per-sphere one. It reads as it ran, and `repair`
+    // writes its config text back unchanged, so it rebuilds byte for byte.
+    let t = TempDir::new("config-old-form");
+    let new = t.path("new.mcap");
+    let o = cgrail()
+        .args(["record", "--trials", "40", "--checkpoint-every", "20", "-o"])
+        .arg(&new)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let rec = cgrail::record::read(&new).unwrap();
+    let mut header = rec.header.clone();
+    let side = toml::Value::try_from(header.spec.config.world.sphere_obstacle_offsets[0]).unwrap();
+    let old_text = header
+        .config_text()
+        .replace("[world]\n", &format!("[world]\nobstacle_offsets = {side}\n"));
+    header.recorded_config = Some(old_text.clone());
+    assert_eq!(header.config_text(), old_text);
+    let old = t.path("old.mcap");
+    cgrail::record::write_recording(&old, &header, &rec.records, &rec.checkpoints).unwrap();
+    let back = cgrail::record::read(&old).unwrap();
+    assert_eq!(back.header.spec, rec.header.spec);
+    assert_eq!(back.records, rec.records);
+    // Damage the first chunk and repair.
+    let doctor = cgrail().args(["doctor", "--json"]).arg(&old).output().unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&doctor.stdout).unwrap();
+    let chunk = v["regions"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["part"].as_str().unwrap().starts_with("chunk"))
+        .unwrap();
+    let at = (chunk["offset"].as_u64().unwrap() + chunk["len"].as_u64().unwrap() / 2) as usize;
+    let mut bytes = std::fs::read(&old).unwrap();
+    let original = bytes.clone();
+    bytes[at] ^= 0x10;
+    let bad = t.path("bad.mcap");
+    std::fs::write(&bad, &bytes).unwrap();
+    let fixed = t.path("fixed.mcap");
+    let o = cgrail().arg("repair").arg(&bad).arg("-o").arg(&fixed).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read(&fixed).unwrap() == original, "repair did not give the original bytes");
+}

@@ -162,6 +162,14 @@ pub struct RecordingHeader {
     pub checkpoints: CheckpointPolicy,
     /// Where it was made (target architecture and OS); shown, never compared.
     pub provenance: BTreeMap<String, String>,
+    /// The config text the recording stores, when the header was read
+    /// from one (`None` for a new recording). [`RecordingHeader::metadata`]
+    /// and the `config.toml` attachment write it back unchanged while it
+    /// still reads to `spec.config`, so `repair` and `record --resume`
+    /// rebuild a recording whose config was written in an older form of
+    /// the dump (e.g. with the shared plate layout beside the per-sphere
+    /// one, before `Config` said each thing one way) byte for byte.
+    pub recorded_config: Option<String>,
 }
 
 impl RecordingHeader {
@@ -178,6 +186,24 @@ impl RecordingHeader {
             spec: spec.clone(),
             checkpoints,
             provenance,
+            recorded_config: None,
+        }
+    }
+
+    /// The config as this recording writes it: [`Self::recorded_config`]
+    /// when it reads to `spec.config`, else `spec.config`'s dump.
+    pub fn config_text(&self) -> String {
+        match &self.recorded_config {
+            Some(t)
+                if crate::config::Config::from_recorded_toml(
+                    t,
+                    std::path::Path::new("<recorded config>"),
+                )
+                .is_ok_and(|c| c == self.spec.config) =>
+            {
+                t.clone()
+            }
+            _ => self.spec.config.to_toml(),
         }
     }
 
@@ -197,7 +223,7 @@ impl RecordingHeader {
             "checkpoint_budget".into(),
             self.checkpoints.budget_bytes.to_string(),
         );
-        m.insert("config".into(), self.spec.config.to_toml());
+        m.insert("config".into(), self.config_text());
         m
     }
 
@@ -258,6 +284,7 @@ impl RecordingHeader {
                 budget_bytes: num("checkpoint_budget")?,
             },
             provenance: provenance.cloned().unwrap_or_default(),
+            recorded_config: Some(get("config")?.clone()),
         })
     }
 }
@@ -305,7 +332,9 @@ mod tests {
                 budget_bytes: 1000,
             },
         );
-        let back = RecordingHeader::from_metadata(&h.metadata(), Some(&h.provenance)).unwrap();
+        let mut back = RecordingHeader::from_metadata(&h.metadata(), Some(&h.provenance)).unwrap();
+        assert_eq!(back.recorded_config, Some(spec.config.to_toml()));
+        back.recorded_config = None;
         assert_eq!(back, h);
     }
 

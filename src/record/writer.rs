@@ -89,7 +89,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             create_time: 0,
             name: schema::CONFIG_ATTACHMENT.into(),
             media_type: "application/toml".into(),
-            data: header.spec.config.to_toml().into_bytes().into(),
+            data: header.config_text().into_bytes().into(),
         })
         .map_err(err)?;
         let schema_id = mcap

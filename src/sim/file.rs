@@ -78,10 +78,9 @@ fn one_way<T: Copy>(
 ) -> Result<[T; 3], String> {
     match (shared, per) {
         (Some(_), Some(_)) => Err(format!(
-            "world.{short} and world.{per_name} both give the plates (the per-sphere field \
-             would silently override the shared one): give only one of them; \
-             `cgrail config` prints the per-sphere form, and world.{short} = X stands for \
-             world.{per_name} = [X, X, X]"
+            "world.{short} and world.{per_name} both describe the same plates: give only \
+             one of them (world.{short} = X is shorthand for world.{per_name} = [X, X, X], \
+             the same at every sphere; `cgrail config` prints the per-sphere form)"
         )),
         (Some(x), None) => Ok([x; 3]),
         (None, Some(p)) => Ok(p),
