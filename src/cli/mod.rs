@@ -89,8 +89,11 @@ pub enum Command {
     /// attempts per context, mean over contexts: Section IV-B), trials until
     /// it first reached 0.5 and 0.9, when each goal was discovered, its
     /// relevant features and contexts, experts created, transfers and total
-    /// learning steps. Several files (e.g. seeds) add the mean and spread
-    /// per trial. Formats are documented in README, "Output formats".
+    /// learning steps. Several seeds of one experiment (the same system and
+    /// settings: world, agent, trials) add the mean and spread per trial;
+    /// runs that differ in a setting are shown side by side, labelled by
+    /// what differs; the same run given twice is an error. Formats are
+    /// documented in README, "Output formats".
     Summarize(summarize::SummarizeArgs),
     /// Export a recording: a copy that Foxglove shows, or CSV / JSON lines for notebooks.
     ///
