@@ -26,6 +26,8 @@ mod fixtures;
 mod eval;
 // `probe`: traces agree with World::step in every context; P1-P4 judged.
 mod probe;
+// Issue #19: eval on damaged files, forged checkpoints, hostile files.
+mod readers;
 // The step loop allocates nothing (a counting allocator).
 mod alloc;
 // The module graph of src/ has no cycle; the agent knows no simulator; short files.
