@@ -4,8 +4,13 @@
 //! Every region of the file ([`crate::record::scan`]) with its check (the
 //! CRC of every chunk and attachment, the data-section CRC, the summary
 //! CRC), whether the header and config are intact, the intact and lost
-//! trial ranges, and which checkpoints are usable (intact, decompress, and
-//! restore the trial count they name). The file is only read.
+//! trial ranges, and which checkpoints are usable (intact, decompress,
+//! restore the trial count they name, and hold the state digest that the
+//! record of their last trial holds). A checkpoint that is not usable,
+//! although its CRC matches, is damage: the report is not intact (exit 2).
+//! Whether a usable checkpoint's state is the one the run reached only
+//! re-execution can tell: `cgrail replay` compares every checkpoint it
+//! passes with the re-executed state. The file is only read.
 
 use std::path::{Path, PathBuf};
 
@@ -306,27 +311,22 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     report.expected = Some(rec.expected);
     report.intact_trials = rec.intact();
     report.lost_trials = rec.lost.clone();
+    let mut unusable: Vec<Damage> = Vec::new();
     for c in &rec.checkpoints {
-        let restored = c.state(path).and_then(|st| {
-            let e = crate::experiment::Experiment::restore(&h.spec, &st)?;
-            if e.next_trial_index() == c.trials {
-                Ok(())
-            } else {
-                Err(Error::Invalid(format!(
-                    "restores trial {}",
-                    e.next_trial_index()
-                )))
+        match crate::replay::restore_checkpoint(&rec, c) {
+            Ok(_) => report.usable_checkpoints.push(c.trials),
+            Err(why) => {
+                report
+                    .unusable_checkpoints
+                    .push(format!("{}: {why}", c.name()));
+                unusable.push(rec.checkpoint_damage(c, why));
             }
-        });
-        match restored {
-            Ok(()) => report.usable_checkpoints.push(c.trials),
-            Err(e) => report
-                .unusable_checkpoints
-                .push(format!("{}: {e}", c.name())),
         }
     }
     report.damage = rec.damage.clone();
-    report.intact = rec.damage.is_empty() && rec.lost.is_empty();
+    report.damage.extend(unusable.iter().cloned());
+    report.damage.sort_by_key(|d| (d.offset, d.len));
+    report.intact = rec.damage.is_empty() && rec.lost.is_empty() && unusable.is_empty();
     report.advice = if report.intact {
         if rec.expected < h.spec.trials {
             format!(
@@ -336,6 +336,15 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         } else {
             "intact: nothing to do".into()
         }
+    } else if rec.damage.is_empty() && rec.lost.is_empty() {
+        // Only checkpoints that do not restore although their CRC matches.
+        let names: Vec<String> = unusable.iter().map(|d| d.part.clone()).collect();
+        format!(
+            "damaged: {} cannot be restored (see above); every trial is intact, so `cgrail \
+             replay` still checks them all, and `replay --from` and `eval --at` start from an \
+             earlier checkpoint instead; record the run again to replace it",
+            names.join(", ")
+        )
     } else if h.cgrail_version != env!("CARGO_PKG_VERSION") {
         format!(
             "damaged; it was made by cgrail {}: repair it with that version \

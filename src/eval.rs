@@ -399,6 +399,10 @@ pub struct EvalPlan {
     pub checkpoints: bool,
     /// Episodes and noise.
     pub options: EvalOptions,
+    /// Accept a damaged or cut recording: evaluate only agent states its
+    /// intact trials check (see [`run`]), and say so in
+    /// [`EvalReport::partial`]. Without it such a recording is refused.
+    pub partial: bool,
 }
 
 /// The evaluations of one recording (`--format json`).
@@ -414,32 +418,87 @@ pub struct EvalReport {
     pub seed: u64,
     /// The options used.
     pub options: EvalOptions,
+    /// `null`, or (with [`EvalPlan::partial`]) what is damaged or lost in
+    /// the recording and what was evaluated despite it.
+    pub partial: Option<String>,
     /// One evaluation per evaluated state, in trial order.
     pub evaluations: Vec<Evaluation>,
 }
 
 /// Restore the agent(s) the plan asks for from the recording and evaluate
 /// each. The recording is only read.
+///
+/// # Damage
+///
+/// As `replay`: a damaged or cut recording (or one whose checkpoint turns
+/// out not to be the re-executed state) is refused unless
+/// [`EvalPlan::partial`]; the error names the damage and the way out. With
+/// `partial`, only an agent state that the file checks is evaluated: after
+/// `T` trials where trial `T - 1` is intact (its chained state digest,
+/// compared with the re-execution, vouches for every trial before it,
+/// lost ones included), or `T = 0`. The default `T` is then the end of the
+/// intact trials, `--checkpoints` skips the checkpoints that no intact
+/// trial checks, and another `--at` is refused, naming the intact ranges.
 pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
     let rec = crate::record::read(&plan.path)?;
+    let p = plan.path.display();
+    // `what` names the file and the damage.
+    let damaged = |what: &str| {
+        Error::Invalid(format!(
+            "{what}; eval re-executes the run up to the evaluated trial and checks every \
+             trial on the way against the file: pass --partial to evaluate only states the \
+             intact trials ({}) check",
+            crate::record::reader::ranges_text(&rec.intact())
+        ))
+    };
+    let mut partial = None;
+    if let Some(w) = rec.warning().filter(|_| rec.is_damaged()) {
+        if !plan.partial {
+            return Err(damaged(&w));
+        }
+        partial = Some(w);
+    }
     let spec = rec.header.spec.clone();
     let spheres = goal_spheres(&rec.records);
     let n = rec.end();
+    // Trial T - 1 intact (or T = 0): the file checks the state after T trials.
+    let checked = |t: u64| t == 0 || rec.record(t - 1).is_some();
     let mut ats: Vec<u64> = if plan.checkpoints {
         rec.checkpoints
             .iter()
             .map(|c| c.trials)
-            .filter(|&t| t > 0)
+            .filter(|&t| t > 0 && checked(t))
             .collect()
     } else {
         Vec::new()
     };
-    ats.push(plan.at.unwrap_or(n));
+    let at = plan.at.unwrap_or(n);
+    if !checked(at) && at <= rec.expected {
+        return Err(Error::Invalid(format!(
+            "--at {at}: {p} lost trial {} (lost: {}), so the agent after {at} trials \
+             cannot be checked against the file; choose --at at the end of an intact range \
+             ({}), or `cgrail repair {p} -o FIXED.mcap` first",
+            at - 1,
+            crate::record::reader::ranges_text(&rec.lost),
+            crate::record::reader::ranges_text(&rec.intact()),
+        )));
+    }
+    ats.push(at);
     ats.sort_unstable();
     ats.dedup();
     let mut evaluations = Vec::with_capacity(ats.len());
+    let mut bad: Vec<String> = Vec::new();
     for at in ats {
-        let exp = crate::replay::experiment_at(&rec, &plan.path, at)?;
+        let (exp, found) = crate::replay::experiment_at(&rec, &plan.path, at)?;
+        for d in found {
+            let line = format!("damaged checkpoint: {}: {}", d.part, d.message);
+            if !bad.contains(&line) {
+                bad.push(line);
+            }
+        }
+        if !bad.is_empty() && !plan.partial {
+            return Err(damaged(&format!("{p}: {}", bad.join("; "))));
+        }
         evaluations.push(evaluate(
             exp.agent(),
             &spec.config.world,
@@ -449,12 +508,20 @@ pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
             &plan.options,
         )?);
     }
+    if !bad.is_empty() {
+        let lines = bad.join("; ");
+        partial = Some(match partial {
+            Some(w) => format!("{w}; {lines}"),
+            None => format!("{p}: {lines}"),
+        });
+    }
     Ok(EvalReport {
         format: FORMAT,
         file: plan.path.display().to_string(),
         system: spec.system.name().to_string(),
         seed: spec.seed,
         options: plan.options.clone(),
+        partial,
         evaluations,
     })
 }

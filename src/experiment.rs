@@ -410,6 +410,12 @@ impl Experiment {
         self.next_trial
     }
 
+    /// The chained state digest after the trials done (the last trial
+    /// record's `state_digest`; 0 before the first trial).
+    pub fn state_digest(&self) -> u64 {
+        self.digest
+    }
+
     /// The agent (for inspection).
     pub fn agent(&self) -> &Agent<crate::sim::ChangeMap> {
         &self.agent

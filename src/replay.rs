@@ -29,7 +29,7 @@ use crate::compare::{FieldDifference, first_field_difference};
 use crate::error::{Error, Result};
 use crate::experiment::{Experiment, TrialRecord};
 use crate::record::reader::ranges_text;
-use crate::record::{Damage, Recording, TrialRange};
+use crate::record::{Checkpoint, Damage, Recording, TrialRange};
 
 pub use crate::compare::{CONTEXT_TRIALS, describe};
 
@@ -121,16 +121,27 @@ impl ReplayReport {
     /// One line: what was verified, what is missing and why, what to do.
     pub fn summary_line(&self) -> String {
         let p = self.path.display();
-        let why = if self.damage.is_empty() {
-            "the recording was interrupted: `cgrail record --resume` completes it".to_string()
-        } else {
-            let parts: Vec<&str> = self.damage.iter().map(|d| d.part.as_str()).collect();
-            format!(
+        // Checkpoints whose CRC matches, found damaged by re-executing.
+        let (found, file): (Vec<&Damage>, Vec<&Damage>) = self
+            .damage
+            .iter()
+            .partition(|d| d.message.starts_with(CHECKPOINT_FOUND));
+        let mut why = Vec::new();
+        if !file.is_empty() {
+            let parts: Vec<&str> = file.iter().map(|d| d.part.as_str()).collect();
+            why.push(format!(
                 "damaged: {}; `cgrail doctor {p}` shows where, `cgrail repair {p} -o FIXED.mcap` \
                  rebuilds it",
                 parts.join(", ")
-            )
-        };
+            ));
+        }
+        for d in found {
+            why.push(format!("damaged checkpoint: {}: {}", d.part, d.message));
+        }
+        if why.is_empty() {
+            why.push("the recording was interrupted: `cgrail record --resume` completes it".into());
+        }
+        let why = why.join("; ");
         format!(
             "{p}: trials {} verified, {} missing ({why})",
             ranges_text(&self.verified),
@@ -138,6 +149,10 @@ impl ReplayReport {
         )
     }
 }
+
+/// How the message of a checkpoint found damaged by re-execution (its CRC
+/// matched) starts.
+pub const CHECKPOINT_FOUND: &str = "its CRC matches but";
 
 /// Replay `plan`; `progress(done, total)` is called after every trial.
 pub fn replay(plan: &ReplayPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<ReplayReport> {
@@ -178,37 +193,20 @@ pub fn replay_recording(
         .rev()
         .find(|r| r.trial < to)
         .map_or(0, |r| r.trial + 1);
-    let (mut exp, started_at) = start(rec, &plan.path, from)?;
-    let mut checked = 0;
-    let mut divergence = None;
-    let mut verified: Vec<TrialRange> = Vec::new();
-    while exp.next_trial_index() < last {
-        let replayed = exp.step_trial();
-        let t = replayed.trial;
-        progress(exp.next_trial_index() - started_at, last - started_at);
-        let Some(recorded) = rec.record(t) else {
-            continue; // lost: re-executed, checked by the next intact trial's digest
-        };
-        checked += 1;
-        if let Some(field) = first_field_difference(recorded, &replayed) {
-            let before = rec
-                .records
-                .iter()
-                .filter(|r| r.trial < t && r.trial + CONTEXT_TRIALS as u64 >= t)
-                .cloned()
-                .collect();
-            divergence = Some(Divergence {
-                trial: t,
-                field,
-                before,
-            });
-            break;
-        }
-        match verified.last_mut() {
-            Some(v) if v.to == t => v.to += 1,
-            _ => verified.push((t..t + 1).into()),
-        }
+    let mut run = rerun(rec, from, last, false, progress)?;
+    if run.divergence.is_some() && run.started_at > 0 {
+        // The checkpoint it started from may be the difference: run again
+        // from trial 0, which checks every checkpoint on the way.
+        run = rerun(rec, from, last, true, progress)?;
     }
+    let Rerun {
+        started_at,
+        checked,
+        verified,
+        divergence,
+        bad_checkpoints,
+        ..
+    } = run;
     let mut missing: Vec<TrialRange> = Vec::new();
     let mut at = from;
     for v in &verified {
@@ -220,8 +218,22 @@ pub fn replay_recording(
     if divergence.is_none() && to > at {
         missing.push((at..to).into());
     }
-    let whole = rec.damage.is_empty() && missing.is_empty();
-    let header_suspect = rec.damage.iter().any(|d| {
+    let mut damage = rec.damage.clone();
+    let mut warning = rec.warning();
+    if !bad_checkpoints.is_empty() {
+        let lines: Vec<String> = bad_checkpoints
+            .iter()
+            .map(|d| format!("damaged checkpoint: {}: {}", d.part, d.message))
+            .collect();
+        warning = Some(match warning {
+            Some(w) => format!("{w}; {}", lines.join("; ")),
+            None => format!("{}: {}", plan.path.display(), lines.join("; ")),
+        });
+    }
+    damage.extend(bad_checkpoints);
+    damage.sort_by_key(|d| (d.offset, d.len));
+    let whole = damage.is_empty() && missing.is_empty();
+    let header_suspect = damage.iter().any(|d| {
         !d.corrected
             && (d.part == "data section" || d.part == "header" || d.part.starts_with("metadata"))
     });
@@ -235,47 +247,179 @@ pub fn replay_recording(
     Ok(ReplayReport {
         status,
         path: plan.path.clone(),
-        warning: rec.warning(),
+        warning,
         started_at,
         from,
         to,
         checked,
         verified,
         missing,
-        damage: rec.damage.clone(),
+        damage,
         divergence,
     })
 }
 
-/// An experiment positioned at the latest checkpoint at or before `from`.
-fn start(rec: &Recording, path: &Path, from: u64) -> Result<(Experiment, u64)> {
-    let spec = &rec.header.spec;
-    match rec.checkpoint_at_or_before(from) {
-        Some(c) if c.trials > 0 => {
-            let exp = Experiment::restore(spec, &c.state(path)?)?;
-            if exp.next_trial_index() != c.trials {
-                return Err(Error::Format {
-                    path: path.to_path_buf(),
-                    message: format!(
-                        "its checkpoint after {} trials restores trial {}: damaged",
-                        c.trials,
-                        exp.next_trial_index()
-                    ),
+/// A re-execution of a recording, every intact trial compared with the
+/// file and every checkpoint it reaches with the re-executed state.
+struct Rerun {
+    exp: Experiment,
+    started_at: u64,
+    checked: u64,
+    verified: Vec<TrialRange>,
+    divergence: Option<Divergence>,
+    /// Checkpoints that do not restore or whose state is not the
+    /// re-executed one.
+    bad_checkpoints: Vec<Damage>,
+}
+
+/// Re-execute `rec` from the latest usable checkpoint at or before `from`
+/// (from trial 0 when `from_zero`) up to trial `last`, stopping at the
+/// first divergence.
+fn rerun(
+    rec: &Recording,
+    from: u64,
+    last: u64,
+    from_zero: bool,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Rerun> {
+    let (mut exp, started_at, mut bad_checkpoints) = start(rec, if from_zero { 0 } else { from })?;
+    let mut checked = 0;
+    let mut divergence = None;
+    let mut verified: Vec<TrialRange> = Vec::new();
+    while exp.next_trial_index() < last {
+        let replayed = exp.step_trial();
+        let t = replayed.trial;
+        let n = exp.next_trial_index();
+        progress(n - started_at, last - started_at);
+        if let Some(recorded) = rec.record(t) {
+            checked += 1;
+            if let Some(field) = first_field_difference(recorded, &replayed) {
+                let before = rec
+                    .records
+                    .iter()
+                    .filter(|r| r.trial < t && r.trial + CONTEXT_TRIALS as u64 >= t)
+                    .cloned()
+                    .collect();
+                divergence = Some(Divergence {
+                    trial: t,
+                    field,
+                    before,
                 });
+                break;
             }
-            Ok((exp, c.trials))
+            match verified.last_mut() {
+                Some(v) if v.to == t => v.to += 1,
+                _ => verified.push((t..t + 1).into()),
+            }
+        } // else lost: re-executed, checked by the next intact trial's digest
+        if let Some(c) = rec.checkpoints.iter().find(|c| c.trials == n)
+            && let Some(why) = checkpoint_differs(rec, c, &exp)
+            && !bad_checkpoints.iter().any(|d| d.part.contains(&c.name()))
+        {
+            bad_checkpoints.push(rec.checkpoint_damage(c, why));
         }
-        _ => Ok((Experiment::new(spec)?, 0)),
+    }
+    Ok(Rerun {
+        exp,
+        started_at,
+        checked,
+        verified,
+        divergence,
+        bad_checkpoints,
+    })
+}
+
+/// Why checkpoint `c` is not the state `exp` re-executed to (`None` when it is).
+fn checkpoint_differs(rec: &Recording, c: &Checkpoint, exp: &Experiment) -> Option<String> {
+    let state = match rec.checkpoint_state(c) {
+        Ok(s) => s,
+        Err(e) => return Some(format!("{CHECKPOINT_FOUND} {}", plain(e))),
+    };
+    // (The digest check of `restore_checkpoint` is implied: the state
+    // re-executed to here has the recorded digest, or a trial diverged.)
+    if state == exp.checkpoint() {
+        return None;
+    }
+    Some(match Experiment::restore(&rec.header.spec, &state) {
+        Err(e) => format!("{CHECKPOINT_FOUND} it does not restore: {}", plain(e)),
+        Ok(_) => format!(
+            "{CHECKPOINT_FOUND} its state differs from the state re-executed to trial {}, \
+             whose trials all match the recording: the checkpoint was altered (its CRC \
+             recomputed) or written by a faulty build; do not restore it (`replay --from`, \
+             `eval --at`), record the run again to replace it",
+            c.trials
+        ),
+    })
+}
+
+/// An error's message without the file name (the caller names the file).
+fn plain(e: Error) -> String {
+    match e {
+        Error::Format { message, .. } => message,
+        other => other.to_string(),
     }
 }
 
+/// Restore checkpoint `c` of `rec`: the experiment, or why it is not
+/// usable although its CRC matched: it does not decompress or decode, it
+/// restores another trial, or its state digest is not the one the intact
+/// record of its last trial holds.
+pub fn restore_checkpoint(rec: &Recording, c: &Checkpoint) -> Result<Experiment, String> {
+    let exp = rec
+        .checkpoint_state(c)
+        .and_then(|st| Experiment::restore(&rec.header.spec, &st))
+        .map_err(|e| format!("{CHECKPOINT_FOUND} it does not restore: {}", plain(e)))?;
+    if exp.next_trial_index() != c.trials {
+        return Err(format!(
+            "{CHECKPOINT_FOUND} it restores trial {}",
+            exp.next_trial_index()
+        ));
+    }
+    if let Some(r) = c.trials.checked_sub(1).and_then(|t| rec.record(t))
+        && r.state_digest != exp.state_digest()
+    {
+        return Err(format!(
+            "{CHECKPOINT_FOUND} its state digest {:016x} is not the one trial {} recorded \
+             ({:016x}): the checkpoint was altered",
+            exp.state_digest(),
+            r.trial,
+            r.state_digest
+        ));
+    }
+    Ok(exp)
+}
+
+/// An experiment positioned at the latest usable checkpoint at or before
+/// `from` (or at trial 0), and the checkpoints passed over on the way
+/// ([`restore_checkpoint`] says why).
+fn start(rec: &Recording, from: u64) -> Result<(Experiment, u64, Vec<Damage>)> {
+    let mut bad = Vec::new();
+    for c in rec
+        .checkpoints
+        .iter()
+        .rev()
+        .filter(|c| c.trials <= from && c.trials > 0)
+    {
+        match restore_checkpoint(rec, c) {
+            Ok(exp) => return Ok((exp, c.trials, bad)),
+            Err(why) => bad.push(rec.checkpoint_damage(c, why)),
+        }
+    }
+    Ok((Experiment::new(&rec.header.spec)?, 0, bad))
+}
+
 /// The experiment of `rec` (read from `path`) after exactly `at` trials:
-/// restored from the latest checkpoint at or before `at` and re-executed
-/// from there, every intact trial checked against the recording as
-/// [`replay`] does; a divergence is an error naming the trial and field.
-/// Trials lost to damage are re-executed unchecked (the next intact
-/// trial's chained digest checks them).
-pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<Experiment> {
+/// restored from the latest usable checkpoint at or before `at` and
+/// re-executed from there, every intact trial checked against the
+/// recording as [`replay`] does; a divergence is an error naming the trial
+/// and field. Trials lost to damage are re-executed unchecked (the next
+/// intact trial's chained digest checks them).
+///
+/// A divergence after a checkpoint may be the checkpoint's fault: then the
+/// run is re-executed from trial 0, checking every checkpoint on the way,
+/// and the checkpoints found damaged are returned with the experiment. A
+/// checkpoint restored exactly at `at` is checked by its digest only.
+pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<(Experiment, Vec<Damage>)> {
     let n = rec.expected;
     if at > n {
         return Err(Error::Invalid(format!(
@@ -283,23 +427,20 @@ pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<Experiment
             path.display()
         )));
     }
-    let (mut exp, _) = start(rec, path, at)?;
-    while exp.next_trial_index() < at {
-        let replayed = exp.step_trial();
-        let t = replayed.trial;
-        let Some(recorded) = rec.record(t) else {
-            continue; // lost to damage: checked by the next intact trial's digest
-        };
-        if let Some(field) = first_field_difference(recorded, &replayed) {
-            return Err(Error::Invalid(format!(
-                "{} does not re-execute: trial {t} differs at {} (recorded {}, now {}); \
-                 this cgrail's dynamics differ from the recording's (`cgrail replay` shows more)",
-                path.display(),
-                field.path,
-                field.a,
-                field.b
-            )));
-        }
+    let mut run = rerun(rec, at, at, false, &mut |_, _| {})?;
+    if run.divergence.is_some() && run.started_at > 0 {
+        run = rerun(rec, at, at, true, &mut |_, _| {})?;
     }
-    Ok(exp)
+    if let Some(d) = &run.divergence {
+        return Err(Error::Invalid(format!(
+            "{} does not re-execute: trial {} differs at {} (recorded {}, now {}); \
+             this cgrail's dynamics differ from the recording's (`cgrail replay` shows more)",
+            path.display(),
+            d.trial,
+            d.field.path,
+            d.field.a,
+            d.field.b
+        )));
+    }
+    Ok((run.exp, run.bad_checkpoints))
 }

@@ -219,7 +219,7 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     // The same state restored by library calls: its checkpoint bytes are
     // the same before and after an evaluation.
     let rec = cgrail::record::read(&f).unwrap();
-    let exp = cgrail::replay::experiment_at(&rec, &f, 1000).unwrap();
+    let (exp, _) = cgrail::replay::experiment_at(&rec, &f, 1000).unwrap();
     let state = exp.checkpoint();
     let plan = EvalPlan {
         path: f.clone(),
@@ -229,6 +229,7 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
             episodes: 1,
             noise: EvalNoise::Agent,
         },
+        partial: false,
     };
     eval::run(&plan).unwrap();
     eval::evaluate(
@@ -287,6 +288,7 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
             episodes: 1,
             noise: EvalNoise::Agent,
         },
+        partial: false,
     })
     .unwrap();
     for (p, q) in ev.iter().zip(full.curve()) {

@@ -110,15 +110,33 @@ fn eval_refuses_a_damaged_file_and_partial_evaluates_only_states_the_file_checks
     assert_eq!(record::read(&cut).unwrap().end(), 100);
     let e = run(&[&"eval", &cut, &"--episodes", &"1"]);
     assert_code(&e, 2, "eval of a cut file");
-    assert!(e.2.contains("--partial") && e.2.contains("100..200"), "{}", e.2);
+    eprintln!("eval of a cut file: {}", e.2);
+    assert!(
+        e.2.contains("--partial") && e.2.contains("100..200"),
+        "{}",
+        e.2
+    );
     let e = run(&[&"eval", &cut, &"--episodes", &"1", &"--at", &"200"]);
     assert_code(&e, 2, "eval --at past the cut");
     // --partial: at the end of the intact trials, and it says so.
     let e = run(&[&"eval", &cut, &"--episodes", &"1", &"--partial"]);
     assert_code(&e, 0, "eval --partial");
+    eprintln!("eval --partial: {}{}", e.2, e.1);
     assert!(e.1.contains("after 100 trials"), "{}", e.1);
-    assert!(e.1.contains("partial") && e.1.contains("100..200"), "{}", e.1);
-    let e = run(&[&"eval", &cut, &"--episodes", &"1", &"--partial", &"--at", &"150"]);
+    assert!(
+        e.1.contains("partial") && e.1.contains("100..200"),
+        "{}",
+        e.1
+    );
+    let e = run(&[
+        &"eval",
+        &cut,
+        &"--episodes",
+        &"1",
+        &"--partial",
+        &"--at",
+        &"150",
+    ]);
     assert_code(&e, 2, "eval --partial --at past the cut");
     assert!(e.2.contains("--at 150"), "{}", e.2);
     // JSON says it too.
@@ -145,11 +163,32 @@ fn eval_refuses_a_damaged_file_and_partial_evaluates_only_states_the_file_checks
     assert_code(&e, 2, "eval of a damaged file");
     assert!(e.2.contains("50..100"), "{}", e.2);
     for at in ["75", "100"] {
-        let e = run(&[&"eval", &bad, &"--episodes", &"1", &"--partial", &"--at", &at]);
-        assert_code(&e, 2, &format!("eval --partial --at {at} (trial {at} - 1 lost)"));
+        let e = run(&[
+            &"eval",
+            &bad,
+            &"--episodes",
+            &"1",
+            &"--partial",
+            &"--at",
+            &at,
+        ]);
+        assert_code(
+            &e,
+            2,
+            &format!("eval --partial --at {at} (trial {at} - 1 lost)"),
+        );
+        eprintln!("eval --partial --at {at}: {}", e.2);
         assert!(e.2.contains(&format!("--at {at}")), "{}", e.2);
     }
-    let e = run(&[&"eval", &bad, &"--episodes", &"1", &"--partial", &"--at", &"150"]);
+    let e = run(&[
+        &"eval",
+        &bad,
+        &"--episodes",
+        &"1",
+        &"--partial",
+        &"--at",
+        &"150",
+    ]);
     assert_code(&e, 0, "eval --partial --at 150");
     assert!(e.1.contains("after 150 trials"), "{}", e.1);
     // --checkpoints --partial skips the checkpoint the lost trial 99 would check.
@@ -224,10 +263,16 @@ fn replay_compares_every_checkpoint_with_the_reexecuted_state_and_names_a_forged
     let f = fixture();
     let dir = TempDir::new("readers-forged");
     let forged = dir.path("forged.mcap");
-    with_checkpoint(f, &forged, 100, compress_checkpoint(&forged_state(f)).unwrap());
+    with_checkpoint(
+        f,
+        &forged,
+        100,
+        compress_checkpoint(&forged_state(f)).unwrap(),
+    );
     // A whole replay re-executes through trial 100: the state differs.
     let r = run(&[&"replay", &forged]);
     assert_code(&r, 2, "replay of a forged checkpoint");
+    eprintln!("replay of a forged checkpoint: {}{}", r.2, r.1);
     assert!(
         r.2.contains("checkpoint-00000100") && r.2.contains("damaged"),
         "{}",
@@ -249,6 +294,7 @@ fn replay_compares_every_checkpoint_with_the_reexecuted_state_and_names_a_forged
     // --from restores it, diverges, and finds out why instead of blaming the code.
     let r = run(&[&"replay", &forged, &"--from", &"120"]);
     assert_code(&r, 2, "replay --from after a forged checkpoint");
+    eprintln!("replay --from 120: {}{}", r.2, r.1);
     assert!(
         r.2.contains("checkpoint-00000100") && !r.1.contains("diverged"),
         "{}\n{}",
@@ -258,6 +304,7 @@ fn replay_compares_every_checkpoint_with_the_reexecuted_state_and_names_a_forged
     // eval --at at or after it: the same.
     let e = run(&[&"eval", &forged, &"--episodes", &"1", &"--at", &"120"]);
     assert_code(&e, 2, "eval --at after a forged checkpoint");
+    eprintln!("eval --at 120: {}", e.2);
     assert!(e.2.contains("checkpoint-00000100"), "{}", e.2);
     // The original still verifies.
     assert_code(&run(&[&"replay", &f.path]), 0, "replay of the original");
@@ -271,6 +318,7 @@ fn doctor_exits_2_and_replay_names_a_checkpoint_that_does_not_restore() {
     with_checkpoint(f, &bad, 100, compress_checkpoint(b"not a state").unwrap());
     let d = run(&[&"doctor", &bad]);
     assert_code(&d, 2, "doctor with an unusable checkpoint");
+    eprintln!("doctor: {}", d.1);
     assert!(d.1.contains("checkpoint-00000100"), "{}", d.1);
     assert!(!d.1.contains("nothing to do"), "{}", d.1);
     let d = run(&[&"doctor", &bad, &"--json"]);
@@ -353,6 +401,40 @@ fn bomb_file(f: &Fixture, target: usize) -> Vec<u8> {
     b
 }
 
+/// Kind a at the caps: chunks of zeros stating as many uncompressed bytes
+/// as their compressed size allows (a zstd frame of 9.6 MB of zeros,
+/// padded with a skippable frame to 8,200 bytes), with the CRC of that.
+fn capped_file(f: &Fixture, target: usize) -> Vec<u8> {
+    let n = 9_600_000usize;
+    let zeros = vec![0u8; n];
+    let mut data = zstd::bulk::compress(&zeros, 1).unwrap();
+    let len = 8200usize;
+    assert!(cgrail::record::caps::max_uncompressed(len as u64) >= n as u64);
+    let pad = len - data.len() - 8;
+    data.extend_from_slice(&0x184D_2A50u32.to_le_bytes());
+    data.extend_from_slice(&(pad as u32).to_le_bytes());
+    data.resize(len, 0);
+    assert_eq!(zstd::stream::decode_all(&data[..]).unwrap().len(), n);
+    let crc = crc32fast::hash(&zeros);
+    let mut b = head(f);
+    let mut t = 0;
+    while b.len() < target {
+        let mut body = Vec::new();
+        put_u64(&mut body, t);
+        put_u64(&mut body, t + 99);
+        put_u64(&mut body, n as u64);
+        put_u32(&mut body, crc);
+        put_str(&mut body, "zstd");
+        put_u64(&mut body, data.len() as u64);
+        body.extend_from_slice(&data);
+        b.push(0x06);
+        put_u64(&mut b, body.len() as u64);
+        b.extend_from_slice(&body);
+        t += 100;
+    }
+    b
+}
+
 /// Kind b: after a real head, records nested to the end of the file, each
 /// claiming all the bytes after it (attachments named as checkpoints, zstd
 /// chunks and uncompressed chunks in turn), none of them intact. The file
@@ -364,7 +446,7 @@ fn nested_file(f: &Fixture, target: usize) -> Vec<u8> {
     let mut k = 0u64;
     while b.len() + 4 * fixed.len() < target {
         let start = b.len();
-        let attachment = k % 3 == 0;
+        let attachment = k.is_multiple_of(3);
         if attachment {
             b.push(0x09);
             put_u64(&mut b, 0); // record length, filled in below
@@ -403,8 +485,9 @@ fn nested_file(f: &Fixture, target: usize) -> Vec<u8> {
     b
 }
 
-/// CPU seconds (user + system) and peak resident memory (kB) of `cgrail args`.
-fn measure(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (f64, u64, Option<i32>, String) {
+/// CPU seconds (user + system), peak resident memory (kB), exit code,
+/// stderr and stdout of `cgrail args`.
+fn measure(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (f64, u64, Option<i32>, String, String) {
     let mut c = std::process::Command::new("/usr/bin/time");
     c.env_clear();
     c.env("PATH", std::env::var_os("PATH").unwrap_or_default());
@@ -430,7 +513,13 @@ fn measure(args: &[&dyn AsRef<std::ffi::OsStr>]) -> (f64, u64, Option<i32>, Stri
         code != Some(124) && code != Some(137) && !err.contains("terminated by signal"),
         "stopped after 30 s: {err}"
     );
-    (cpu, rss, code, err)
+    (
+        cpu,
+        rss,
+        code,
+        err,
+        String::from_utf8_lossy(&o.stdout).into_owned(),
+    )
 }
 
 #[test]
@@ -441,13 +530,15 @@ fn hostile_files_are_refused_by_every_reader_in_bounded_time_and_memory() {
     let b = bomb_file(f, 1_700_000);
     assert!(b.len() < 1_800_000);
     std::fs::write(&bomb, &b).unwrap();
+    let capped = dir.path("capped.mcap");
+    std::fs::write(&capped, capped_file(f, 1_700_000)).unwrap();
     let nested = dir.path("nested.mcap");
     let n = nested_file(f, 10_000_000);
     assert!(n.len() >= 10_000_000 && n.len() < 10_100_000);
     std::fs::write(&nested, &n).unwrap();
     let out = dir.path("out.mcap");
     let mut report = String::new();
-    for file in [&bomb, &nested] {
+    for file in [&bomb, &capped, &nested] {
         let name = file.file_name().unwrap().to_string_lossy().into_owned();
         let cases: Vec<(&str, Vec<&dyn AsRef<std::ffi::OsStr>>)> = vec![
             ("doctor", vec![&"doctor", file]),
@@ -457,21 +548,47 @@ fn hostile_files_are_refused_by_every_reader_in_bounded_time_and_memory() {
             ("eval", vec![&"eval", file, &"--episodes", &"1"]),
             ("diff", vec![&"diff", file, &f.path]),
             ("repair", vec![&"repair", file, &"-o", &out, &"--force"]),
-            ("record --resume", vec![&"record", &"--resume", file, &"-o", &out, &"--force"]),
+            (
+                "record --resume",
+                vec![&"record", &"--resume", file, &"-o", &out, &"--force"],
+            ),
         ];
         for (what, args) in cases {
             let _ = std::fs::remove_file(&out);
-            let (cpu, rss, code, err) = measure(&args);
-            report += &format!("{name} {what}: {cpu:.2} s CPU, {} MB, exit {code:?}\n", rss / 1000);
+            let (cpu, rss, code, err, stdout) = measure(&args);
+            report += &format!(
+                "{name} {what}: {cpu:.2} s CPU, {} MB, exit {code:?}\n",
+                rss / 1000
+            );
             assert!(!err.contains("panicked"), "{name} {what}: {err}");
             assert!(cpu < 2.0, "{name} {what}: {cpu} s CPU\n{err}");
             assert!(rss < 200_000, "{name} {what}: {rss} kB\n{err}");
-            // Nothing here is a recording's intact answer: no reader says
-            // it is fine, except repair and resume, which rebuild the run
-            // from its intact head (a real cgrail header and config).
-            if !matches!(what, "repair" | "record --resume") {
-                assert_ne!(code, Some(0), "{name} {what}: {err}");
+            if file == &nested {
+                // Refused as a whole, by every reader.
+                assert_eq!(code, Some(2), "{name} {what}: {err}");
+                let out = if what == "doctor" { &stdout } else { &err };
+                assert!(out.contains("refused"), "{name} {what}: {out}");
+            } else if matches!(what, "doctor" | "replay" | "eval") {
+                // Every chunk damaged, named as such: no trial is intact.
+                assert_eq!(code, Some(2), "{name} {what}: {err}");
+            } else {
+                // The rest warn that nothing is intact (repair and resume
+                // rebuild the run from its intact head: a real cgrail
+                // header and config).
+                assert!(
+                    code == Some(2)
+                        || err.contains("0 intact trials")
+                        || (matches!(what, "repair" | "record --resume") && code == Some(0)),
+                    "{name} {what}: {err}"
+                );
             }
+        }
+        if file == &bomb {
+            let (_, stdout, _) = run(&[&"doctor", file]);
+            assert!(
+                stdout.contains("claims 1073741824 uncompressed bytes"),
+                "{stdout}"
+            );
         }
     }
     eprintln!("{report}");

@@ -69,6 +69,12 @@ pub struct EvalArgs {
     /// Also draw the heatmap of the last evaluated state as SVG.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+
+    /// Accept a cut or damaged recording: evaluate only agent states its
+    /// intact trials check (by default the end of the intact trials), and
+    /// say so in the output. Without it such a recording exits 2.
+    #[arg(long)]
+    pub partial: bool,
 }
 
 /// Run `cgrail eval`.
@@ -84,18 +90,27 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
                 NoiseArg::None => EvalNoise::None,
             },
         },
+        partial: args.partial,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(args.threads)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start {} worker threads: {e}", args.threads))?;
     let report = pool.install(|| eval::run(&plan))?;
+    if let Some(w) = &report.partial {
+        eprintln!("cgrail: warning: {w}");
+    }
     let text = match args.format {
-        EvalFormat::Text => report
-            .evaluations
-            .iter()
-            .map(|e| e.to_text())
-            .collect::<String>(),
+        EvalFormat::Text => {
+            let note = report.partial.as_ref().map_or(String::new(), |w| {
+                format!("partial: evaluated on the intact trials only: {w}\n")
+            });
+            note + &report
+                .evaluations
+                .iter()
+                .map(|e| e.to_text())
+                .collect::<String>()
+        }
         EvalFormat::Json => {
             serde_json::to_string_pretty(&report).expect("an eval report serialises") + "\n"
         }

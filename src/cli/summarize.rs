@@ -101,6 +101,9 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                     episodes: args.eval_episodes,
                     ..Default::default()
                 },
+                // summarize uses the intact trials of a damaged file (and
+                // warns): the eval curve does the same.
+                partial: true,
             };
             let curve = cgrail::eval::run(&plan)?.curve();
             run.eval = Some(curve.clone());

@@ -312,7 +312,10 @@ pub fn retrace(rec: &Recording, wanted: &[u64]) -> Result<Vec<(u64, Vec<TraceSte
             .checkpoint_at_or_before(t)
             .filter(|c| exp.as_ref().is_none_or(|e| c.trials > e.next_trial_index()));
         if let Some(c) = ahead {
-            exp = Some(Experiment::restore(&rec.header.spec, &c.state(path)?)?);
+            exp = Some(Experiment::restore(
+                &rec.header.spec,
+                &rec.checkpoint_state(c)?,
+            )?);
         } else if exp.is_none() {
             exp = Some(Experiment::new(&rec.header.spec)?);
         }

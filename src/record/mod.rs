@@ -50,6 +50,8 @@
 //! name, and the reader can skip them without decoding. They are compressed
 //! by cgrail because MCAP does not compress attachments.
 
+pub mod caps;
+pub mod checkpoint;
 pub mod damage;
 pub mod reader;
 pub mod recorder;

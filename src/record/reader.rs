@@ -38,47 +38,12 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::Record;
 
+pub use super::checkpoint::Checkpoint;
 pub use super::damage::{Damage, TrialRange, ranges_text};
 use super::scan::{self, DataCrc, Part, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
-
-/// A periodic (or end-of-interrupted-run) checkpoint stored in a recording.
-#[derive(Debug, Clone, PartialEq)]
-pub struct Checkpoint {
-    /// Trials completed when the state was taken (the next trial's index).
-    pub trials: u64,
-    /// The zstd-compressed postcard state, as stored.
-    pub compressed: Vec<u8>,
-    /// Periodic (`checkpoint-N`), or written where an interrupted run
-    /// stopped (`stop-checkpoint-N`).
-    pub periodic: bool,
-}
-
-impl Checkpoint {
-    /// The attachment name: `checkpoint-00005000` or `stop-checkpoint-00001234`.
-    pub fn name(&self) -> String {
-        let prefix = if self.periodic {
-            schema::CHECKPOINT_PREFIX
-        } else {
-            schema::STOP_CHECKPOINT_PREFIX
-        };
-        format!("{prefix}{:08}", self.trials)
-    }
-
-    /// The postcard state, ready for [`crate::experiment::Experiment::restore`].
-    pub fn state(&self, path: &Path) -> Result<Vec<u8>> {
-        // A checkpoint never decompresses to more than 1 GiB; a bigger claim is damage.
-        zstd::bulk::decompress(&self.compressed, 1 << 30).map_err(|e| Error::Format {
-            path: path.to_path_buf(),
-            message: format!(
-                "checkpoint after {} trials does not decompress: {e}",
-                self.trials
-            ),
-        })
-    }
-}
 
 /// A recording read from disk.
 #[derive(Debug, Clone)]
@@ -100,6 +65,9 @@ pub struct Recording {
     /// Every damaged part, in file order; empty for an undamaged file (an
     /// interrupted but closed recording is not damaged).
     pub damage: Vec<Damage>,
+    /// Where each of [`Recording::checkpoints`] lies in the file (byte
+    /// range of its attachment), by trial count.
+    pub checkpoint_spans: Vec<(u64, Range<u64>)>,
 }
 
 impl Recording {
@@ -240,6 +208,11 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
         path: path.to_path_buf(),
         message,
     };
+    if let Some(why) = &s.refused {
+        return Err(fail(format!(
+            "{why}; nothing in it is read (if it should be a recording, record the run again)"
+        )));
+    }
     let damaged_hint = if matches!(s.data_crc, DataCrc::Mismatch { .. }) || s.corrected.is_some() {
         " (the file is damaged: `cgrail doctor` shows where)"
     } else {
@@ -426,6 +399,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
 
     // Checkpoints.
     let mut checkpoints: Vec<Checkpoint> = Vec::new();
+    let mut checkpoint_spans: Vec<(u64, Range<u64>)> = Vec::new();
     for a in &s.attachments {
         let name = &a.header.name;
         let periodic = name.starts_with(schema::CHECKPOINT_PREFIX);
@@ -448,6 +422,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
             );
             continue;
         }
+        checkpoint_spans.push((cp.trials, s.regions[a.region].range()));
         checkpoints.push(cp);
     }
 
@@ -480,6 +455,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
         )));
     }
     checkpoints.retain(|c| c.trials <= expected);
+    checkpoint_spans.retain(|(t, _)| *t <= expected);
 
     // Every damaged part, in file order.
     let label = |r: &scan::Region| -> String {
@@ -645,6 +621,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
         expected,
         lost,
         damage,
+        checkpoint_spans,
     })
 }
 

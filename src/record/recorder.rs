@@ -158,7 +158,7 @@ pub fn resume(
     // start from trial 0.
     let (exp, start) = match clean_restore_point(&old, header.spec.trials) {
         Some(c) => (
-            Experiment::restore(&header.spec, &c.state(&plan.input)?)?,
+            Experiment::restore(&header.spec, &old.checkpoint_state(c)?)?,
             c.trials,
         ),
         None => (Experiment::new(&header.spec)?, 0),

@@ -279,7 +279,7 @@ impl Engine<'_> {
             let spec = &self.rec.header.spec;
             let exp = match &best {
                 Some(c) if c.trials > 0 => {
-                    let e = Experiment::restore(spec, &c.state(&self.rec.path)?)?;
+                    let e = Experiment::restore(spec, &self.rec.checkpoint_state(c)?)?;
                     if e.next_trial_index() != c.trials {
                         return Err(self.refusal(format!(
                             "its checkpoint after {} trials restores trial {}",

@@ -38,16 +38,25 @@
 //!   returns the scan of the corrected bytes with [`Scan::corrected`] set.
 //!   (A CRC-32 tells single bits apart within about 11 kB; the candidates
 //!   are the first few kB of the file and a few dozen bytes per chunk.)
+//! - **Bounded work.** Every claim a record makes is held to what cgrail's
+//!   writer can write before it costs anything (the largest chunk, the
+//!   compression its trial records allow, short header strings: see
+//!   [`crate::record::caps`], which derives each cap), and the walk counts
+//!   what its failed checks cost. Records cgrail writes never overlap; a
+//!   file of records nested inside each other, each claiming the rest of
+//!   the file, would make the search for the next intact record cost time
+//!   quadratic in the file's size. Once failed checks have cost more than
+//!   [`crate::record::caps::failed_work_budget`] (4 times the file's size
+//!   and one chunk), the walk stops and [`Scan::refused`] says why: every
+//!   reader then refuses the file. So a reader's time is linear in the
+//!   file's size, and its memory is the file and one chunk more.
 
 use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
 mod parse;
-use parse::{Content, guess, read_u32, read_u64, record_at, resync, tail};
-
-/// Largest uncompressed chunk accepted (a cgrail chunk is a few hundred kB at most).
-const MAX_CHUNK_BYTES: u64 = 1 << 30;
+use parse::{Content, Meter, guess, read_u32, read_u64, record_at, resync, tail};
 
 /// Bytes of a damaged region's start that may hold a located flipped bit.
 const FRAMING_CANDIDATES: u64 = 64;
@@ -232,6 +241,9 @@ pub struct Scan {
     /// A single flipped bit that was located and undone: every other field
     /// describes the corrected bytes.
     pub corrected: Option<Flip>,
+    /// Why the walk gave up on the file (its failed checks cost more than
+    /// any file cgrail writes can make them cost): readers refuse it.
+    pub refused: Option<String>,
 }
 
 impl Scan {
@@ -276,6 +288,9 @@ impl Scan {
 /// Walk `bytes` as an MCAP file (see the module doc).
 pub fn scan(bytes: &[u8]) -> Scan {
     let first = walk(bytes);
+    if first.refused.is_some() {
+        return first;
+    }
     let DataCrc::Mismatch { stored, computed } = first.data_crc else {
         return first;
     };
@@ -424,7 +439,9 @@ fn walk(b: &[u8]) -> Scan {
         summary: None,
         summary_problem: None,
         corrected: None,
+        refused: None,
     };
+    let mut meter = Meter::new(b.len());
     if b.len() < 8 {
         s.regions.push(Region {
             offset: 0,
@@ -452,7 +469,7 @@ fn walk(b: &[u8]) -> Scan {
     let mut pos = 8usize;
     let mut seen_content = false;
     while pos < limit {
-        match record_at(b, pos, limit, !seen_content) {
+        match record_at(b, pos, limit, !seen_content, &mut meter) {
             Ok(found) => {
                 let end = found.end;
                 let region = s.regions.len();
@@ -509,8 +526,27 @@ fn walk(b: &[u8]) -> Scan {
                 pos = end;
             }
             Err(why) => {
-                let next = resync(b, pos + 1, limit, &starts, !seen_content);
+                let next = resync(b, pos + 1, limit, &starts, !seen_content, &mut meter);
                 let guess = guess(b, pos, pos == 8 || (!seen_content && s.header.is_some()));
+                if meter.exhausted() {
+                    let why = format!(
+                        "from byte {pos} on, records overlap each other and claim the rest of \
+                         the file: checking them would cost more than {} bytes of work (4 \
+                         times the file's size and one chunk), which no file cgrail writes \
+                         needs, damaged or not; it is not a recording cgrail wrote (crafted, or \
+                         another format), so it is refused",
+                        meter.budget
+                    );
+                    s.regions.push(region_of(
+                        pos,
+                        limit,
+                        Part::Unreadable { guess },
+                        Status::Damaged(why.clone()),
+                    ));
+                    s.refused = Some(why);
+                    pos = limit;
+                    break;
+                }
                 s.regions.push(region_of(
                     pos,
                     next,

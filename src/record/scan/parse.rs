@@ -3,13 +3,70 @@
 //! is allocated, a chunk only when it decompresses to its stated size and
 //! its CRC matches, an attachment only when its CRC matches; the summary
 //! and footer only when the footer's CRC of them matches; and where the
-//! walk should try again after damage.
+//! walk should try again after damage. Every claim is held to the caps of
+//! [`crate::record::caps`] before it costs anything, and a [`Meter`]
+//! counts what failed checks cost.
 
 use std::collections::BTreeMap;
 
 use mcap::records::{self, Record, op};
 
-use super::{MAX_CHUNK_BYTES, Summary};
+use super::Summary;
+use crate::record::caps;
+
+/// What failed checks have cost a walk (see [`caps::failed_work_budget`]).
+pub(super) struct Meter {
+    /// Bytes failed checks CRC-checked, parsed, or decompressed inside an
+    /// earlier failed record.
+    pub(super) spent: u64,
+    /// The most they may cost.
+    pub(super) budget: u64,
+    /// End of the furthest-reaching failed record so far.
+    failed_until: usize,
+}
+
+impl Meter {
+    pub(super) fn new(len: usize) -> Self {
+        Meter {
+            spent: 0,
+            budget: caps::failed_work_budget(len as u64),
+            failed_until: 0,
+        }
+    }
+
+    /// True once failed checks cost more than the budget.
+    pub(super) fn exhausted(&self) -> bool {
+        self.spent > self.budget
+    }
+}
+
+/// What a failed check cost: bytes hashed or parsed, and bytes decompressed.
+#[derive(Default)]
+struct Cost {
+    checked: u64,
+    decompressed: u64,
+}
+
+/// A failed check: why, and what it cost.
+struct Failed {
+    why: String,
+    cost: Cost,
+}
+
+impl From<String> for Failed {
+    fn from(why: String) -> Self {
+        Failed {
+            why,
+            cost: Cost::default(),
+        }
+    }
+}
+
+impl From<&str> for Failed {
+    fn from(why: &str) -> Self {
+        why.to_string().into()
+    }
+}
 
 /// What unreadable bytes at `pos` probably were (for messages only).
 pub(super) fn guess(b: &[u8], pos: usize, head: bool) -> String {
@@ -18,7 +75,7 @@ pub(super) fn guess(b: &[u8], pos: usize, head: bool) -> String {
         Some(&op::ATTACHMENT) => {
             // The name as read, unverified: only to say which it was.
             let mut c = Cur::new(&b[pos + 9.min(b.len() - pos)..]);
-            let name = c.u64().and_then(|_| c.u64()).and_then(|_| c.string());
+            let name = c.u64().and_then(|_| c.u64()).and_then(|_| c.short_string());
             match name {
                 Some(n) if n.len() <= 64 && n.chars().all(|c| c.is_ascii_graphic()) => {
                     format!("attachment, named '{n}' as read")
@@ -49,8 +106,34 @@ pub(super) enum Content {
 }
 
 /// Parse and check the record at `pos`; `head` allows a header and
-/// metadata records (only before the first chunk or attachment).
-pub(super) fn record_at(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found, String> {
+/// metadata records (only before the first chunk or attachment). A failed
+/// check's cost goes to `meter`.
+pub(super) fn record_at(
+    b: &[u8],
+    pos: usize,
+    limit: usize,
+    head: bool,
+    meter: &mut Meter,
+) -> Result<Found, String> {
+    match check_record(b, pos, limit, head) {
+        Ok(f) => Ok(f),
+        Err(Failed { why, cost }) => {
+            let end = read_u64(b, pos + 1)
+                .and_then(|l| usize::try_from(l).ok())
+                .and_then(|l| (pos + 9).checked_add(l))
+                .map_or(pos, |e| e.min(limit));
+            let inside = pos < meter.failed_until;
+            meter.spent = meter
+                .spent
+                .saturating_add(cost.checked)
+                .saturating_add(if inside { cost.decompressed } else { 0 });
+            meter.failed_until = meter.failed_until.max(end);
+            Err(why)
+        }
+    }
+}
+
+fn check_record(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found, Failed> {
     let opcode = *b.get(pos).ok_or("the file ends here")?;
     let rlen = read_u64(b, pos + 1).ok_or("a record's opcode and length are cut off")?;
     let end = (pos as u64 + 9)
@@ -62,11 +145,18 @@ pub(super) fn record_at(b: &[u8], pos: usize, limit: usize, head: bool) -> Resul
             )
         })? as usize;
     let body = &b[pos + 9..end];
+    let parsed = |why: &str| Failed {
+        why: why.to_string(),
+        cost: Cost {
+            checked: body.len() as u64,
+            decompressed: 0,
+        },
+    };
     let content = match opcode {
         op::HEADER if pos == 8 => Content::Header(parse_header(body).ok_or("a malformed header")?),
-        op::METADATA if head => {
-            Content::Metadata(parse_metadata(body).ok_or("a malformed metadata record")?)
-        }
+        op::METADATA if head => Content::Metadata(
+            parse_metadata(body).ok_or_else(|| parsed("a malformed metadata record"))?,
+        ),
         op::ATTACHMENT => {
             let (h, data) = parse_attachment(body)?;
             Content::Attachment(h, data)
@@ -77,16 +167,24 @@ pub(super) fn record_at(b: &[u8], pos: usize, limit: usize, head: bool) -> Resul
         }
         op::DATA_END if rlen == 4 => Content::DataEnd,
         other => {
-            return Err(format!(
-                "no record cgrail writes here (opcode 0x{other:02x})"
-            ));
+            return Err(format!("no record cgrail writes here (opcode 0x{other:02x})").into());
         }
     };
     Ok(Found { end, content })
 }
 
 /// The next offset after damage where the walk should try again.
-pub(super) fn resync(b: &[u8], from: usize, limit: usize, starts: &[u64], head: bool) -> usize {
+///
+/// Stops at `limit` when failed checks have cost `meter` its budget (the
+/// caller then refuses the file).
+pub(super) fn resync(
+    b: &[u8],
+    from: usize,
+    limit: usize,
+    starts: &[u64],
+    head: bool,
+    meter: &mut Meter,
+) -> usize {
     if !starts.is_empty() {
         // The summary's indexes are CRC-checked: the next record starts there.
         return starts
@@ -111,7 +209,10 @@ pub(super) fn resync(b: &[u8], from: usize, limit: usize, starts: &[u64], head: 
         if rlen > (limit - q - 9.min(limit - q)) as u64 {
             continue;
         }
-        match record_at(b, q, limit, head) {
+        if meter.exhausted() {
+            break;
+        }
+        match record_at(b, q, limit, head, meter) {
             Ok(Found {
                 content: Content::Metadata(m),
                 ..
@@ -244,6 +345,14 @@ impl<'a> Cur<'a> {
         let n = self.u32()? as usize;
         String::from_utf8(self.bytes(n)?.to_vec()).ok()
     }
+    /// A string of at most [`caps::MAX_NAME_BYTES`] (longer: `None`, nothing copied).
+    fn short_string(&mut self) -> Option<String> {
+        let n = self.u32()? as usize;
+        if n > caps::MAX_NAME_BYTES {
+            return None;
+        }
+        String::from_utf8(self.bytes(n)?.to_vec()).ok()
+    }
     fn done(&self) -> bool {
         self.p == self.b.len()
     }
@@ -272,13 +381,13 @@ fn parse_metadata(body: &[u8]) -> Option<records::Metadata> {
     c.done().then_some(records::Metadata { name, metadata })
 }
 
-fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>), String> {
-    let bad = || "a malformed attachment".to_string();
+fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>), Failed> {
+    let bad = || Failed::from("a malformed attachment");
     let mut c = Cur::new(body);
     let log_time = c.u64().ok_or_else(bad)?;
     let create_time = c.u64().ok_or_else(bad)?;
-    let name = c.string().ok_or_else(bad)?;
-    let media_type = c.string().ok_or_else(bad)?;
+    let name = c.short_string().ok_or_else(bad)?;
+    let media_type = c.short_string().ok_or_else(bad)?;
     let n = c.u64().ok_or_else(bad)?;
     let data = c
         .bytes(usize::try_from(n).map_err(|_| bad())?)
@@ -292,7 +401,13 @@ fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>),
         return Err("an attachment without a CRC".into());
     }
     if crc32fast::hash(&body[..covered]) != crc {
-        return Err(format!("the CRC of attachment '{name}' does not match"));
+        return Err(Failed {
+            why: format!("the CRC of attachment '{name}' does not match"),
+            cost: Cost {
+                checked: covered as u64,
+                decompressed: 0,
+            },
+        });
     }
     let header = records::AttachmentHeader {
         log_time,
@@ -307,14 +422,14 @@ type OpenChunk = (records::ChunkHeader, Vec<Record<'static>>, Option<String>);
 
 /// Decompress and check a chunk; the note says which header field disagrees
 /// with its (CRC-checked) content.
-fn open_chunk(body: &[u8]) -> Result<OpenChunk, String> {
-    let bad = || "a malformed chunk header".to_string();
+fn open_chunk(body: &[u8]) -> Result<OpenChunk, Failed> {
+    let bad = || Failed::from("a malformed chunk header");
     let mut c = Cur::new(body);
     let message_start_time = c.u64().ok_or_else(bad)?;
     let message_end_time = c.u64().ok_or_else(bad)?;
     let uncompressed_size = c.u64().ok_or_else(bad)?;
     let uncompressed_crc = c.u32().ok_or_else(bad)?;
-    let compression = c.string().ok_or_else(bad)?;
+    let compression = c.short_string().ok_or_else(bad)?;
     let compressed_size = c.u64().ok_or_else(bad)?;
     let data = c
         .bytes(usize::try_from(compressed_size).map_err(|_| bad())?)
@@ -325,57 +440,74 @@ fn open_chunk(body: &[u8]) -> Result<OpenChunk, String> {
     if uncompressed_crc == 0 {
         return Err("a chunk without a CRC".into());
     }
-    if uncompressed_size > MAX_CHUNK_BYTES {
+    if compression != "zstd" {
         return Err(format!(
-            "a chunk claims {uncompressed_size} uncompressed bytes"
-        ));
+            "a chunk compressed with '{compression}': cgrail writes only zstd chunks"
+        )
+        .into());
     }
-    let raw = match compression.as_str() {
-        "zstd" => {
-            use std::io::Read;
-            let mut out = Vec::new();
-            let d = zstd::stream::read::Decoder::with_buffer(data)
-                .map_err(|e| format!("a chunk does not decompress: {e}"))?;
-            d.take(uncompressed_size + 1)
-                .read_to_end(&mut out)
-                .map_err(|e| format!("a chunk does not decompress: {e}"))?;
-            out
+    let max = caps::max_chunk_bytes();
+    if uncompressed_size > max {
+        return Err(format!(
+            "a chunk claims {uncompressed_size} uncompressed bytes, more than the {max} of \
+             the largest chunk cgrail writes (1,024 trials of the largest trial record)"
+        )
+        .into());
+    }
+    let ratio_max = caps::max_uncompressed(compressed_size);
+    if uncompressed_size > ratio_max {
+        return Err(format!(
+            "a chunk of {compressed_size} compressed bytes claims {uncompressed_size} \
+             uncompressed bytes, more than cgrail's trial records can compress from \
+             (at most {ratio_max})"
+        )
+        .into());
+    }
+    let mut raw = Vec::new();
+    {
+        use std::io::Read;
+        let failed = |e: std::io::Error, got: usize| Failed {
+            why: format!("a chunk does not decompress: {e}"),
+            cost: Cost {
+                checked: 0,
+                decompressed: got as u64,
+            },
+        };
+        let d = zstd::stream::read::Decoder::with_buffer(data).map_err(|e| failed(e, 0))?;
+        let mut d = d.take(uncompressed_size + 1);
+        if let Err(e) = d.read_to_end(&mut raw) {
+            return Err(failed(e, raw.len()));
         }
-        "" => data.to_vec(),
-        other => return Err(format!("a chunk compressed with unknown '{other}'")),
+    }
+    // Decompressing and hashing `raw` cost about as much: counted when the
+    // chunk overlaps an earlier failed record (see `caps`).
+    let cost = Cost {
+        checked: 0,
+        decompressed: raw.len() as u64,
     };
     if raw.len() as u64 != uncompressed_size {
-        return Err(format!(
-            "a chunk decompresses to {} bytes, not the {uncompressed_size} it states",
-            raw.len()
-        ));
+        return Err(Failed {
+            why: format!(
+                "a chunk decompresses to {} bytes, not the {uncompressed_size} it states",
+                raw.len()
+            ),
+            cost,
+        });
     }
     if crc32fast::hash(&raw) != uncompressed_crc {
-        return Err("a chunk's CRC does not match".into());
+        return Err(Failed {
+            why: "a chunk's CRC does not match".into(),
+            cost,
+        });
     }
-    let mut records = Vec::new();
-    let mut p = 0usize;
-    let (mut first, mut last) = (None, None);
-    while p < raw.len() {
-        let opcode = raw[p];
-        let rlen = read_u64(&raw, p + 1).ok_or("a chunk's records are cut")? as usize;
-        let end = (p + 9)
-            .checked_add(rlen)
-            .filter(|&e| e <= raw.len())
-            .ok_or("a record in a chunk runs past its end")?;
-        let rec = mcap::parse_record(opcode, &raw[p + 9..end])
-            .map_err(|e| format!("a record in a chunk does not parse: {e}"))?;
-        match &rec {
-            Record::Message { header, .. } => {
-                first.get_or_insert(header.log_time);
-                last = Some(header.log_time);
-            }
-            Record::Schema { .. } | Record::Channel(_) => {}
-            _ => return Err("a chunk holds a record cgrail does not write there".into()),
-        }
-        records.push(rec.into_owned());
-        p = end;
-    }
+    let records = chunk_records(&raw).map_err(|why| Failed { why, cost })?;
+    let (first, last) = records
+        .iter()
+        .filter_map(|r| match r {
+            Record::Message { header, .. } => Some(header.log_time),
+            _ => None,
+        })
+        .fold((None, None), |(f, _), t| (f.or(Some(t)), Some(t)));
     let header = records::ChunkHeader {
         message_start_time,
         message_end_time,
@@ -391,4 +523,27 @@ fn open_chunk(body: &[u8]) -> Result<OpenChunk, String> {
         _ => None,
     };
     Ok((header, records, note))
+}
+
+/// The records of a chunk's (CRC-checked) uncompressed bytes.
+fn chunk_records(raw: &[u8]) -> Result<Vec<Record<'static>>, String> {
+    let mut records = Vec::new();
+    let mut p = 0usize;
+    while p < raw.len() {
+        let opcode = raw[p];
+        let rlen = read_u64(raw, p + 1).ok_or("a chunk's records are cut")? as usize;
+        let end = (p + 9)
+            .checked_add(rlen)
+            .filter(|&e| e <= raw.len())
+            .ok_or("a record in a chunk runs past its end")?;
+        let rec = mcap::parse_record(opcode, &raw[p + 9..end])
+            .map_err(|e| format!("a record in a chunk does not parse: {e}"))?;
+        match &rec {
+            Record::Message { .. } | Record::Schema { .. } | Record::Channel(_) => {}
+            _ => return Err("a chunk holds a record cgrail does not write there".into()),
+        }
+        records.push(rec.into_owned());
+        p = end;
+    }
+    Ok(records)
 }
