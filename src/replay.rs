@@ -20,6 +20,17 @@
 //! range matched. A divergence in a file whose header or metadata is
 //! damaged (they say what to re-execute) is `damaged`, not evidence that
 //! the code changed.
+//!
+//! Checkpoints are checked too. Every checkpoint the re-execution passes is
+//! compared with the re-executed state, byte for byte; one whose CRC
+//! matches but whose state differs (altered with its CRC recomputed) or
+//! does not restore is a damaged checkpoint: it joins the report's damage,
+//! so the replay is `incomplete` (or `partial`), never `verified`. A
+//! checkpoint restored to start from (`--from`) must restore the trial it
+//! names and the state digest of the record before it, or an earlier one
+//! is used; and when a trial then differs, the replay runs again from trial
+//! 0, so that a damaged checkpoint is named instead of reported as a
+//! divergence of the code.
 
 use std::path::{Path, PathBuf};
 

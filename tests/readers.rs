@@ -363,25 +363,31 @@ fn put_str(b: &mut Vec<u8>, s: &str) {
     b.extend_from_slice(s.as_bytes());
 }
 
+/// 1 GiB of zeros, zstd-compressed (streaming: no 1 GiB buffer), and its CRC.
+fn gib_of_zeros() -> &'static (Vec<u8>, u32) {
+    static Z: std::sync::OnceLock<(Vec<u8>, u32)> = std::sync::OnceLock::new();
+    Z.get_or_init(|| {
+        let mut enc = zstd::stream::write::Encoder::new(Vec::new(), 1).unwrap();
+        let zeros = vec![0u8; 1 << 20];
+        for _ in 0..1024 {
+            std::io::Write::write_all(&mut enc, &zeros).unwrap();
+        }
+        // The CRC of 1 GiB of zeros by doubling (crc32fast's combine).
+        let mut crc = crc32fast::Hasher::new();
+        crc.update(&zeros);
+        for _ in 0..10 {
+            let c = crc.clone();
+            crc.combine(&c);
+        }
+        (enc.finish().unwrap(), crc.finalize())
+    })
+}
+
 /// Kind a: chunks whose zstd data decompresses to 1 GiB of zeros, with
 /// the CRC of that, after a real head; no data end, summary or footer.
 fn bomb_file(f: &Fixture, target: usize) -> Vec<u8> {
     const GIB: u64 = 1 << 30;
-    // 1 GiB of zeros, compressed once (streaming: no 1 GiB buffer).
-    let mut enc = zstd::stream::write::Encoder::new(Vec::new(), 1).unwrap();
-    let zeros = vec![0u8; 1 << 20];
-    for _ in 0..GIB >> 20 {
-        std::io::Write::write_all(&mut enc, &zeros).unwrap();
-    }
-    let data = enc.finish().unwrap();
-    // The CRC of 1 GiB of zeros by doubling (crc32fast's combine).
-    let mut crc = crc32fast::Hasher::new();
-    crc.update(&zeros);
-    for _ in 0..10 {
-        let c = crc.clone();
-        crc.combine(&c);
-    }
-    let crc = crc.finalize();
+    let (data, crc) = gib_of_zeros();
     let mut b = head(f);
     let mut t = 0;
     while b.len() < target {
@@ -389,10 +395,10 @@ fn bomb_file(f: &Fixture, target: usize) -> Vec<u8> {
         put_u64(&mut body, t);
         put_u64(&mut body, t + 99);
         put_u64(&mut body, GIB);
-        put_u32(&mut body, crc);
+        put_u32(&mut body, *crc);
         put_str(&mut body, "zstd");
         put_u64(&mut body, data.len() as u64);
-        body.extend_from_slice(&data);
+        body.extend_from_slice(data);
         b.push(0x06);
         put_u64(&mut b, body.len() as u64);
         b.extend_from_slice(&body);
@@ -591,5 +597,34 @@ fn hostile_files_are_refused_by_every_reader_in_bounded_time_and_memory() {
             );
         }
     }
+    eprintln!("{report}");
+}
+
+#[test]
+fn a_checkpoint_that_decompresses_to_1_gib_is_damaged_and_takes_no_such_memory() {
+    let f = fixture();
+    let dir = TempDir::new("readers-cpbomb");
+    let bad = dir.path("cpbomb.mcap");
+    with_checkpoint(f, &bad, 150, gib_of_zeros().0.clone());
+    let mut report = String::new();
+    let cases: Vec<(&str, Vec<&dyn AsRef<std::ffi::OsStr>>)> = vec![
+        ("doctor", vec![&"doctor", &bad]),
+        ("replay", vec![&"replay", &bad]),
+        ("replay --from 160", vec![&"replay", &bad, &"--from", &"160"]),
+        ("eval", vec![&"eval", &bad, &"--episodes", &"1"]),
+    ];
+    for (what, args) in cases {
+        let (cpu, rss, code, err, out) = measure(&args);
+        report += &format!("{what}: {cpu:.2} s CPU, {} MB, exit {code:?}\n", rss / 1000);
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert!(rss < 200_000, "{what}: {rss} kB\n{err}");
+        assert_eq!(code, Some(2), "{what}: {err}");
+        assert!(
+            format!("{out}{err}").contains("checkpoint-00000150"),
+            "{what}: {out}{err}"
+        );
+    }
+    let (_, out, _) = run(&[&"doctor", &bad]);
+    assert!(out.contains("holds more than"), "{out}");
     eprintln!("{report}");
 }
