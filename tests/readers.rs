@@ -610,7 +610,10 @@ fn a_checkpoint_that_decompresses_to_1_gib_is_damaged_and_takes_no_such_memory()
     let cases: Vec<(&str, Vec<&dyn AsRef<std::ffi::OsStr>>)> = vec![
         ("doctor", vec![&"doctor", &bad]),
         ("replay", vec![&"replay", &bad]),
-        ("replay --from 160", vec![&"replay", &bad, &"--from", &"160"]),
+        (
+            "replay --from 160",
+            vec![&"replay", &bad, &"--from", &"160"],
+        ),
         ("eval", vec![&"eval", &bad, &"--episodes", &"1"]),
     ];
     for (what, args) in cases {
@@ -627,4 +630,49 @@ fn a_checkpoint_that_decompresses_to_1_gib_is_damaged_and_takes_no_such_memory()
     let (_, out, _) = run(&[&"doctor", &bad]);
     assert!(out.contains("holds more than"), "{out}");
     eprintln!("{report}");
+}
+
+#[test]
+fn every_checkpoint_state_fits_the_cap_derived_from_the_record_before_it() {
+    let dir = TempDir::new("readers-state-cap");
+    for system in [System::CGrail, System::CTransfer] {
+        let plan = RecordPlan {
+            spec: RunSpec {
+                system,
+                seed: 3,
+                trials: 300,
+                config: Default::default(),
+            },
+            output: dir.path("run.mcap"),
+            force: true,
+            checkpoints: CheckpointPolicy {
+                every: 100,
+                budget_bytes: 1 << 40,
+            },
+        };
+        record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
+        let rec = record::read(&plan.output).unwrap();
+        assert_eq!(rec.checkpoints.len(), 2);
+        for c in &rec.checkpoints {
+            let r = rec.record(c.trials - 1).unwrap();
+            let cap = cgrail::record::caps::max_state_bytes(
+                r.goal_contexts.len() as u64 + r.discovered_goals.len() as u64,
+                u64::from(r.contexts_total),
+                u64::from(r.experts_total),
+                u64::from(rec.header.spec.config.agent.im_window),
+            );
+            let state = rec.checkpoint_state(c).unwrap();
+            assert_eq!(state, c.state(&plan.output).unwrap());
+            assert!(
+                state.len() as u64 <= cap,
+                "{system}: {} > {cap}",
+                state.len()
+            );
+            eprintln!(
+                "{system} checkpoint {}: state {} bytes, cap {cap}",
+                c.trials,
+                state.len()
+            );
+        }
+    }
 }

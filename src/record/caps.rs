@@ -51,8 +51,10 @@
 //! - **Failed checks** ([`failed_work_budget`]): the records cgrail writes
 //!   never overlap, and in a file it wrote, cut or damaged, a record whose
 //!   check fails is checked once by the walk over the file and the search
-//!   for the next intact record starts after it, so the bytes that failed
-//!   CRC checks cover are at most the file's size, and failed checks of
+//!   for the next intact record starts after it, so failed CRC checks cover
+//!   about the damaged records' bytes, at most the file's size; a failed
+//!   chunk decompresses at most what its compressed size allows (above);
+//!   and failed checks of
 //!   records that start inside another failed record (a few chance opcodes
 //!   in damaged bytes) decompress next to nothing. Records nested inside
 //!   each other, each claiming the rest of the file, would instead cost
