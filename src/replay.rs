@@ -28,9 +28,10 @@
 //! so the replay is `incomplete` (or `partial`), never `verified`. A
 //! checkpoint restored to start from (`--from`) must restore the trial it
 //! names and the state digest of the record before it, or an earlier one
-//! is used; and when a trial then differs, the replay runs again from trial
-//! 0, so that a damaged checkpoint is named instead of reported as a
-//! divergence of the code.
+//! is used; and when a trial then differs, the replay runs again from the
+//! checkpoint before it (back to trial 0 if need be), which compares the
+//! state at the one it started from, so that a damaged checkpoint is named
+//! instead of reported as a divergence of the code.
 
 use std::path::{Path, PathBuf};
 
@@ -204,12 +205,7 @@ pub fn replay_recording(
         .rev()
         .find(|r| r.trial < to)
         .map_or(0, |r| r.trial + 1);
-    let mut run = rerun(rec, from, last, false, progress)?;
-    if run.divergence.is_some() && run.started_at > 0 {
-        // The checkpoint it started from may be the difference: run again
-        // from trial 0, which checks every checkpoint on the way.
-        run = rerun(rec, from, last, true, progress)?;
-    }
+    let run = rerun_checked(rec, from, last, progress)?;
     let Rerun {
         started_at,
         checked,
@@ -283,17 +279,52 @@ struct Rerun {
     bad_checkpoints: Vec<Damage>,
 }
 
+/// [`rerun`], and when a trial differs after a restored checkpoint, the
+/// checkpoint may be the difference: run again from the checkpoint before
+/// it (or trial 0), which compares the state at this one, as far back as
+/// need be. A divergence that the earlier start confirms, with the
+/// checkpoint found sound, is reported from the later start.
+fn rerun_checked(
+    rec: &Recording,
+    from: u64,
+    last: u64,
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Rerun> {
+    let mut run = rerun(rec, from, last, progress)?;
+    while run.divergence.is_some() && run.started_at > 0 {
+        let c = run.started_at;
+        let mut again = rerun(rec, c - 1, last, progress)?;
+        let name = rec
+            .checkpoints
+            .iter()
+            .find(|k| k.trials == c)
+            .map(|k| format!("attachment '{}'", k.name()));
+        let sound = !again
+            .bad_checkpoints
+            .iter()
+            .any(|d| Some(&d.part) == name.as_ref());
+        if sound && again.divergence == run.divergence {
+            break;
+        }
+        for d in run.bad_checkpoints {
+            if !again.bad_checkpoints.iter().any(|e| e.part == d.part) {
+                again.bad_checkpoints.push(d);
+            }
+        }
+        run = again;
+    }
+    Ok(run)
+}
+
 /// Re-execute `rec` from the latest usable checkpoint at or before `from`
-/// (from trial 0 when `from_zero`) up to trial `last`, stopping at the
-/// first divergence.
+/// up to trial `last`, stopping at the first divergence.
 fn rerun(
     rec: &Recording,
     from: u64,
     last: u64,
-    from_zero: bool,
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Rerun> {
-    let (mut exp, started_at, mut bad_checkpoints) = start(rec, if from_zero { 0 } else { from })?;
+    let (mut exp, started_at, mut bad_checkpoints) = start(rec, from)?;
     let mut checked = 0;
     let mut divergence = None;
     let mut verified: Vec<TrialRange> = Vec::new();
@@ -427,8 +458,9 @@ fn start(rec: &Recording, from: u64) -> Result<(Experiment, u64, Vec<Damage>)> {
 /// intact trial's chained digest checks them).
 ///
 /// A divergence after a checkpoint may be the checkpoint's fault: then the
-/// run is re-executed from trial 0, checking every checkpoint on the way,
-/// and the checkpoints found damaged are returned with the experiment. A
+/// run is re-executed from the checkpoint before it (as far back as need
+/// be), which compares the state at this one, and the checkpoints found
+/// damaged are returned with the experiment. A
 /// checkpoint restored exactly at `at` is checked by its digest only.
 pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<(Experiment, Vec<Damage>)> {
     let n = rec.expected;
@@ -438,10 +470,7 @@ pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<(Experimen
             path.display()
         )));
     }
-    let mut run = rerun(rec, at, at, false, &mut |_, _| {})?;
-    if run.divergence.is_some() && run.started_at > 0 {
-        run = rerun(rec, at, at, true, &mut |_, _| {})?;
-    }
+    let run = rerun_checked(rec, at, at, &mut |_, _| {})?;
     if let Some(d) = &run.divergence {
         return Err(Error::Invalid(format!(
             "{} does not re-execute: trial {} differs at {} (recorded {}, now {}); \
