@@ -49,7 +49,8 @@
 //!   [`crate::record::caps::failed_work_budget`] (4 times the file's size
 //!   and one chunk), the walk stops and [`Scan::refused`] says why: every
 //!   reader then refuses the file. So a reader's time is linear in the
-//!   file's size, and its memory is the file and one chunk more.
+//!   file's size, and its memory is the file, what it keeps of it, and at
+//!   most one chunk being checked.
 
 use std::ops::Range;
 
