@@ -39,7 +39,7 @@ impl Config {
     pub fn from_toml_str(text: &str, path: &Path) -> Result<Self> {
         let bad = |e: toml::de::Error| Error::ConfigFile {
             path: path.to_path_buf(),
-            message: e.to_string().trim_end().replace('\n', " "),
+            message: e.to_string().trim_end().to_string(),
         };
         let mut cfg: Config = toml::from_str(text).map_err(bad)?;
         let table: toml::Table = toml::from_str(text).map_err(bad)?;
@@ -58,7 +58,14 @@ impl Config {
     /// Read, parse and validate a TOML config file.
     pub fn from_toml_file(path: &Path) -> Result<Self> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-        Self::from_toml_str(&text, path)
+        // A value out of range names the file it came from.
+        Self::from_toml_str(&text, path).map_err(|e| match e {
+            Error::Config { .. } => Error::ConfigFile {
+                path: path.to_path_buf(),
+                message: e.to_string().trim_start_matches("config: ").to_string(),
+            },
+            e => e,
+        })
     }
 
     /// The config as TOML text (what `record` attaches to a recording).

@@ -340,9 +340,18 @@ pub fn to_text(r: &DiffReport) -> String {
     o
 }
 
-/// The report as one JSON object (the [`DiffReport`] fields and `identical`).
+/// The `format` tag of [`to_json`].
+pub const FORMAT: &str = "cgrail-diff/1";
+
+/// The report as one JSON object: `format` ([`FORMAT`]), the [`DiffReport`]
+/// fields and `identical`.
 pub fn to_json(r: &DiffReport) -> String {
     let mut v = serde_json::to_value(r).expect("a report serialises");
     v["identical"] = Value::from(r.identical());
-    v.to_string()
+    let mut out = serde_json::Map::new();
+    out.insert("format".into(), Value::from(FORMAT));
+    if let Value::Object(fields) = v {
+        out.extend(fields);
+    }
+    Value::Object(out).to_string()
 }

@@ -140,6 +140,22 @@ pub fn evaluate(
     spheres: &[Option<u8>],
     opts: &EvalOptions,
 ) -> Result<Evaluation> {
+    evaluate_with_progress(agent, world_cfg, seed, trials, spheres, opts, &|_, _| {})
+}
+
+/// [`evaluate`], calling `progress(done, total)` as (goal, context) pairs
+/// finish (from the worker threads, in any order). Goals come out in
+/// sphere order (left, centre, right, then goals of no known sphere), each
+/// one's numbers independent of that order.
+pub fn evaluate_with_progress(
+    agent: &Agent<ChangeMap>,
+    world_cfg: &WorldConfig,
+    seed: u64,
+    trials: u64,
+    spheres: &[Option<u8>],
+    opts: &EvalOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<Evaluation> {
     use rayon::prelude::*;
     if opts.episodes == 0 || opts.episodes > 100_000 {
         return Err(Error::Invalid(format!(
@@ -153,12 +169,14 @@ pub fn evaluate(
         .flat_map(|g| (0..N_CONTEXTS as u16).map(move |x| (g, x)))
         .collect();
     let blank = Expert::new();
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let total = jobs.len() as u64;
     let counts: Vec<(Counts, bool)> = jobs
         .par_iter()
         .map(|&(g, x)| {
             let job = (g as u64) << 16 | x as u64;
             let mut rng = Stream::for_job(seed, StreamId::Eval, job);
-            run_pair(
+            let pair = run_pair(
                 agent,
                 &world,
                 world_cfg.max_steps,
@@ -167,7 +185,12 @@ pub fn evaluate(
                 &blank,
                 opts,
                 &mut rng,
-            )
+            );
+            progress(
+                done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+                total,
+            );
+            pair
         })
         .collect();
     let mut goals = Vec::with_capacity(n_goals);
@@ -231,6 +254,7 @@ pub fn evaluate(
             unseen_contexts: pairs.iter().filter(|(_, unseen)| *unseen).count() as u32,
         });
     }
+    goals.sort_by_key(|g| (g.sphere.unwrap_or(u8::MAX), g.goal));
     Ok(Evaluation { trials, goals })
 }
 
@@ -421,6 +445,15 @@ pub struct EvalReport {
 /// Restore the agent(s) the plan asks for from the recording and evaluate
 /// each. The recording is only read.
 pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
+    run_with_progress(plan, &|_, _| {})
+}
+
+/// [`run`], calling `progress(done, total)` as (goal, context) pairs of all
+/// the evaluations finish (`total` counts the goals the records discovered).
+pub fn run_with_progress(
+    plan: &EvalPlan,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<EvalReport> {
     let rec = crate::record::read(&plan.path)?;
     let spec = rec.header.spec.clone();
     let spheres = goal_spheres(&rec.records);
@@ -438,16 +471,25 @@ pub fn run(plan: &EvalPlan) -> Result<EvalReport> {
     ats.sort_unstable();
     ats.dedup();
     let mut evaluations = Vec::with_capacity(ats.len());
+    let goals_at = |at: u64| {
+        let found = rec.records.iter().take_while(|r| r.trial < at);
+        found.map(|r| r.discovered_goals.len() as u64).sum::<u64>()
+    };
+    let total: u64 = ats.iter().map(|&at| goals_at(at) * N_CONTEXTS as u64).sum();
+    let mut offset = 0;
     for at in ats {
         let exp = crate::replay::experiment_at(&rec, &plan.path, at)?;
-        evaluations.push(evaluate(
+        let e = evaluate_with_progress(
             exp.agent(),
             &spec.config.world,
             spec.seed,
             at,
             &spheres,
             &plan.options,
-        )?);
+            &|d, _| progress(offset + d, total),
+        )?;
+        offset += (e.goals.len() * N_CONTEXTS) as u64;
+        evaluations.push(e);
     }
     Ok(EvalReport {
         format: FORMAT,

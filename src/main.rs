@@ -12,12 +12,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
             print!("{}", cgrail::Config::default().to_toml());
             Ok(ExitCode::SUCCESS)
         }
-        cli::Command::Scene(args) => {
-            let plan = args.plan()?;
-            cgrail::sim::svg::write_scene(&plan)?;
-            eprintln!("wrote {}", plan.output.display());
-            Ok(ExitCode::SUCCESS)
-        }
+        cli::Command::Scene(args) => cli::scene::run(args),
         cli::Command::Record(args) => cli::record::run(args),
         cli::Command::Replay(args) => cli::replay::run(args),
         cli::Command::Doctor(args) => cli::doctor::run(args),

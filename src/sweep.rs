@@ -66,7 +66,8 @@ impl std::str::FromStr for Shard {
 pub fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>> {
     let bad = || {
         Error::Invalid(format!(
-            "seeds '{s}' is not a range like 0..10 (0 to 9), 0..=9, or a single seed like 4"
+            "seeds '{s}' is not a range like 0..10 (0 to 9), 0..=9, or a single seed like 4 \
+             (seeds are non-negative whole numbers)"
         ))
     };
     let range = if let Some((a, b)) = s.split_once("..=") {
@@ -84,6 +85,26 @@ pub fn parse_seeds(s: &str) -> Result<std::ops::Range<u64>> {
     }
     Ok(range)
 }
+
+/// The most recordings one sweep may have: far more than any study needs
+/// (the paper's protocol has 40), few enough to list in memory at once.
+pub const MAX_JOBS: u64 = 100_000;
+
+/// Refuse a sweep of more than [`MAX_JOBS`] recordings, before any job is listed.
+pub fn check_size(systems: usize, seeds: &std::ops::Range<u64>) -> Result<()> {
+    let n = (systems as u64).saturating_mul(seeds.end.saturating_sub(seeds.start));
+    if n > MAX_JOBS {
+        return Err(Error::Invalid(format!(
+            "the sweep has {n} recordings ({systems} system(s) x {} seeds): give at most \
+             {MAX_JOBS} (fewer seeds or systems)",
+            seeds.end.saturating_sub(seeds.start)
+        )));
+    }
+    Ok(())
+}
+
+/// Slurm's default `MaxArraySize`: an array's task indices must stay below it.
+pub const SLURM_DEFAULT_MAX_ARRAY_SIZE: usize = 1001;
 
 /// Parse a list of systems: `all`, or names separated by commas.
 pub fn parse_systems(s: &str) -> Result<Vec<System>> {
@@ -238,6 +259,7 @@ pub fn sbatch_script(plan: &SbatchPlan) -> Result<String> {
             "output directory '{out}' contains white space, which an #SBATCH --output line cannot hold: choose a directory without spaces"
         )));
     }
+    check_size(plan.systems.len(), &plan.seeds)?;
     let all = jobs(&plan.systems, plan.seeds.clone(), None);
     if all.is_empty() {
         return Err(Error::Invalid("the sweep has no jobs".into()));

@@ -28,5 +28,7 @@ mod eval;
 mod probe;
 // The step loop allocates nothing (a counting allocator).
 mod alloc;
+// Issue 19 items 6-9: bounded counts, output policy, one CLI convention, progress.
+mod conventions;
 // The module graph of src/ has no cycle; the agent knows no simulator; short files.
 mod modules;

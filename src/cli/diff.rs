@@ -8,7 +8,12 @@ use std::process::ExitCode;
 #[command(after_help = "\
 Examples:
   cgrail diff c-grail-seed0.mcap tweaked.mcap
-  cgrail diff before.mcap after.mcap --json | jq .first_divergence")]
+  cgrail diff before.mcap after.mcap --format json | jq .first_divergence
+
+Exit codes:
+  0  the same: every setting and every decoded trial agree, and neither file lost trials
+  1  different: a setting, a trial or the trials held differ
+  2  an error, e.g. a file is not a recording")]
 pub struct DiffArgs {
     /// Recording A.
     #[arg(value_name = "A")]
@@ -18,8 +23,12 @@ pub struct DiffArgs {
     #[arg(value_name = "B")]
     pub b: PathBuf,
 
-    /// Print the report as one JSON object (see README, "Output formats").
-    #[arg(long)]
+    /// Output format: a report for a person, or one JSON object (see README, "Output formats").
+    #[arg(long, value_enum, default_value_t = super::policy::ReportFormat::Text)]
+    pub format: super::policy::ReportFormat,
+
+    /// The same as --format json.
+    #[arg(long, hide = true)]
     pub json: bool,
 }
 
@@ -31,7 +40,7 @@ pub fn run(args: DiffArgs) -> anyhow::Result<ExitCode> {
     for w in &report.warnings {
         eprintln!("cgrail: warning: {w}");
     }
-    if args.json {
+    if args.json || args.format == super::policy::ReportFormat::Json {
         println!("{}", cgrail::diff::to_json(&report));
     } else {
         print!("{}", cgrail::diff::to_text(&report));

@@ -32,7 +32,11 @@ Examples:
   cgrail eval c-grail-seed0.mcap                       # the agent at the end of the recording
   cgrail eval run.mcap --at 10000 --plot eval.svg      # after 10,000 trials, with the heatmap
   cgrail eval run.mcap --checkpoints --format csv -o eval.csv
-  cgrail eval run.mcap --noise none --format json | jq '.evaluations[0].goals[].success_all'")]
+  cgrail eval run.mcap --noise none --format json | jq '.evaluations[0].goals[].success_all'
+
+Exit codes:
+  0  evaluated: the report is written
+  2  refused or an error, e.g. an output exists (pass --force) or its folder is missing")]
 pub struct EvalArgs {
     /// The recording.
     #[arg(value_name = "FILE")]
@@ -54,13 +58,17 @@ pub struct EvalArgs {
     #[arg(long, value_enum, default_value_t = NoiseArg::Agent)]
     pub noise: NoiseArg,
 
-    /// Worker threads (0: one per core); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0: one per core, at most the cores); the result does not depend on it.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = super::policy::parse_threads)]
     pub threads: usize,
 
     /// Output format.
     #[arg(long, value_enum, default_value_t = EvalFormat::Text)]
     pub format: EvalFormat,
+
+    /// The same as --format json.
+    #[arg(long, hide = true)]
+    pub json: bool,
 
     /// Write the report here instead of standard output.
     #[arg(short, long, value_name = "OUT")]
@@ -69,10 +77,26 @@ pub struct EvalArgs {
     /// Also draw the heatmap of the last evaluated state as SVG.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
+
+    /// Replace existing output files (-o, --plot).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Run `cgrail eval`.
 pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
+    use super::policy::{Folder, output, svg_output};
+    if let Some(out) = &args.output {
+        output(out, args.force, Folder::MustExist)?;
+    }
+    if let Some(plot) = &args.plot {
+        svg_output(plot, "--plot", args.force)?;
+    }
+    let format = if args.json {
+        EvalFormat::Json
+    } else {
+        args.format
+    };
     let plan = EvalPlan {
         path: args.file.clone(),
         at: args.at,
@@ -89,8 +113,11 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         .num_threads(args.threads)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start {} worker threads: {e}", args.threads))?;
-    let report = pool.install(|| eval::run(&plan))?;
-    let text = match args.format {
+    let bar = super::progress::Progress::counting("evaluating", "goal-contexts");
+    let report = pool.install(|| eval::run_with_progress(&plan, &|d, t| bar.update(d, t)));
+    bar.finish();
+    let report = report?;
+    let text = match format {
         EvalFormat::Text => report
             .evaluations
             .iter()

@@ -24,7 +24,11 @@ Examples:
   cgrail export c-grail-seed0.mcap                 # -> c-grail-seed0.foxglove.mcap
   cgrail export run.mcap --trajectories-every 5000 -o view.mcap
   cgrail export run.mcap --format csv              # -> run.csv  (pandas.read_csv)
-  cgrail export run.mcap --format jsonl            # -> run.jsonl (pandas.read_json(lines=True))")]
+  cgrail export run.mcap --format jsonl            # -> run.jsonl (pandas.read_json(lines=True))
+
+Exit codes:
+  0  written
+  2  refused or an error, e.g. OUT exists (pass --force) or its folder is missing")]
 pub struct ExportArgs {
     /// The recording.
     #[arg(value_name = "FILE")]
@@ -71,6 +75,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
             output.display()
         );
     }
+    super::policy::output(&output, args.force, super::policy::Folder::MustExist)?;
     if args.format != ExportFormat::Foxglove
         && (!args.trajectories.is_empty() || args.trajectories_every.is_some())
     {
@@ -101,16 +106,13 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
                 force: args.force,
                 trajectories,
             };
-            let n = foxglove::export(&plan)?;
+            let bar = super::progress::Progress::new("re-simulating");
+            let n = foxglove::export_with_progress(&plan, &mut |d, t| bar.update(d, t));
+            bar.finish();
+            let n = n?;
             eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
         }
         ExportFormat::Csv | ExportFormat::Jsonl => {
-            if output.exists() && !args.force {
-                anyhow::bail!(
-                    "{} exists: pass --force to replace it, or choose another name with -o",
-                    output.display()
-                );
-            }
             let rec = cgrail::record::read(&args.file)?;
             if let Some(w) = rec.warning() {
                 eprintln!("cgrail: warning: {w}");

@@ -9,7 +9,9 @@ pub mod diff;
 pub mod doctor;
 pub mod eval;
 pub mod export;
+pub mod policy;
 pub mod probe;
+pub mod progress;
 pub mod record;
 pub mod repair;
 pub mod replay;
@@ -18,7 +20,12 @@ pub mod sweep;
 
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs; doctor and repair damaged recordings.
 #[derive(Debug, Parser)]
-#[command(name = "cgrail", version, about, long_about = None)]
+#[command(name = "cgrail", version, about, long_about = None, after_help = "\
+Exit codes (each subcommand's --help lists its own):
+  0    success: done, the same, verified
+  1    different or diverged (diff, replay; probe --check)
+  2    an error or a refusal: the message names the problem and what to do
+  130  interrupted by Ctrl-C (record, sweep): the files are closed and resumable")]
 pub struct Cli {
     /// What to do.
     #[command(subcommand)]
@@ -29,6 +36,13 @@ pub struct Cli {
 #[derive(Debug, Subcommand)]
 pub enum Command {
     /// Print the default config as TOML (a starting point for --config files).
+    #[command(after_help = "\
+Examples:
+  cgrail config > my.toml && cgrail record --config my.toml -o tweaked.mcap
+
+Exit codes:
+  0  printed
+  2  an error (a wrong argument)")]
     Config,
     /// Draw the world (camera image, top and side views) in one context as SVG.
     Scene(scene::SceneArgs),

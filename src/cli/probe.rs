@@ -21,7 +21,12 @@ Examples:
   cgrail probe                                  # the default world
   cgrail probe --config docs/screens/legacy.toml --check; echo $?
   cgrail probe --format json | jq .properties.P3
-  cgrail probe --grid 9 --rollouts 16           # finer and slower")]
+  cgrail probe --grid 9 --rollouts 16           # finer and slower
+
+Exit codes:
+  0  measured (with --check: and P1-P4 all hold)
+  1  with --check: one of P1-P4 fails (the report is printed first)
+  2  an error, e.g. a config value out of range")]
 pub struct ProbeArgs {
     /// A TOML config: its [world] is probed with its [agent]'s noise model.
     #[arg(long, value_name = "FILE")]
@@ -30,6 +35,10 @@ pub struct ProbeArgs {
     /// Output format.
     #[arg(long, value_enum, default_value_t = ProbeFormat::Text)]
     pub format: ProbeFormat,
+
+    /// The same as --format json.
+    #[arg(long, hide = true)]
+    pub json: bool,
 
     /// Exit 1 when one of P1-P4 fails (after printing the report).
     #[arg(long)]
@@ -59,8 +68,8 @@ pub struct ProbeArgs {
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
 
-    /// Worker threads (0: one per core); the result does not depend on it.
-    #[arg(long, default_value_t = 0)]
+    /// Worker threads (0: one per core, at most the cores); the result does not depend on it.
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = super::policy::parse_threads)]
     pub threads: usize,
 }
 
@@ -83,8 +92,18 @@ pub fn run(args: ProbeArgs) -> anyhow::Result<ExitCode> {
         .num_threads(args.threads)
         .build()
         .map_err(|e| anyhow::anyhow!("cannot start {} worker threads: {e}", args.threads))?;
-    let report = pool.install(|| probe::probe(&cfg.world, &cfg.agent, &opts))?;
-    match args.format {
+    let bar = super::progress::Progress::counting("probing", "jobs");
+    let report = pool.install(|| {
+        probe::probe_with_progress(&cfg.world, &cfg.agent, &opts, &|d, t| bar.update(d, t))
+    });
+    bar.finish();
+    let report = report?;
+    let format = if args.json {
+        ProbeFormat::Json
+    } else {
+        args.format
+    };
+    match format {
         ProbeFormat::Text => print!("{}", report.to_text()),
         ProbeFormat::Json => println!(
             "{}",

@@ -1,7 +1,6 @@
 //! `cgrail record`: arguments -> [`cgrail::record::RecordPlan`] /
 //! [`cgrail::record::ResumePlan`], progress bar, Ctrl-C.
 
-use std::io::IsTerminal;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -18,7 +17,12 @@ Examples:
   cgrail record                                  # c-grail, seed 0, 50,000 trials -> c-grail-seed0.mcap
   cgrail record --system bandit --seed 3 --trials 20000 -o runs/bandit-3.mcap
   cgrail config > my.toml && cgrail record --config my.toml -o tweaked.mcap
-  cgrail record --resume c-grail-seed0.mcap.tmp  # finish a cut recording")]
+  cgrail record --resume c-grail-seed0.mcap.tmp  # finish a cut recording
+
+Exit codes:
+  0    recorded: every trial asked for is in the file
+  2    refused or an error (nothing recorded), e.g. the output exists (pass --force)
+  130  interrupted by Ctrl-C: the file is closed and valid; --resume completes it")]
 pub struct RecordArgs {
     /// The system to run: bandit, c-transfer, smart-c-bandit or c-grail.
     ///
@@ -29,13 +33,14 @@ pub struct RecordArgs {
     /// The seed all random streams derive from.
     ///
     /// Runs of different systems with the same seed see the same context sequence.
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    #[arg(long, value_name = "N", default_value_t = 0, allow_negative_numbers = true,
+          value_parser = super::policy::parse_seed)]
     pub seed: u64,
 
     /// Number of trials [default: 50000; with --resume: what the file asked for].
     ///
     /// With --resume, a larger N extends the recording.
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::policy::parse_trials)]
     pub trials: Option<u64>,
 
     /// A TOML config file; fields left out keep their defaults.
@@ -48,6 +53,11 @@ pub struct RecordArgs {
     /// missing directories are created.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+
+    /// Not an argument: `record` takes its output with -o (a FILE here is
+    /// refused with that hint).
+    #[arg(value_name = "FILE", hide = true)]
+    pub stray: Option<PathBuf>,
 
     /// Replace an existing output file (and a left-over FILE.tmp).
     #[arg(long)]
@@ -91,8 +101,18 @@ pub fn run(args: RecordArgs) -> anyhow::Result<ExitCode> {
             std::process::exit(130);
         }
     });
-    let mut bar = Progress::new("recording");
+    if let Some(f) = &args.stray {
+        anyhow::bail!(
+            "record takes no FILE argument: to write to {f}, pass -o {f} \
+             (to continue a cut recording: --resume {f})",
+            f = f.display()
+        );
+    }
+    let bar = Progress::new("recording");
     let report = if let Some(input) = args.resume {
+        if let Some(out) = args.output.as_ref().filter(|o| **o != input) {
+            super::policy::output(out, args.force, super::policy::Folder::Create)?;
+        }
         let plan = ResumePlan {
             input,
             output: args.output,
@@ -111,10 +131,12 @@ pub fn run(args: RecordArgs) -> anyhow::Result<ExitCode> {
             trials: args.trials.unwrap_or(DEFAULT_TRIALS),
             config,
         };
+        let output = args
+            .output
+            .unwrap_or_else(|| record::recorder::default_output(&spec));
+        super::policy::output(&output, args.force, super::policy::Folder::Create)?;
         let plan = RecordPlan {
-            output: args
-                .output
-                .unwrap_or_else(|| record::recorder::default_output(&spec)),
+            output,
             spec,
             force: args.force,
             checkpoints: CheckpointPolicy {
@@ -154,57 +176,4 @@ fn report_line(r: &RecordReport) -> ExitCode {
     }
 }
 
-/// A progress bar (trials/s, ETA) on a terminal; nothing otherwise.
-pub struct Progress {
-    bar: Option<indicatif::ProgressBar>,
-    label: &'static str,
-    on_terminal: bool,
-}
-
-impl Progress {
-    /// A bar labelled `label`, shown only when stderr is a terminal.
-    pub fn new(label: &'static str) -> Self {
-        Progress {
-            bar: None,
-            label,
-            on_terminal: std::io::stderr().is_terminal(),
-        }
-    }
-
-    /// `done` of `total` trials.
-    pub fn update(&mut self, done: u64, total: u64) {
-        if !self.on_terminal {
-            return;
-        }
-        let label = self.label;
-        let bar = self.bar.get_or_insert_with(|| {
-            let b = indicatif::ProgressBar::new(total);
-            b.set_style(
-                indicatif::ProgressStyle::with_template(
-                    "{msg} {bar:30} {pos}/{len} trials  {rate}  ETA {eta}",
-                )
-                .expect("a valid template")
-                .with_key(
-                    "rate",
-                    |s: &indicatif::ProgressState, w: &mut dyn std::fmt::Write| {
-                        let _ = write!(w, "{:.0} trials/s", s.per_sec());
-                    },
-                ),
-            );
-            b.set_message(label);
-            b.set_position(done);
-            b.reset_eta();
-            b
-        });
-        if done.is_multiple_of(16) || done == total {
-            bar.set_position(done);
-        }
-    }
-
-    /// Remove the bar.
-    pub fn finish(&mut self) {
-        if let Some(b) = self.bar.take() {
-            b.finish_and_clear();
-        }
-    }
-}
+pub use super::progress::Progress;

@@ -8,16 +8,16 @@ use cgrail::record::reader::ranges_text;
 /// Arguments of `cgrail repair` (the help text is on [`super::Command::Repair`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
+Examples:
+  cgrail doctor run.mcap                      # what is damaged
+  cgrail repair run.mcap -o run.fixed.mcap    # rebuild it
+  cgrail replay run.fixed.mcap                # exit 0: every trial verified
+
 Exit codes:
   0  repaired (OUT is byte-identical to the undamaged recording), or nothing to repair
   2  refused: the header or config is unreadable, another cgrail version made the file,
      an intact trial does not re-execute identically, or the rebuilt file does not agree
-     with every intact part of the damaged one (nothing is written); or an error
-
-Examples:
-  cgrail doctor run.mcap                      # what is damaged
-  cgrail repair run.mcap -o run.fixed.mcap    # rebuild it
-  cgrail replay run.fixed.mcap                # exit 0: every trial verified")]
+     with every intact part of the damaged one (nothing is written); or an error")]
 pub struct RepairArgs {
     /// The damaged or cut recording (only read).
     #[arg(value_name = "FILE")]
@@ -31,26 +31,29 @@ pub struct RepairArgs {
     #[arg(long)]
     pub force: bool,
 
-    /// Print the report as one JSON object.
-    #[arg(long)]
+    /// Output format: a report for a person, or one JSON object (see README, "Output formats").
+    #[arg(long, value_enum, default_value_t = super::policy::ReportFormat::Text)]
+    pub format: super::policy::ReportFormat,
+
+    /// The same as --format json.
+    #[arg(long, hide = true)]
     pub json: bool,
 }
 
 /// Run `cgrail repair`.
 pub fn run(args: RepairArgs) -> anyhow::Result<ExitCode> {
+    super::policy::output(&args.output, args.force, super::policy::Folder::Create)?;
     let plan = cgrail::record::RepairPlan {
         input: args.file,
         output: args.output,
         force: args.force,
     };
-    let mut bar = super::record::Progress::new("repairing");
+    let bar = super::record::Progress::new("repairing");
     let report = cgrail::record::repair(&plan, &mut |d, t| bar.update(d, t))?;
     bar.finish();
-    if args.json {
-        println!(
-            "{}",
-            serde_json::to_value(&report).expect("a report serialises")
-        );
+    if args.json || args.format == super::policy::ReportFormat::Json {
+        let v = serde_json::to_value(&report).expect("a report serialises");
+        println!("{}", super::policy::tagged("cgrail-repair/1", v));
     }
     let p = plan.input.display();
     match &report.output {

@@ -9,19 +9,19 @@ use cgrail::replay::{self, ReplayPlan, ReplayReport, Status};
 /// Arguments of `cgrail replay` (the help text is on [`super::Command::Replay`]).
 #[derive(Debug, clap::Args)]
 #[command(after_help = "\
+Examples:
+  cgrail replay c-grail-seed0.mcap
+  cgrail replay c-grail-seed0.mcap --from 30000 --to 31000   # starts at the checkpoint at or before 30000
+  cgrail replay cut.mcap --partial                          # accept checking the trials that survived
+  cgrail replay run.mcap --format json | jq .divergence
+
 Exit codes:
   0  verified: every trial of the range re-executed and matched, and the file is whole
      (with --partial: every intact trial matched, even if trials are missing)
   1  diverged: a re-executed trial differs from the recording
   2  incomplete: the file is cut, damaged or unfinished, or trials of the range are missing
      (one line on stderr says which trials were verified and which are missing);
-     or a trial differs but the file's header/metadata is damaged; or an error
-
-Examples:
-  cgrail replay c-grail-seed0.mcap
-  cgrail replay c-grail-seed0.mcap --from 30000 --to 31000   # starts at the checkpoint at or before 30000
-  cgrail replay cut.mcap --partial                          # accept checking the trials that survived
-  cgrail replay run.mcap --json | jq .divergence")]
+     or a trial differs but the file's header/metadata is damaged; or an error")]
 pub struct ReplayArgs {
     /// The recording.
     #[arg(value_name = "FILE")]
@@ -40,8 +40,12 @@ pub struct ReplayArgs {
     #[arg(long)]
     pub partial: bool,
 
-    /// Print the report as one JSON object (see README, "Output formats").
-    #[arg(long)]
+    /// Output format: a report for a person, or one JSON object (see README, "Output formats").
+    #[arg(long, value_enum, default_value_t = super::policy::ReportFormat::Text)]
+    pub format: super::policy::ReportFormat,
+
+    /// The same as --format json.
+    #[arg(long, hide = true)]
     pub json: bool,
 }
 
@@ -53,7 +57,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
         to: args.to,
         partial: args.partial,
     };
-    let mut bar = super::record::Progress::new("replaying");
+    let bar = super::record::Progress::new("replaying");
     let report = replay::replay(&plan, &mut |d, t| bar.update(d, t))?;
     bar.finish();
     match report.status {
@@ -67,7 +71,7 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
             }
         }
     }
-    if args.json {
+    if args.json || args.format == super::policy::ReportFormat::Json {
         println!("{}", json(&report));
     } else {
         print!("{}", text(&report));
@@ -76,9 +80,8 @@ pub fn run(args: ReplayArgs) -> anyhow::Result<ExitCode> {
 }
 
 fn json(r: &ReplayReport) -> String {
-    serde_json::to_value(r)
-        .expect("a report serialises")
-        .to_string()
+    let v = serde_json::to_value(r).expect("a report serialises");
+    super::policy::tagged("cgrail-replay/1", v).to_string()
 }
 
 fn text(r: &ReplayReport) -> String {

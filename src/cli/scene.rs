@@ -7,6 +7,14 @@ use clap::Args;
 /// Draw the camera image, a top view and a side view of the world in one
 /// context, with the arms at the start posture, as an SVG file.
 #[derive(Debug, Args)]
+#[command(after_help = "\
+Examples:
+  cgrail scene --context 0b101000011 --paths -o scene.svg
+  rsvg-convert -o scene.png scene.svg    # if you want a PNG
+
+Exit codes:
+  0  drawn
+  2  refused or an error, e.g. the output exists (pass --force) or is not named *.svg")]
 pub struct SceneArgs {
     /// The context: which of the 9 obstacles are present, bit i = obstacle i
     /// (0b101000011, 0x143 or 323).
@@ -22,6 +30,18 @@ pub struct SceneArgs {
     /// The SVG file to write.
     #[arg(short, long, default_value = "scene.svg")]
     pub output: PathBuf,
+    /// Replace an existing output file.
+    #[arg(long)]
+    pub force: bool,
+}
+
+/// Run `cgrail scene`.
+pub fn run(args: SceneArgs) -> anyhow::Result<std::process::ExitCode> {
+    super::policy::svg_output(&args.output, "-o", args.force)?;
+    let plan = args.plan()?;
+    cgrail::sim::svg::write_scene(&plan)?;
+    eprintln!("wrote {}", plan.output.display());
+    Ok(std::process::ExitCode::SUCCESS)
 }
 
 impl SceneArgs {

@@ -23,7 +23,11 @@ Examples:
   cgrail summarize c-grail-seed0.mcap
   cgrail summarize runs/c-grail-seed*.mcap --format csv > curves.csv
   cgrail summarize runs/*.mcap --plot fig3.svg
-  cgrail summarize runs/c-grail-seed0.mcap --detail-plot fig9.svg --goal left")]
+  cgrail summarize runs/c-grail-seed0.mcap --detail-plot fig9.svg --goal left
+
+Exit codes:
+  0  summarised
+  2  refused or an error, e.g. a plot exists (pass --force) or is not named *.svg")]
 pub struct SummarizeArgs {
     /// One or more recordings, or directories (a sweep's output): every
     /// `*.mcap` in them, by name, except `*.foxglove.mcap` copies.
@@ -34,8 +38,12 @@ pub struct SummarizeArgs {
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
 
+    /// The same as --format json.
+    #[arg(long, hide = true)]
+    pub json: bool,
+
     /// Trials between two curve points [default: 1000, or fewer to give at least 50 points].
-    #[arg(long, value_name = "N")]
+    #[arg(long, value_name = "N", value_parser = super::policy::parse_positive)]
     pub every: Option<u64>,
 
     /// Also draw the learning curves (one panel per system, mean and
@@ -64,6 +72,10 @@ pub struct SummarizeArgs {
     /// The goal --detail-plot draws, by target sphere.
     #[arg(long, value_enum, default_value_t = Sphere::Left, requires = "detail_plot")]
     pub goal: Sphere,
+
+    /// Replace existing plots (--plot, --detail-plot).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// A goal by its target sphere.
@@ -79,6 +91,12 @@ pub enum Sphere {
 
 /// Run `cgrail summarize`.
 pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
+    for (flag, plot) in [("--plot", &args.plot), ("--detail-plot", &args.detail_plot)] {
+        if let Some(p) = plot {
+            super::policy::svg_output(p, flag, args.force)?;
+        }
+    }
+    let format = if args.json { Format::Json } else { args.format };
     let files = expand(&args.files)?;
     let recs = files
         .iter()
@@ -102,12 +120,18 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                     ..Default::default()
                 },
             };
-            let curve = cgrail::eval::run(&plan)?.curve();
+            let bar = super::progress::Progress::counting(
+                format!("evaluating {}", f.display()),
+                "goal-contexts",
+            );
+            let report = cgrail::eval::run_with_progress(&plan, &|d, t| bar.update(d, t));
+            bar.finish();
+            let curve = report?.curve();
             run.eval = Some(curve.clone());
             evals.push(curve);
         }
     }
-    match args.format {
+    match format {
         Format::Text => print!("{}", summary::to_text(&s)),
         Format::Json => println!("{}", summary::to_json(&s)),
         Format::Csv => print!("{}", summary::to_csv(&s)),

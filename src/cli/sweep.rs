@@ -35,18 +35,28 @@ Examples:
   cgrail sweep --systems c-grail,bandit --seeds 0..=4 -o runs/ --threads 1
   cgrail sweep --seeds 0..10 -o runs/ --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT
   cgrail sweep --systems all --seeds 0..10 -o runs/ --sbatch sweep.sh && sbatch --wait sweep.sh
-  cgrail summarize runs/*.mcap")]
+  cgrail summarize runs/*.mcap
+
+Exit codes:
+  0    every recording of the sweep (or shard) is complete, or the --sbatch script is written
+  2    refused or an error, e.g. recordings exist (pass --skip-existing or --force)
+  130  interrupted (Ctrl-C, SIGTERM): `--skip-existing` resumes the cut recordings")]
 pub struct SweepArgs {
     /// Systems to run: `all`, or names separated by commas.
     #[arg(long, value_name = "LIST", default_value = "all")]
     pub systems: String,
 
     /// Seeds: `A..B` (B excluded), `A..=B`, or one seed.
-    #[arg(long, value_name = "RANGE", default_value = "0..10")]
+    #[arg(
+        long,
+        value_name = "RANGE",
+        default_value = "0..10",
+        allow_hyphen_values = true
+    )]
     pub seeds: String,
 
     /// Trials per recording.
-    #[arg(long, value_name = "N", default_value_t = 50_000)]
+    #[arg(long, value_name = "N", default_value_t = 50_000, value_parser = super::policy::parse_trials)]
     pub trials: u64,
 
     /// A TOML config file for every run; fields left out keep their defaults.
@@ -61,11 +71,11 @@ pub struct SweepArgs {
     #[arg(long, value_name = "I/N")]
     pub shard: Option<String>,
 
-    /// Worker threads (0: one per core).
-    #[arg(long, value_name = "N", default_value_t = 0)]
+    /// Worker threads (0: one per core, at most the cores).
+    #[arg(long, value_name = "N", default_value_t = 0, value_parser = super::policy::parse_threads)]
     pub threads: usize,
 
-    /// Replace recordings that already exist.
+    /// Replace recordings that already exist (with --sbatch: the script).
     #[arg(long, conflicts_with = "skip_existing")]
     pub force: bool,
 
@@ -76,7 +86,7 @@ pub struct SweepArgs {
 
     /// Write a Slurm array-job script for this sweep to FILE (`-`: print it)
     /// instead of running anything; submit it with `sbatch --wait FILE`.
-    #[arg(long, value_name = "FILE", conflicts_with_all = ["shard", "force"])]
+    #[arg(long, value_name = "FILE", conflicts_with = "shard")]
     pub sbatch: Option<PathBuf>,
 
     /// Array tasks of the --sbatch script (default: one per recording).
@@ -98,6 +108,10 @@ static STOP: AtomicBool = AtomicBool::new(false);
 pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let systems = sweep::parse_systems(&args.systems)?;
     let seeds = sweep::parse_seeds(&args.seeds)?;
+    sweep::check_size(systems.len(), &seeds)?;
+    if let Some(file) = args.sbatch.as_deref().filter(|f| f.as_os_str() != "-") {
+        super::policy::output(file, args.force, super::policy::Folder::MustExist)?;
+    }
     let shard: Option<Shard> = args.shard.as_deref().map(str::parse).transpose()?;
     let config = match &args.config {
         Some(p) => cgrail::Config::from_toml_file(p)?,
@@ -164,13 +178,8 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     let done_jobs = AtomicU64::new(0);
     let bar = (std::io::stderr().is_terminal() && total > 0).then(|| {
         let b = indicatif::ProgressBar::new(total);
-        b.set_style(
-            indicatif::ProgressStyle::with_template(
-                "sweep {msg} {bar:30} {pos}/{len} trials  {per_sec}  ETA {eta}",
-            )
-            .expect("a valid template"),
-        );
-        b.set_message(format!("0/{}", jobs.len()));
+        b.set_style(super::progress::style("trials"));
+        b.set_message(format!("sweep 0/{}", jobs.len()));
         b
     });
     let started = Instant::now();
@@ -200,7 +209,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         };
         let n = done_jobs.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(b) = &bar {
-            b.set_message(format!("{n}/{}", jobs.len()));
+            b.set_message(format!("sweep {n}/{}", jobs.len()));
         }
         Ok(Some(report))
     })?;
@@ -317,6 +326,19 @@ fn write_sbatch(
         tasks: args.tasks,
     };
     let script = sweep::sbatch_script(&plan)?;
+    let recordings = plan.systems.len() * plan.seeds.clone().count();
+    let tasks = plan.tasks.unwrap_or(recordings).min(recordings);
+    if tasks > sweep::SLURM_DEFAULT_MAX_ARRAY_SIZE {
+        eprintln!(
+            "cgrail: warning: the script's array has {tasks} tasks (--array=0-{}), more than \
+             Slurm's default MaxArraySize ({}) allows: sbatch refuses it unless the cluster \
+             raised it (`scontrol show config | grep MaxArraySize`); pass --tasks {} to run \
+             several recordings per task",
+            tasks - 1,
+            sweep::SLURM_DEFAULT_MAX_ARRAY_SIZE,
+            sweep::SLURM_DEFAULT_MAX_ARRAY_SIZE - 1
+        );
+    }
     if file.as_os_str() == "-" {
         print!("{script}");
     } else {

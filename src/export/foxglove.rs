@@ -50,6 +50,11 @@ pub fn default_output(input: &Path) -> PathBuf {
 
 /// Write the viewable copy; returns the number of trials exported.
 pub fn export(plan: &ExportPlan) -> Result<u64> {
+    export_with_progress(plan, &mut |_, _| {})
+}
+
+/// [`export`], calling `progress(done, total)` as the trajectories are re-simulated.
+pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<u64> {
     let rec = crate::record::read(&plan.input)?;
     if !plan.force && plan.output.exists() {
         return Err(Error::Invalid(format!(
@@ -60,7 +65,7 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
     let mut wanted = plan.trajectories.clone();
     wanted.sort_unstable();
     wanted.dedup();
-    let traces = super::retrace(&rec, &wanted)?;
+    let traces = super::retrace_with_progress(&rec, &wanted, progress)?;
     let path = &plan.output;
     let err = |e: mcap::McapError| Error::Format {
         path: path.clone(),

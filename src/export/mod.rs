@@ -6,7 +6,7 @@
 //!
 //! One row (line) per trial, in trial order. The CSV columns are
 //! [`CSV_COLUMNS`]; JSON lines carry every field of the trial record (as
-//! `cgrail replay --json` names them) plus `perf_left`, `perf_centre`,
+//! `cgrail replay --format json` names them) plus `perf_left`, `perf_centre`,
 //! `perf_right`: the Section IV-B performance ([`crate::metrics`]) after
 //! that trial. Both are stable; a new column or key is only ever appended.
 //!
@@ -296,6 +296,15 @@ fn scene_message(world: &World, ns: u64, lit: [bool; N_SPHERES]) -> Value {
 /// Re-run the trials `wanted` (ascending, deduplicated) of `rec`, checking
 /// each against the recording, and return their step traces.
 pub fn retrace(rec: &Recording, wanted: &[u64]) -> Result<Vec<(u64, Vec<TraceStep>)>> {
+    retrace_with_progress(rec, wanted, &mut |_, _| {})
+}
+
+/// [`retrace`], calling `progress(done, total)` after each wanted trial.
+pub fn retrace_with_progress(
+    rec: &Recording,
+    wanted: &[u64],
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Vec<(u64, Vec<TraceStep>)>> {
     let path = &rec.path;
     let mut out = Vec::new();
     let mut exp: Option<Experiment> = None;
@@ -332,6 +341,7 @@ pub fn retrace(rec: &Recording, wanted: &[u64]) -> Result<Vec<(u64, Vec<TraceSte
             });
         }
         out.push((t, trace));
+        progress(out.len() as u64, wanted.len() as u64);
     }
     Ok(out)
 }

@@ -264,8 +264,30 @@ pub fn probe(
     agent: &AgentConfig,
     opts: &ProbeOptions,
 ) -> Result<ProbeReport> {
+    probe_with_progress(world_cfg, agent, opts, &|_, _| {})
+}
+
+/// [`probe`], calling `progress(done, total)` as its jobs (exploration
+/// chunks, reaches, threshold-expert levels) finish, from worker threads.
+pub fn probe_with_progress(
+    world_cfg: &WorldConfig,
+    agent: &AgentConfig,
+    opts: &ProbeOptions,
+    progress: &(dyn Fn(u64, u64) + Sync),
+) -> Result<ProbeReport> {
     use rayon::prelude::*;
     opts.validate()?;
+    let done = std::sync::atomic::AtomicU64::new(0);
+    let total = (Arm::ALL.len() as u64)
+        * (u64::from(opts.explore_rollouts.div_ceil(EXPLORE_CHUNK))
+            + u64::from(opts.grid.pow(JOINTS as u32)))
+        + N_SPHERES as u64 * 11;
+    let tick = || {
+        progress(
+            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
+            total,
+        )
+    };
     let world = World::new(world_cfg)?;
     let max_steps = world_cfg.max_steps;
     let ema = agent.noise_ema;
@@ -294,6 +316,7 @@ pub fn probe(
                 );
                 counts.add(&t, |_| true);
             }
+            tick();
             counts
         })
         .collect();
@@ -338,6 +361,7 @@ pub fn probe(
                 })
                 .collect();
             let success = grade(&traces);
+            tick();
             (
                 Graded {
                     arm,
@@ -405,6 +429,7 @@ pub fn probe(
                     let t = rollout(&world, max_steps, one_arm, o, early_sd, ema, &mut rng);
                     counts.add(&t, |_| true);
                 }
+                tick();
                 (lambda, counts)
             })
             .collect();
