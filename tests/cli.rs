@@ -293,7 +293,7 @@ fn a_killed_record_leaves_a_resumable_tmp_file() {
         .args([
             "record",
             "--trials",
-            "100000000",
+            "10000000",
             "--checkpoint-every",
             EVERY,
         ])
@@ -345,7 +345,7 @@ fn ctrl_c_closes_a_valid_resumable_file() {
         .args([
             "record",
             "--trials",
-            "100000000",
+            "10000000",
             "--checkpoint-every",
             EVERY,
         ])

@@ -112,6 +112,7 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
                 "json",
                 "--every",
                 "5",
+                "--force",
                 "--plot",
             ])
             .arg(&svg)

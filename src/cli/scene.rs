@@ -37,8 +37,8 @@ pub struct SceneArgs {
 
 /// Run `cgrail scene`.
 pub fn run(args: SceneArgs) -> anyhow::Result<std::process::ExitCode> {
-    super::policy::svg_output(&args.output, "-o", args.force)?;
     let plan = args.plan()?;
+    super::policy::svg_output(&args.output, "-o", args.force)?;
     cgrail::sim::svg::write_scene(&plan)?;
     eprintln!("wrote {}", plan.output.display());
     Ok(std::process::ExitCode::SUCCESS)
