@@ -92,12 +92,12 @@ pub const MAX_JOBS: u64 = 100_000;
 
 /// Refuse a sweep of more than [`MAX_JOBS`] recordings, before any job is listed.
 pub fn check_size(systems: usize, seeds: &std::ops::Range<u64>) -> Result<()> {
-    let n = (systems as u64).saturating_mul(seeds.end.saturating_sub(seeds.start));
-    if n > MAX_JOBS {
+    let count = seeds.end.saturating_sub(seeds.start);
+    let n = systems as u128 * count as u128;
+    if n > MAX_JOBS as u128 {
         return Err(Error::Invalid(format!(
-            "the sweep has {n} recordings ({systems} system(s) x {} seeds): give at most \
-             {MAX_JOBS} (fewer seeds or systems)",
-            seeds.end.saturating_sub(seeds.start)
+            "the sweep has {n} recordings ({systems} system(s) x {count} seeds): give at most \
+             {MAX_JOBS} (fewer seeds or systems)"
         )));
     }
     Ok(())
