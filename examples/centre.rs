@@ -130,7 +130,7 @@ fn main() {
                 let start = world.start_posture();
                 let mut y = Box::new([0.0; cgrail::agent::expert::UNITS]);
                 agent.rbf().encode(&start, &mut y);
-                for arm in 0..2 {
+                for (arm, &c) in w.iter().enumerate() {
                     let e = &agent.experts()[entry.experts[arm] as usize];
                     let (o, v) = e
                         .params
@@ -140,7 +140,6 @@ fn main() {
                             (f.action, f.value)
                         })
                         .unwrap_or(([0.5; 4], 0.0));
-                    let c = w[arm];
                     line += &format!(
                         " {} n{:>4} ok{:>4} oth{:>4} pl{:>4} to{:>4} d{:.3} sel{:.2} o[{:.2} {:.2} {:.2} {:.2}] V{:+.3} |",
                         if arm == 0 { "L" } else { "R" },

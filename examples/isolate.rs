@@ -188,8 +188,8 @@ fn main() {
             results.iter().filter(|r| (r.last_rate < 0.1) == keep).collect();
         let mut ends = [0u32; 12];
         for r in &group {
-            for k in 0..12 {
-                ends[k] += r.early_ends[k];
+            for (e, c) in ends.iter_mut().zip(r.early_ends) {
+                *e += c;
             }
         }
         let n = group.len().max(1) as f64;
