@@ -72,13 +72,26 @@ struct SeedResult {
     early_ends: [u32; 12],
 }
 
-fn run_seed(config: &cgrail::Config, system: System, target: u8, mask: u16, other_ends: bool, seed: u64, trials: u64) -> SeedResult {
+fn run_seed(
+    config: &cgrail::Config,
+    system: System,
+    target: u8,
+    mask: u16,
+    other_ends: bool,
+    seed: u64,
+    trials: u64,
+) -> SeedResult {
     let world = World::new(&config.world).unwrap();
     let inner = SimEnv {
         world,
         max_steps: config.world.max_steps,
     };
-    let mut env = Isolated { inner, target, mask, other_ends };
+    let mut env = Isolated {
+        inner,
+        target,
+        mask,
+        other_ends,
+    };
     let mut agent: Agent<ChangeMap> =
         Agent::new(system, &config.agent, env.joint_limits(), env.max_delta());
     let mut streams = Streams::new(seed);
@@ -184,8 +197,10 @@ fn main() {
     let first300: f64 =
         results.iter().map(|r| r.first300 as f64).sum::<f64>() / results.len() as f64;
     for (name, keep) in [("learning", false), ("retreating", true)] {
-        let group: Vec<&SeedResult> =
-            results.iter().filter(|r| (r.last_rate < 0.1) == keep).collect();
+        let group: Vec<&SeedResult> = results
+            .iter()
+            .filter(|r| (r.last_rate < 0.1) == keep)
+            .collect();
         let mut ends = [0u32; 12];
         for r in &group {
             for (e, c) in ends.iter_mut().zip(r.early_ends) {
@@ -196,7 +211,10 @@ fn main() {
         println!(
             "  {name} seeds ({}): first 300 attempts end, per seed: plates {:?} other sphere {:.1} time-out {:.1} success {:.1}",
             group.len(),
-            ends[..9].iter().map(|&c| (c as f64 / n * 10.0).round() / 10.0).collect::<Vec<_>>(),
+            ends[..9]
+                .iter()
+                .map(|&c| (c as f64 / n * 10.0).round() / 10.0)
+                .collect::<Vec<_>>(),
             ends[9] as f64 / n,
             ends[10] as f64 / n,
             ends[11] as f64 / n

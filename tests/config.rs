@@ -161,7 +161,10 @@ fn the_dump_holds_every_field_once_and_reads_back_to_itself() {
              (only the documented shorthands may be missing)"
         );
         for f in &printed {
-            assert!(accepted.contains(f), "[{section}] prints {f}, which no file may set");
+            assert!(
+                accepted.contains(f),
+                "[{section}] prints {f}, which no file may set"
+            );
         }
     }
     // dump -> load -> dump is identical, and so is the config.
@@ -195,7 +198,9 @@ fn every_field_of_the_dump_changed_changes_the_fingerprint_and_the_run_or_is_ref
             ..spec.clone()
         })
         .unwrap();
-        (0..RUN_TRIALS).map(|_| exp.step_trial()).collect::<Vec<TrialRecord>>()
+        (0..RUN_TRIALS)
+            .map(|_| exp.step_trial())
+            .collect::<Vec<TrialRecord>>()
     };
     let base_run = run(&base_cfg);
     // Some agent fields act only once the smart context detector adds
@@ -281,7 +286,10 @@ fn a_file_that_gives_a_shorthand_and_its_per_sphere_field_is_refused_naming_both
             .unwrap();
         assert_eq!(out.status.code(), Some(2));
         let err = String::from_utf8_lossy(&out.stderr);
-        assert!(err.contains(&format!("world.{short}")) && err.contains(&format!("world.{per}")), "{err}");
+        assert!(
+            err.contains(&format!("world.{short}")) && err.contains(&format!("world.{per}")),
+            "{err}"
+        );
         assert!(!err.contains("panicked"), "{err}");
         // The shorthand alone means that layout for every sphere.
         let alone = parse(&format!("[world]\n{short} = {value}\n")).unwrap();
@@ -298,15 +306,15 @@ fn a_recorded_config_from_before_the_one_way_rule_still_reads() {
     // won); they must still read, with the world they were recorded in.
     let d = Config::default();
     let shared = "[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]";
-    let old = d
-        .to_toml()
-        .replace("[world]\n", &format!("[world]\nobstacle_offsets = {shared}\n"));
+    let old = d.to_toml().replace(
+        "[world]\n",
+        &format!("[world]\nobstacle_offsets = {shared}\n"),
+    );
     let c = Config::from_recorded_toml(&old, Path::new("<recorded config>")).unwrap();
     assert_eq!(c, d);
     // A user's file saying the same is refused.
     assert!(parse(&old).is_err());
 }
-
 
 #[test]
 fn every_screen_config_in_docs_reads() {
@@ -339,9 +347,10 @@ fn a_recording_with_a_config_in_the_old_form_repairs_to_its_own_bytes() {
     let rec = cgrail::record::read(&new).unwrap();
     let mut header = rec.header.clone();
     let side = toml::Value::try_from(header.spec.config.world.sphere_obstacle_offsets[0]).unwrap();
-    let old_text = header
-        .config_text()
-        .replace("[world]\n", &format!("[world]\nobstacle_offsets = {side}\n"));
+    let old_text = header.config_text().replace(
+        "[world]\n",
+        &format!("[world]\nobstacle_offsets = {side}\n"),
+    );
     header.recorded_config = Some(old_text.clone());
     assert_eq!(header.config_text(), old_text);
     let old = t.path("old.mcap");
@@ -350,7 +359,11 @@ fn a_recording_with_a_config_in_the_old_form_repairs_to_its_own_bytes() {
     assert_eq!(back.header.spec, rec.header.spec);
     assert_eq!(back.records, rec.records);
     // Damage the first chunk and repair.
-    let doctor = cgrail().args(["doctor", "--json"]).arg(&old).output().unwrap();
+    let doctor = cgrail()
+        .args(["doctor", "--json"])
+        .arg(&old)
+        .output()
+        .unwrap();
     let v: serde_json::Value = serde_json::from_slice(&doctor.stdout).unwrap();
     let chunk = v["regions"]
         .as_array()
@@ -365,7 +378,21 @@ fn a_recording_with_a_config_in_the_old_form_repairs_to_its_own_bytes() {
     let bad = t.path("bad.mcap");
     std::fs::write(&bad, &bytes).unwrap();
     let fixed = t.path("fixed.mcap");
-    let o = cgrail().arg("repair").arg(&bad).arg("-o").arg(&fixed).output().unwrap();
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::read(&fixed).unwrap() == original, "repair did not give the original bytes");
+    let o = cgrail()
+        .arg("repair")
+        .arg(&bad)
+        .arg("-o")
+        .arg(&fixed)
+        .output()
+        .unwrap();
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        std::fs::read(&fixed).unwrap() == original,
+        "repair did not give the original bytes"
+    );
 }

@@ -33,19 +33,33 @@ fn summarize(files: &[&Path], extra: &[&str]) -> Output {
 }
 
 fn json(o: &Output) -> serde_json::Value {
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     serde_json::from_slice(&o.stdout).unwrap()
 }
 
 fn text(o: &Output) -> String {
-    assert_eq!(o.status.code(), Some(0), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     String::from_utf8(o.stdout.clone()).unwrap()
 }
 
 #[test]
 fn summarize_groups_runs_by_system_and_settings_and_refuses_a_run_given_twice() {
     let t = TempDir::new("summarize-groups");
-    let (base, seed1, tweak) = (t.path("base.mcap"), t.path("seed1.mcap"), t.path("tweak.mcap"));
+    let (base, seed1, tweak) = (
+        t.path("base.mcap"),
+        t.path("seed1.mcap"),
+        t.path("tweak.mcap"),
+    );
     record(&base, 0, &[]);
     record(&seed1, 1, &[]);
     // The same seed with one config field changed.
@@ -62,7 +76,10 @@ fn summarize_groups_runs_by_system_and_settings_and_refuses_a_run_given_twice() 
     let s = text(&o);
     assert!(!s.contains("mean over 2 runs"), "{s}");
     assert!(s.contains(&format!("world.max_steps = {max}")), "{s}");
-    assert!(s.contains(&format!("world.max_steps = {}", max - 100)), "{s}");
+    assert!(
+        s.contains(&format!("world.max_steps = {}", max - 100)),
+        "{s}"
+    );
     let v = json(&summarize(&[&base, &tweak], &["--format", "json"]));
     assert_eq!(v["format"], "cgrail-summary/2");
     let groups = v["groups"].as_array().unwrap();
@@ -75,7 +92,10 @@ fn summarize_groups_runs_by_system_and_settings_and_refuses_a_run_given_twice() 
             g["differs"],
             serde_json::json!([{"key": "world.max_steps", "value": want.to_string()}])
         );
-        assert!(g["label"].as_str().unwrap().contains("world.max_steps"), "{g}");
+        assert!(
+            g["label"].as_str().unwrap().contains("world.max_steps"),
+            "{g}"
+        );
     }
     assert_ne!(groups[0]["fingerprint"], groups[1]["fingerprint"]);
     assert_eq!(v["runs"][0]["group"], 0);
@@ -97,16 +117,32 @@ fn summarize_groups_runs_by_system_and_settings_and_refuses_a_run_given_twice() 
     assert_eq!(v["groups"][0]["seeds"], serde_json::json!([0, 1]));
     assert_eq!(v["runs"][2]["group"], 0);
     let plot = std::fs::read_to_string(&svg).unwrap();
-    assert!(plot.contains(&format!("world.max_steps = {max} (2 seeds)")), "{plot}");
-    assert!(plot.contains(&format!("world.max_steps = {} (1 seed)", max - 100)), "{plot}");
+    assert!(
+        plot.contains(&format!("world.max_steps = {max} (2 seeds)")),
+        "{plot}"
+    );
+    assert!(
+        plot.contains(&format!("world.max_steps = {} (1 seed)", max - 100)),
+        "{plot}"
+    );
     let s = text(&summarize(&[&base, &tweak, &seed1], &[]));
-    assert!(s.contains(&format!("c-grail, world.max_steps = {max}: mean over 2 runs")), "{s}");
+    assert!(
+        s.contains(&format!(
+            "c-grail, world.max_steps = {max}: mean over 2 runs"
+        )),
+        "{s}"
+    );
 
     // The same run twice: the same file, or a copy of it.
     for twice in [base.clone(), t.path("copy.mcap")] {
         std::fs::copy(&base, t.path("copy.mcap")).unwrap();
         let o = summarize(&[&base, &seed1, &twice], &[]);
-        assert_eq!(o.status.code(), Some(2), "{}", String::from_utf8_lossy(&o.stdout));
+        assert_eq!(
+            o.status.code(),
+            Some(2),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
         let e = String::from_utf8_lossy(&o.stderr);
         assert!(e.contains("base.mcap") && e.contains("twice"), "{e}");
         assert!(!e.contains("panicked"), "{e}");
@@ -132,7 +168,10 @@ fn summarize_says_when_a_group_is_cut_to_the_trials_every_run_holds() {
     assert_eq!(agg["runs"], 2);
     assert_eq!(agg["up_to"], held);
     let note = agg["cut"].as_str().unwrap();
-    assert!(note.contains(&held.to_string()) && note.contains("b-cut.mcap"), "{note}");
+    assert!(
+        note.contains(&held.to_string()) && note.contains("b-cut.mcap"),
+        "{note}"
+    );
     assert_eq!(
         agg["curve"].as_array().unwrap().last().unwrap()["trials"],
         held

@@ -303,8 +303,15 @@ fn joint_delta_scale_gives_each_joint_its_own_movement_range() {
     // it (every field), and a config written before it existed reads as all ones.
     assert_eq!(world().max_delta(), [0.75f64.to_radians(); 4]);
     let text = ::cgrail::Config::default().to_toml();
-    assert!(text.contains("joint_delta_scale = [1.0, 1.0, 1.0, 1.0]"), "{text}");
-    let old = ::cgrail::Config::from_toml_str("[world]\nmax_steps = 700\n", std::path::Path::new("x.toml")).unwrap();
+    assert!(
+        text.contains("joint_delta_scale = [1.0, 1.0, 1.0, 1.0]"),
+        "{text}"
+    );
+    let old = ::cgrail::Config::from_toml_str(
+        "[world]\nmax_steps = 700\n",
+        std::path::Path::new("x.toml"),
+    )
+    .unwrap();
     assert_eq!(old.world.joint_delta_scale, [1.0; 4]);
     let scaled = ::cgrail::Config {
         world: cfg.clone(),
@@ -1086,7 +1093,10 @@ fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
     let w = parse(
         "[world]\nobstacle_offsets = [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]\n",
     );
-    assert_eq!(w.sphere_obstacle_offsets, [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]; 3]);
+    assert_eq!(
+        w.sphere_obstacle_offsets,
+        [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]; 3]
+    );
     assert_eq!(
         w.sphere_obstacle_half_extents,
         d.sphere_obstacle_half_extents
@@ -1111,13 +1121,23 @@ fn a_config_with_the_shared_plate_layout_uses_it_for_every_sphere() {
         sphere_obstacle_offsets = [[[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]], \
         [[0.0, 0.07, 0.0], [0.0, 0.0, -0.05], [0.0, -0.07, 0.0]], \
         [[0.0, 0.06, 0.0], [0.0, 0.0, -0.05], [0.0, -0.06, 0.0]]]\n";
-    let e = cgrail::Config::from_toml_str(both, path).unwrap_err().to_string();
-    assert!(e.contains("world.obstacle_offsets") && e.contains("world.sphere_obstacle_offsets"), "{e}");
-    let recorded = cgrail::Config::from_recorded_toml(both, path).unwrap().world;
+    let e = cgrail::Config::from_toml_str(both, path)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("world.obstacle_offsets") && e.contains("world.sphere_obstacle_offsets"),
+        "{e}"
+    );
+    let recorded = cgrail::Config::from_recorded_toml(both, path)
+        .unwrap()
+        .world;
     assert_eq!(recorded.obstacle_geometry(1, 0).0, [0.0, 0.07, 0.0]);
     // The legacy screen keeps its own plates, the same at every sphere.
     let legacy = legacy_config();
-    assert_eq!(legacy.sphere_obstacle_offsets[0], legacy.sphere_obstacle_offsets[1]);
+    assert_eq!(
+        legacy.sphere_obstacle_offsets[0],
+        legacy.sphere_obstacle_offsets[1]
+    );
     assert_eq!(legacy.obstacle_geometry(1, 1).0, [-0.02, 0.0, -0.055]);
 }
 

@@ -226,7 +226,11 @@ impl Default for WorldConfig {
             sphere_radius: 0.03,
             sphere_centres: [[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]],
             sphere_obstacle_offsets: [SIDE_OFFSETS, CENTRE_OFFSETS, SIDE_OFFSETS],
-            sphere_obstacle_half_extents: [SIDE_HALF_EXTENTS, CENTRE_HALF_EXTENTS, SIDE_HALF_EXTENTS],
+            sphere_obstacle_half_extents: [
+                SIDE_HALF_EXTENTS,
+                CENTRE_HALF_EXTENTS,
+                SIDE_HALF_EXTENTS,
+            ],
             camera_position: [0.0, 0.0, 0.42],
             camera_target: [0.28, 0.0, 0.06],
             camera_fov_deg: 50.0,
@@ -292,8 +296,18 @@ impl WorldConfig {
             }
         }
         for (name, per, lo, hi) in [
-            ("sphere_obstacle_offsets", &self.sphere_obstacle_offsets, -2.0, 2.0),
-            ("sphere_obstacle_half_extents", &self.sphere_obstacle_half_extents, 1e-3, 0.5),
+            (
+                "sphere_obstacle_offsets",
+                &self.sphere_obstacle_offsets,
+                -2.0,
+                2.0,
+            ),
+            (
+                "sphere_obstacle_half_extents",
+                &self.sphere_obstacle_half_extents,
+                1e-3,
+                0.5,
+            ),
         ] {
             for (t, ks) in per.iter().enumerate() {
                 for (k, v) in ks.iter().enumerate() {

@@ -495,7 +495,6 @@ fn aggregate(group: usize, label: &str, runs: &[RunSummary]) -> Aggregate {
     }
 }
 
-
 /// What [`Aggregate::cut`] says: `None` when every run holds every point.
 fn cut_note(runs: &[RunSummary], up_to: u64, points: usize) -> Option<String> {
     let last = |r: &RunSummary| r.curve.last().map_or(0, |p| p.trials);
@@ -521,7 +520,10 @@ fn cut_note(runs: &[RunSummary], up_to: u64, points: usize) -> Option<String> {
         })
         .collect();
     if !short.is_empty() {
-        note += &format!(": {}; the longest goes to trial {longest}", short.join(", "));
+        note += &format!(
+            ": {}; the longest goes to trial {longest}",
+            short.join(", ")
+        );
     }
     Some(note)
 }

@@ -179,7 +179,6 @@ pub fn to_json(s: &Summary) -> String {
     serde_json::to_string_pretty(s).expect("a summary serialises")
 }
 
-
 /// With more than one group: each group (label, runs, seeds) and, side by
 /// side, what differs and where each group ends (final performance, trials
 /// to 0.9: the mean over its runs).
@@ -197,13 +196,20 @@ fn groups_text(s: &Summary) -> String {
         let n = runs.len() as f64;
         let fin: Vec<String> = (0..SPHERE_NAMES.len())
             .map(|k| {
-                let m = runs.iter().map(|r| r.goals[k].final_performance).sum::<f64>() / n;
+                let m = runs
+                    .iter()
+                    .map(|r| r.goals[k].final_performance)
+                    .sum::<f64>()
+                    / n;
                 format!("{m:.3}")
             })
             .collect();
         let to: Vec<String> = (0..SPHERE_NAMES.len())
             .map(|k| {
-                let v: Vec<u64> = runs.iter().filter_map(|r| r.goals[k].trials_to_0_9).collect();
+                let v: Vec<u64> = runs
+                    .iter()
+                    .filter_map(|r| r.goals[k].trials_to_0_9)
+                    .collect();
                 if v.is_empty() {
                     "never".to_string()
                 } else {
@@ -225,7 +231,11 @@ fn groups_text(s: &Summary) -> String {
     }
     o += "  settings that differ (group 1, group 2, ...):\n";
     for (i, d) in s.groups[0].differs.iter().enumerate() {
-        let vals: Vec<&str> = s.groups.iter().map(|g| g.differs[i].value.as_str()).collect();
+        let vals: Vec<&str> = s
+            .groups
+            .iter()
+            .map(|g| g.differs[i].value.as_str())
+            .collect();
         o += &format!("    {}: {}\n", d.key, vals.join(" | "));
     }
     if s.groups[0].differs.is_empty() {
