@@ -133,14 +133,42 @@ fn encode(r: &TrialRecord) -> Vec<u8> {
     postcard::to_stdvec(r).expect("a TrialRecord always serialises")
 }
 
-/// One line describing a trial's decisions, for reports.
-pub fn describe(r: &TrialRecord) -> String {
+/// The target sphere of each goal index discovered in `records` before
+/// trial `t` (`u8::MAX` where the index was not seen), for naming goals in
+/// reports.
+pub fn goal_spheres_before<'a>(
+    records: impl IntoIterator<Item = &'a TrialRecord>,
+    t: u64,
+) -> Vec<u8> {
+    let mut spheres = Vec::new();
+    for r in records.into_iter().filter(|r| r.trial < t) {
+        for &(g, s) in &r.discovered_goals {
+            let g = g as usize;
+            if spheres.len() <= g {
+                spheres.resize(g + 1, u8::MAX);
+            }
+            spheres[g] = s;
+        }
+    }
+    spheres
+}
+
+/// One line describing a trial's decisions, for reports; a goal is named
+/// by its index (the record's) and its target sphere from `goal_spheres`
+/// (see [`goal_spheres_before`]), e.g. `goal 1 (centre)`.
+pub fn describe(r: &TrialRecord, goal_spheres: &[u8]) -> String {
     let opt = |x: Option<String>| x.unwrap_or_else(|| "-".into());
+    let goal = |g: u8| match goal_spheres.get(g as usize) {
+        Some(&s) if (s as usize) < crate::metrics::SPHERE_NAMES.len() => {
+            format!("{g} ({})", crate::metrics::SPHERE_NAMES[s as usize])
+        }
+        _ => g.to_string(),
+    };
     format!(
         "trial {}: context {:03x}, goal {}, arm {}, expert {}, {:?}{}, {} steps",
         r.trial,
         r.context,
-        opt(r.goal.map(|g| g.to_string())),
+        opt(r.goal.map(goal)),
         r.arm,
         opt(r.expert.map(|e| e.to_string())),
         r.outcome,
@@ -222,5 +250,28 @@ mod tests {
             (d.path.as_str(), d.a.as_str(), d.b.as_str()),
             ("goal_contexts.len", "2", "3")
         );
+    }
+
+    #[test]
+    fn describe_names_a_goal_by_its_sphere_as_discovered_before() {
+        let mut first = rec();
+        first.trial = 0;
+        first.discovered_goals = vec![(0, 2), (1, 0)];
+        let mut r = rec();
+        r.trial = 5;
+        r.goal = Some(0);
+        let spheres = goal_spheres_before([&first, &r], 5);
+        assert_eq!(spheres, vec![2, 0]);
+        assert!(
+            describe(&r, &spheres).contains("goal 0 (right)"),
+            "{}",
+            describe(&r, &spheres)
+        );
+        r.goal = Some(1);
+        assert!(describe(&r, &spheres).contains("goal 1 (left)"));
+        // A goal not discovered before the trial keeps its bare index.
+        assert!(describe(&r, &[]).contains("goal 1,"));
+        // Discoveries at or after the trial do not count.
+        assert!(goal_spheres_before([&first], 0).is_empty());
     }
 }

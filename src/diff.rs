@@ -51,6 +51,9 @@ pub struct TrialDivergence {
     pub field: FieldDifference,
     /// A's decisions just before it (up to [`CONTEXT_TRIALS`]).
     pub before: Vec<TrialRecord>,
+    /// The target sphere of each goal index A discovered before it
+    /// (`u8::MAX`: not seen), to name the goals of `before`.
+    pub goal_spheres: Vec<u8>,
 }
 
 /// What the divergence did to one goal's learning curve.
@@ -151,6 +154,7 @@ pub fn diff(a: &Recording, b: &Recording) -> DiffReport {
                     trial: t,
                     field,
                     before,
+                    goal_spheres: crate::compare::goal_spheres_before(&a.records, t),
                 });
             }
         }
@@ -301,7 +305,7 @@ pub fn to_text(r: &DiffReport) -> String {
                 d.trial, d.field.path, d.field.a, d.field.b
             );
             for x in &d.before {
-                o += &format!("  before it (A): {}\n", describe(x));
+                o += &format!("  before it (A): {}\n", describe(x, &d.goal_spheres));
             }
             o += &format!("differing trials: {} of {}\n", r.differing_trials, r.common);
             o += "learning curves (performance per goal, B - A):\n";

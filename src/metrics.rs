@@ -38,6 +38,8 @@ pub const WINDOW: u32 = 30;
 
 /// Number of target spheres (goals are reported per sphere).
 pub const SPHERES: usize = 3;
+/// The target spheres' names, in index order: how every output names a goal.
+pub const SPHERE_NAMES: [&str; SPHERES] = ["left", "centre", "right"];
 
 /// How attempts are grouped into contexts for the metric.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]

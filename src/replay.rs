@@ -69,6 +69,9 @@ pub struct Divergence {
     pub field: FieldDifference,
     /// The recorded decisions just before it (up to [`CONTEXT_TRIALS`]).
     pub before: Vec<TrialRecord>,
+    /// The target sphere of each goal index discovered before it
+    /// (`u8::MAX`: not seen), to name the goals of `before`.
+    pub goal_spheres: Vec<u8>,
 }
 
 /// The outcome of a replay; [`Status::exit_code`] maps it to the CLI's.
@@ -346,6 +349,7 @@ fn rerun(
                     trial: t,
                     field,
                     before,
+                    goal_spheres: crate::compare::goal_spheres_before(&rec.records, t),
                 });
                 break;
             }

@@ -285,7 +285,7 @@ fn every_json_report_is_asked_for_with_format_and_carries_a_versioned_tag() {
         ("cgrail-doctor/1", vec!["doctor", s(&a)], 0),
         ("cgrail-diff/1", vec!["diff", s(&a), s(&b)], 1),
         ("cgrail-repair/1", vec!["repair", s(&a), "-o", s(&fixed)], 0),
-        ("cgrail-summary/1", vec!["summarize", s(&a)], 0),
+        ("cgrail-summary/2", vec!["summarize", s(&a)], 0),
         ("cgrail-eval/1", vec!["eval", s(&a), "--episodes", "1"], 0),
     ];
     for (tag, args, exit) in cases {

@@ -577,16 +577,15 @@ fn hostile_files_are_refused_by_every_reader_in_bounded_time_and_memory() {
             } else if matches!(what, "doctor" | "replay" | "eval") {
                 // Every chunk damaged, named as such: no trial is intact.
                 assert_eq!(code, Some(2), "{name} {what}: {err}");
+            } else if matches!(what, "summarize" | "export" | "diff") {
+                // Nothing is intact, so there is nothing to compute: an
+                // empty summary, export or diff would read as a result.
+                assert_eq!(code, Some(2), "{name} {what}: {err}");
+                assert!(err.contains("no intact trial"), "{name} {what}: {err}");
             } else {
-                // The rest warn that nothing is intact (repair and resume
-                // rebuild the run from its intact head: a real cgrail
-                // header and config).
-                assert!(
-                    code == Some(2)
-                        || err.contains("0 intact trials")
-                        || (matches!(what, "repair" | "record --resume") && code == Some(0)),
-                    "{name} {what}: {err}"
-                );
+                // Repair and resume rebuild the run from its intact head
+                // (a real cgrail header and config) or refuse.
+                assert!(matches!(code, Some(0) | Some(2)), "{name} {what}: {err}");
             }
         }
         if file == &bomb {

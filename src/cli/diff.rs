@@ -34,8 +34,8 @@ pub struct DiffArgs {
 
 /// Run `cgrail diff`.
 pub fn run(args: DiffArgs) -> anyhow::Result<ExitCode> {
-    let a = cgrail::record::read(&args.a)?;
-    let b = cgrail::record::read(&args.b)?;
+    let a = cgrail::record::read_with_trials(&args.a)?;
+    let b = cgrail::record::read_with_trials(&args.b)?;
     let report = cgrail::diff::diff(&a, &b);
     for w in &report.warnings {
         eprintln!("cgrail: warning: {w}");

@@ -84,7 +84,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
     match args.format {
         ExportFormat::Foxglove => {
             let mut trajectories = args.trajectories.clone();
-            let rec = cgrail::record::read(&args.file)?;
+            let rec = cgrail::record::read_with_trials(&args.file)?;
             if let Some(w) = rec.warning() {
                 eprintln!("cgrail: warning: {w}");
             }
@@ -113,7 +113,7 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
             eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
         }
         ExportFormat::Csv | ExportFormat::Jsonl => {
-            let rec = cgrail::record::read(&args.file)?;
+            let rec = cgrail::record::read_with_trials(&args.file)?;
             if let Some(w) = rec.warning() {
                 eprintln!("cgrail: warning: {w}");
             }

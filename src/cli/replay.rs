@@ -115,7 +115,7 @@ fn text(r: &ReplayReport) -> String {
             if !d.before.is_empty() {
                 s.push_str("decisions before it (recorded):\n");
                 for b in &d.before {
-                    s.push_str(&format!("  {}\n", replay::describe(b)));
+                    s.push_str(&format!("  {}\n", replay::describe(b, &d.goal_spheres)));
                 }
             }
             s

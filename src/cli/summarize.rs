@@ -101,7 +101,7 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
     let files = expand(&args.files)?;
     let recs = files
         .iter()
-        .map(|f| cgrail::record::read(f))
+        .map(|f| cgrail::record::read_with_trials(f))
         .collect::<Result<Vec<_>, _>>()?;
     for r in &recs {
         if let Some(w) = r.warning() {

@@ -55,7 +55,7 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
 
 /// [`export`], calling `progress(done, total)` as the trajectories are re-simulated.
 pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<u64> {
-    let rec = crate::record::read(&plan.input)?;
+    let rec = crate::record::read_with_trials(&plan.input)?;
     if !plan.force && plan.output.exists() {
         return Err(Error::Invalid(format!(
             "{} exists: pass --force to replace it, or choose another name with -o",

@@ -98,7 +98,7 @@ pub const ONE_REACH_BOUND: f64 = 0.6;
 /// P4: the largest share of plate touches on other spheres' plates.
 pub const OTHER_PLATES_BOUND: f64 = 0.25;
 /// Names of the spheres, in index order.
-pub const SPHERE_NAMES: [&str; N_SPHERES] = ["left", "centre", "right"];
+pub use crate::metrics::SPHERE_NAMES;
 /// Names of a sphere's plates, by `k`.
 pub const PLATE_NAMES: [&str; 3] = ["left", "middle", "right"];
 

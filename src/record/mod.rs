@@ -60,7 +60,9 @@ pub mod scan;
 pub mod schema;
 pub mod writer;
 
-pub use reader::{Checkpoint, Damage, Recording, TrialRange, read, read_bytes, read_scanned};
+pub use reader::{
+    Checkpoint, Damage, Recording, TrialRange, read, read_bytes, read_scanned, read_with_trials,
+};
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
 pub use repair::{RepairPlan, RepairReport, repair, repair_bytes};
 pub use schema::{CheckpointPolicy, FORMAT_VERSION, RecordingHeader};

@@ -188,6 +188,27 @@ pub fn read(path: &Path) -> Result<Recording> {
     read_bytes(path, &bytes)
 }
 
+/// Read the recording at `path` for a tool that works on its trials
+/// (`summarize`, `diff`, `export`): as [`read`], but a recording that holds
+/// no intact trial is refused (there is nothing to compute, and an empty
+/// answer would read as a result).
+pub fn read_with_trials(path: &Path) -> Result<Recording> {
+    let rec = read(path)?;
+    if rec.trials() == 0 {
+        let why = rec
+            .warning()
+            .unwrap_or_else(|| format!("{}: holds no trial", path.display()));
+        return Err(Error::Format {
+            path: path.to_path_buf(),
+            message: format!(
+                "no intact trial to work on ({why}); `cgrail doctor {}` shows why",
+                path.display()
+            ),
+        });
+    }
+    Ok(rec)
+}
+
 /// Read a recording from `bytes`; `path` names it in messages.
 pub fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Recording> {
     if bytes.is_empty() {

@@ -73,7 +73,7 @@ pub const FORMAT: &str = "cgrail-summary/2";
 pub const CSV_HEADER: &str = "series,system,seed,trials,left,centre,right,group";
 
 /// Names of the target spheres, by index.
-pub const SPHERE_NAMES: [&str; SPHERES] = ["left", "centre", "right"];
+pub use crate::metrics::SPHERE_NAMES;
 
 /// Performance thresholds reported as "trials to reach".
 pub const THRESHOLDS: [f64; 2] = [0.5, 0.9];
