@@ -442,12 +442,13 @@ fn context_encoding_places_each_obstacle_by_its_target() {
             assert_eq!(i, 3 * t + k);
             let o = scene.obstacles[i].centre;
             let c = scene.spheres[t];
-            // The obstacle is near its own sphere (the side spheres' inner
-            // plates are a little nearer the centre sphere: 7.7 vs 8.7 cm).
+            // The obstacle is near its own sphere (within 9 cm; the side
+            // spheres' inner plates stand 3 cm to their side, behind and
+            // above, 7.7 cm from the sphere's centre).
             assert!((o - c).norm() < 0.09, "obstacle {i} is not by sphere {t}");
             match k {
-                0 => assert!(o.y > c.y + 0.03, "obstacle {i} is not left of its sphere"),
-                2 => assert!(o.y < c.y - 0.03, "obstacle {i} is not right of its sphere"),
+                0 => assert!(o.y > c.y + 0.025, "obstacle {i} is not left of its sphere"),
+                2 => assert!(o.y < c.y - 0.025, "obstacle {i} is not right of its sphere"),
                 _ => {
                     // Middle: under the sphere, between it and the start scoops.
                     let start = w.scoop_centre(Arm::Left);

@@ -87,15 +87,20 @@ impl Arm {
 ///   touch them.
 /// - **No retreat (P1).** Each sphere's three plates stand on its left, in
 ///   the middle and on its right, as in Section IV-A, small and where
-///   random exploration seldom meets them: the side spheres' left and right
-///   plates (3 cm) 5 cm behind, beside and above the sphere, every middle
-///   plate (3 cm) 4.5 cm below its sphere, the centre sphere's left and
-///   right plates (2 cm) 4 cm above its left and right. Random exploration
-///   of an arm touches the spheres about twice as often as all plates (0.27
-///   vs 0.13-0.14), so the -1 plate reward does not teach a blank expert to
-///   stop moving, which it did in the legacy world (plates 0.32 vs spheres
-///   0.21). The centre sphere is touched in 7-8% of each arm's trials, its
-///   own plates in 1%.
+///   random exploration seldom meets them: a side sphere's outer plate
+///   (3 cm) 5 cm in front of, beside and above it, its inner plate (3 cm)
+///   5 cm behind it, 3 cm to the side and 5 cm above, every middle plate
+///   (3 cm) 4.5 cm below its sphere, the centre sphere's left and right
+///   plates (2 cm) 4 cm above its left and right. Random exploration of an
+///   arm touches the spheres about 2.5 times as often as all plates (0.28
+///   vs 0.11), so the -1 plate reward does not teach a blank expert to stop
+///   moving, which it did in the legacy world (plates 0.32 vs spheres
+///   0.21). The side spheres' inner plates stood in front of them until
+///   they were found to be on the way to the centre sphere, where they
+///   made the centre's young experts retreat in about one run in ten
+///   (`docs/screens/seeds/README.md`: 88 of seeds 100..199 learned every
+///   goal by 10,000 trials then, 99 now). The centre sphere is touched in
+///   8% of each arm's trials, its own plates in 1%.
 /// - **Every context is easy for some arm (P2)** and solvable: a reach
 ///   avoids every plate.
 /// - **Parsimony (P4).** An expert at the smart context detector's gate
@@ -160,15 +165,16 @@ pub struct WorldConfig {
     pub sphere_centres: [[f64; 3]; 3],
     /// Where each sphere's three obstacles are: `[t][k]` is the offset of
     /// obstacle `k` of sphere `t` from that sphere's centre, metres, for
-    /// k = 0 (left of it), 1 (middle: under it), 2 (right of it). The side
-    /// spheres' left and right plates stand behind, beside and above the
-    /// sphere, every middle plate under its sphere, the centre's left and
-    /// right plates above its left and right. A config file may give
-    /// `obstacle_offsets = X` (`[k]`) instead, meaning `[X, X, X]`, but not
-    /// both (default: `[[[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05,
-    /// -0.05, 0.05]], [[0.01, 0.04, 0.07], [0.0, 0.0, -0.045], [0.01, -0.04,
-    /// 0.07]], [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05,
-    /// 0.05]]]`).
+    /// k = 0 (left of it), 1 (middle: under it), 2 (right of it). A side
+    /// sphere's outer plate stands in front of, beside and above it, its
+    /// inner plate behind it, 3 cm to the side and above (off the way to the
+    /// centre sphere), every middle plate under its sphere, the centre's
+    /// left and right plates above its left and right. A config file may
+    /// give `obstacle_offsets = X` (`[k]`) instead, meaning `[X, X, X]`, but
+    /// not both (default: `[[[0.05, 0.05, 0.05], [0.0, 0.0, -0.045],
+    /// [-0.05, -0.03, 0.05]], [[0.01, 0.04, 0.07], [0.0, 0.0, -0.045],
+    /// [0.01, -0.04, 0.07]], [[-0.05, 0.03, 0.05], [0.0, 0.0, -0.045],
+    /// [0.05, -0.05, 0.05]]]`).
     pub sphere_obstacle_offsets: [[[f64; 3]; 3]; 3],
     /// Half extents (x, y, z) of each sphere's obstacles, metres, `[t][k]`
     /// as `sphere_obstacle_offsets`: the side spheres' left and right
@@ -195,7 +201,15 @@ pub struct WorldConfig {
 }
 
 /// The default plates of the side spheres.
-const SIDE_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]];
+/// The left sphere's plates: its outer (left) plate 5 cm in front of,
+/// beside and above it; its inner (right) plate 5 cm behind it, 3 cm to its
+/// right and 5 cm above, off the way from either arm to the centre sphere
+/// (docs/screens/seeds: in front, where it stood before, it was met on that
+/// way and made the centre's experts retreat in about one run in ten); its
+/// middle plate under it. The right sphere's mirror these.
+const LEFT_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [-0.05, -0.03, 0.05]];
+/// The right sphere's plates: the mirror image of the left sphere's.
+const RIGHT_OFFSETS: [[f64; 3]; 3] = [[-0.05, 0.03, 0.05], [0.0, 0.0, -0.045], [0.05, -0.05, 0.05]];
 const SIDE_HALF_EXTENTS: [[f64; 3]; 3] = [
     [0.015, 0.004, 0.015],
     [0.015, 0.015, 0.004],
@@ -225,7 +239,7 @@ impl Default for WorldConfig {
             sensor_radius: 0.01,
             sphere_radius: 0.03,
             sphere_centres: [[0.25, 0.1, 0.06], [0.35, 0.0, 0.08], [0.25, -0.1, 0.06]],
-            sphere_obstacle_offsets: [SIDE_OFFSETS, CENTRE_OFFSETS, SIDE_OFFSETS],
+            sphere_obstacle_offsets: [LEFT_OFFSETS, CENTRE_OFFSETS, RIGHT_OFFSETS],
             sphere_obstacle_half_extents: [
                 SIDE_HALF_EXTENTS,
                 CENTRE_HALF_EXTENTS,
