@@ -21,7 +21,7 @@
 use cgrail::agent::{Agent, System};
 use cgrail::experiment::{Env, Outcome, SimEnv, Streams, run_trial};
 use cgrail::rng::Stream;
-use cgrail::sim::{ChangeMap, World};
+use cgrail::sim::ChangeMap;
 
 struct Isolated {
     inner: SimEnv,
@@ -81,11 +81,7 @@ fn run_seed(
     seed: u64,
     trials: u64,
 ) -> SeedResult {
-    let world = World::new(&config.world).unwrap();
-    let inner = SimEnv {
-        world,
-        max_steps: config.world.max_steps,
-    };
+    let inner = SimEnv::new(&config.world).unwrap();
     let mut env = Isolated {
         inner,
         target,

@@ -61,7 +61,9 @@ impl Config {
     /// [`Config::from_toml_str`], except that a recording written before
     /// the one-way rule may hold a shorthand beside its per-sphere field:
     /// the per-sphere field is what that run used, so the shorthand is
-    /// dropped.
+    /// dropped; and one written before `world.context_draw` existed drew
+    /// contexts independently, so a missing `context_draw` is
+    /// `"independent"` there (not today's default).
     pub fn from_recorded_toml(text: &str, path: &Path) -> Result<Self> {
         let mut table: toml::Table = toml::from_str(text).map_err(|e| bad_file(path, e))?;
         if let Some(world) = table.get_mut("world").and_then(|w| w.as_table_mut()) {
@@ -69,6 +71,11 @@ impl Config {
                 if world.contains_key(per) {
                     world.remove(short);
                 }
+            }
+            // A recording written before `context_draw` existed drew every
+            // obstacle independently (today's default draws by count).
+            if !world.contains_key("context_draw") {
+                world.insert("context_draw".into(), "independent".into());
             }
         }
         let cfg: Config = table.try_into().map_err(|e| bad_file(path, e))?;

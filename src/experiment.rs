@@ -565,6 +565,8 @@ pub struct SimEnv {
     pub world: crate::sim::World,
     /// Steps per trial (`world.max_steps`).
     pub max_steps: u32,
+    /// How each trial's context is drawn (`world.context_draw`).
+    pub context_draw: crate::sim::ContextDraw,
 }
 
 impl SimEnv {
@@ -573,6 +575,7 @@ impl SimEnv {
         Ok(SimEnv {
             world: crate::sim::World::new(cfg)?,
             max_steps: cfg.max_steps,
+            context_draw: cfg.context_draw,
         })
     }
 }
@@ -580,7 +583,7 @@ impl SimEnv {
 impl Env for SimEnv {
     type Map = crate::sim::ChangeMap;
     fn draw_context(&self, stream: &mut Stream) -> u16 {
-        crate::sim::draw_context(stream)
+        crate::sim::draw_context_as(self.context_draw, stream)
     }
     fn reset(&mut self, context: u16) {
         self.world.reset(context)

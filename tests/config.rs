@@ -103,6 +103,8 @@ fn changed(path: &str, v: &toml::Value) -> toml::Value {
             match s.as_str() {
                 "windowed" => "posterior-minus-prior",
                 "posterior-minus-prior" => "windowed",
+                "by-count" => "independent",
+                "independent" => "by-count",
                 other => panic!("{path}: name another value of '{other}' here"),
             }
             .into(),
@@ -395,4 +397,23 @@ fn a_recording_with_a_config_in_the_old_form_repairs_to_its_own_bytes() {
         std::fs::read(&fixed).unwrap() == original,
         "repair did not give the original bytes"
     );
+}
+
+#[test]
+fn a_recording_from_before_context_draw_existed_replays_with_independent_draws() {
+    // A config as recordings stored it before the field existed.
+    let mut table: toml::Table = toml::from_str(&Config::default().to_toml()).unwrap();
+    let world = table.get_mut("world").unwrap().as_table_mut().unwrap();
+    world.remove("context_draw");
+    let old = toml::to_string(&table).unwrap();
+    let path = std::path::Path::new("old.mcap");
+    let recorded = Config::from_recorded_toml(&old, path).unwrap();
+    assert_eq!(recorded.world.context_draw, cgrail::sim::ContextDraw::Independent);
+    // A config file that leaves it out gets today's default.
+    let fresh = Config::from_toml_str(&old, path).unwrap();
+    assert_eq!(fresh.world.context_draw, cgrail::sim::ContextDraw::ByCount);
+    // A recording that says it keeps what it says.
+    let new = Config::default().to_toml();
+    let back = Config::from_recorded_toml(&new, path).unwrap();
+    assert_eq!(back, Config::default());
 }

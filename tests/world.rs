@@ -517,6 +517,53 @@ fn draw_context_uses_the_contexts_stream_and_covers_all_contexts() {
 }
 
 #[test]
+fn the_by_count_draw_makes_every_obstacle_count_equally_likely() {
+    let n = 200_000u32;
+    let mut a = Stream::new(7, StreamId::Contexts);
+    let mut b = Stream::new(7, StreamId::Contexts);
+    let mut by_count = [0u32; N_OBSTACLES + 1];
+    let mut seen = vec![0u32; N_CONTEXTS];
+    for _ in 0..n {
+        let c = draw_context_as(ContextDraw::ByCount, &mut a);
+        assert_eq!(c, draw_context_as(ContextDraw::ByCount, &mut b));
+        assert!((c as usize) < N_CONTEXTS);
+        by_count[c.count_ones() as usize] += 1;
+        seen[c as usize] += 1;
+    }
+    // Each count 0..=9 in 1 trial of 10: 20,000 expected, sd ~134.
+    for (k, &m) in by_count.iter().enumerate() {
+        assert!((m as f64 - 20_000.0).abs() < 800.0, "{k} obstacles: {m} of {n}");
+    }
+    // Within a count, every set equally likely; the empirical frequency
+    // agrees with the weight the probe uses, and every context occurs.
+    let total = ContextDraw::ByCount.total_weight() as f64;
+    for (c, &m) in seen.iter().enumerate() {
+        let p = ContextDraw::ByCount.weight(c as u16) as f64 / total;
+        let expect = p * n as f64;
+        assert!(m > 0, "context {c} never drawn");
+        assert!(
+            (m as f64 - expect).abs() < 5.0 * expect.sqrt() + 5.0,
+            "context {c}: {m} draws, {expect:.0} expected"
+        );
+    }
+    assert!(seen[0] as f64 / n as f64 > 0.09, "the obstacle-free context in 1 of 10");
+    for draw in [ContextDraw::Independent, ContextDraw::ByCount] {
+        let sum: u64 = (0..N_CONTEXTS as u16).map(|c| draw.weight(c)).sum();
+        assert_eq!(sum, draw.total_weight(), "{draw:?}");
+    }
+    // The independent draw is one raw u64 per trial, as it always was.
+    let mut d = Stream::new(42, StreamId::Contexts);
+    let mut raw = Stream::new(42, StreamId::Contexts);
+    for _ in 0..100 {
+        assert_eq!(
+            draw_context_as(ContextDraw::Independent, &mut d) as u64,
+            raw.next_u64() & 0x1ff
+        );
+    }
+    assert_eq!(WorldConfig::default().context_draw, ContextDraw::ByCount);
+}
+
+#[test]
 fn each_sphere_is_touched_on_its_surface_and_not_beyond() {
     let w = world();
     let scene = w.scene();

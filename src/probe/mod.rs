@@ -55,8 +55,11 @@
 //! gives its exact outcome in all 512 contexts at once: in context `x` it
 //! ends at the first present plate touched before the sphere (a plate wins a
 //! tie, as in [`crate::sim::Scene::touch`]). Every figure below is therefore
-//! an exact average over the 512 contexts (each equally likely, as
-//! [`crate::sim::draw_context`] draws them) of the sampled rollouts.
+//! an exact average over the 512 contexts of the sampled rollouts, each
+//! context weighted by its probability under the world's
+//! `context_draw` ([`crate::sim::ContextDraw::weight`]: all equally likely
+//! by default); a per-setting figure (P2, P3) is that average over the
+//! contexts with the sphere's own plates set so.
 //!
 //! Rollouts draw their noise from the [`StreamId::Probe`] stream, one stream
 //! per job (an arm and a command, or a chunk of exploration rollouts) seeded
@@ -85,7 +88,7 @@ use crate::agent::AgentConfig;
 use crate::agent::expert::JOINTS;
 use crate::error::{Error, Result};
 use crate::rng::{Stream, StreamId};
-use crate::sim::{Arm, N_CONTEXTS, N_SPHERES, World, WorldConfig};
+use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, World, WorldConfig};
 
 /// The format tag of the JSON output.
 pub const FORMAT: &str = "cgrail-probe/1";
@@ -196,7 +199,7 @@ struct Graded {
     success: [[f64; 8]; N_SPHERES],
 }
 
-fn grade(traces: &[Trace]) -> [[f64; 8]; N_SPHERES] {
+fn grade(traces: &[Trace], draw: ContextDraw) -> [[f64; 8]; N_SPHERES] {
     let mut hits = [[0u64; 8]; N_SPHERES];
     for t in traces {
         let Some(s) = t.sphere else { continue };
@@ -204,19 +207,27 @@ fn grade(traces: &[Trace]) -> [[f64; 8]; N_SPHERES] {
         for ctx in 0..N_CONTEXTS as u16 {
             if let (End::Sphere(x), _) = t.in_context(ctx) {
                 debug_assert_eq!(x as usize, s);
-                hits[s][local_setting(ctx, s)] += 1;
+                hits[s][local_setting(ctx, s)] += draw.weight(ctx);
             }
         }
     }
-    let per_setting = (traces.len() * N_CONTEXTS / 8).max(1) as f64;
-    hits.map(|row| row.map(|h| h as f64 / per_setting))
+    // Each setting's weight: the probability of the sphere's own plates
+    // being set so, under the draw (the same for every sphere by symmetry).
+    let mut per_setting = [[0u64; 8]; N_SPHERES];
+    for (s, row) in per_setting.iter_mut().enumerate() {
+        for ctx in 0..N_CONTEXTS as u16 {
+            row[local_setting(ctx, s)] += draw.weight(ctx);
+        }
+    }
+    let n = traces.len().max(1) as f64;
+    std::array::from_fn(|s| std::array::from_fn(|c| hits[s][c] as f64 / (n * per_setting[s][c] as f64)))
 }
 
 /// Where the failures on sphere `s` of `traces` end, over the contexts `keep` admits.
-fn misses(traces: &[Trace], s: usize, keep: impl Fn(u16) -> bool + Copy) -> Misses {
+fn misses(traces: &[Trace], s: usize, weight: impl Fn(u16) -> u64 + Copy) -> Misses {
     let mut c = EndCounts::default();
     for t in traces {
-        c.add(t, keep);
+        c.add(t, weight);
     }
     misses_of(&c, s)
 }
@@ -290,6 +301,11 @@ pub fn probe_with_progress(
     };
     let world = World::new(world_cfg)?;
     let max_steps = world_cfg.max_steps;
+    let draw = world_cfg.context_draw;
+    // A context's weight when sphere `s`'s own plates must be set as `c`.
+    let in_setting = |ctx: u16, s: usize, c: usize| {
+        if local_setting(ctx, s) == c { draw.weight(ctx) } else { 0 }
+    };
     let ema = agent.noise_ema;
 
     // (a) Random exploration: chunks of rollouts per arm, in parallel.
@@ -314,7 +330,7 @@ pub fn probe_with_progress(
                     ema,
                     &mut rng,
                 );
-                counts.add(&t, |_| true);
+                counts.add(&t, |ctx| draw.weight(ctx));
             }
             tick();
             counts
@@ -360,7 +376,7 @@ pub fn probe_with_progress(
                     )
                 })
                 .collect();
-            let success = grade(&traces);
+            let success = grade(&traces, draw);
             tick();
             (
                 Graded {
@@ -403,13 +419,13 @@ pub fn probe_with_progress(
             free_by_arm[a] = free_by_arm[a].max(g.success[s][0]);
         }
         let one_reach_misses = (0..8)
-            .map(|c| misses(&graded[one].1, s, |ctx| local_setting(ctx, s) == c))
+            .map(|c| misses(&graded[one].1, s, |ctx| in_setting(ctx, s, c)))
             .collect();
         // Misses of each setting's best reach, in that setting.
         let mut miss_counts = EndCounts::default();
         for (c, &k) in best_idx.iter().enumerate() {
             for t in &graded[k].1 {
-                miss_counts.add(t, |ctx| local_setting(ctx, s) == c);
+                miss_counts.add(t, |ctx| in_setting(ctx, s, c));
             }
         }
         // The expert at the detector's threshold: B's reach scaled toward
@@ -427,7 +443,7 @@ pub fn probe_with_progress(
                 let mut counts = EndCounts::default();
                 for _ in 0..opts.early_rollouts {
                     let t = rollout(&world, max_steps, one_arm, o, early_sd, ema, &mut rng);
-                    counts.add(&t, |_| true);
+                    counts.add(&t, |ctx| draw.weight(ctx));
                 }
                 tick();
                 (lambda, counts)

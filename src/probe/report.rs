@@ -305,7 +305,7 @@ impl ProbeReport {
         }
         let _ = writeln!(
             o,
-            "\nRandom exploration (untrained expert, noise sd {}, all 512 contexts):",
+            "\nRandom exploration (untrained expert, noise sd {}, the 512 contexts as the world draws them):",
             self.explore_sd
         );
         for e in &self.exploration {

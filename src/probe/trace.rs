@@ -125,23 +125,26 @@ pub(super) struct EndCounts {
 }
 
 impl EndCounts {
-    /// Add `trace` in every context for which `keep` says yes.
-    pub(super) fn add(&mut self, trace: &Trace, keep: impl Fn(u16) -> bool) {
+    /// Add `trace` in every context, each counted `weight(context)` times
+    /// (its probability under the world's context draw as an integer, 0 to
+    /// leave it out; see [`crate::sim::ContextDraw::weight`]).
+    pub(super) fn add(&mut self, trace: &Trace, weight: impl Fn(u16) -> u64) {
         self.rollouts += 1;
         for ctx in 0..N_CONTEXTS as u16 {
-            if !keep(ctx) {
+            let w = weight(ctx);
+            if w == 0 {
                 continue;
             }
             match trace.in_context(ctx) {
                 (End::Sphere(s), t) => {
-                    self.spheres[s as usize] += 1;
-                    self.steps_sphere += t as u64;
+                    self.spheres[s as usize] += w;
+                    self.steps_sphere += w * t as u64;
                 }
                 (End::Plate(i), t) => {
-                    self.plates[i as usize] += 1;
-                    self.steps_plate += t as u64;
+                    self.plates[i as usize] += w;
+                    self.steps_plate += w * t as u64;
                 }
-                (End::Timeout, _) => self.timeouts += 1,
+                (End::Timeout, _) => self.timeouts += w,
             }
         }
     }
@@ -178,4 +181,45 @@ impl EndCounts {
 /// The setting (0..8, bit `k` = plate `k` present) of sphere `s`'s own plates in `context`.
 pub fn local_setting(context: u16, s: usize) -> usize {
     ((context >> (3 * s)) & 0b111) as usize
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::sim::ContextDraw;
+
+    /// A rollout through plate 0, then plate 1, then onto sphere 0.
+    fn through_two_plates() -> Trace {
+        let mut first = [NEVER; N_OBSTACLES];
+        first[0] = 10;
+        first[1] = 20;
+        Trace {
+            first,
+            sphere: Some(0),
+            end: 30,
+        }
+    }
+
+    #[test]
+    fn ends_are_weighted_by_how_the_world_draws_contexts() {
+        let t = through_two_plates();
+        let share = |draw: ContextDraw| {
+            let mut c = EndCounts::default();
+            c.add(&t, |ctx| draw.weight(ctx));
+            c.ends()
+        };
+        // Independent: plate 0 present 1/2; plate 1 first 1/4; neither 1/4.
+        let e = share(ContextDraw::Independent);
+        assert_eq!((e.plates[0], e.plates[1], e.spheres[0]), (0.5, 0.25, 0.25));
+        // By count (n uniform in 0..=9): plate 0 present still 1/2, but
+        // P(not 0, 1) = E[n (9 - n)] / 72 = 1/6 and P(neither) = 1/3.
+        let e = share(ContextDraw::ByCount);
+        assert!((e.plates[0] - 0.5).abs() < 1e-12, "{e:?}");
+        assert!((e.plates[1] - 1.0 / 6.0).abs() < 1e-12, "{e:?}");
+        assert!((e.spheres[0] - 1.0 / 3.0).abs() < 1e-12, "{e:?}");
+        // A weight of 0 leaves a context out.
+        let mut c = EndCounts::default();
+        c.add(&t, |ctx| u64::from(ctx & 1 == 1));
+        assert_eq!(c.ends().plates[0], 1.0);
+    }
 }

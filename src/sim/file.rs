@@ -41,6 +41,7 @@ pub struct WorldConfigFile {
     camera_target: [f64; 3],
     camera_fov_deg: f64,
     arm_radius: [f64; 3],
+    context_draw: super::ContextDraw,
 }
 
 impl Default for WorldConfigFile {
@@ -65,6 +66,7 @@ impl Default for WorldConfigFile {
             camera_target: d.camera_target,
             camera_fov_deg: d.camera_fov_deg,
             arm_radius: d.arm_radius,
+            context_draw: d.context_draw,
         }
     }
 }
@@ -120,6 +122,7 @@ impl TryFrom<WorldConfigFile> for WorldConfig {
             camera_target: f.camera_target,
             camera_fov_deg: f.camera_fov_deg,
             arm_radius: f.arm_radius,
+            context_draw: f.context_draw,
         })
     }
 }

@@ -40,7 +40,10 @@ use crate::validate::{check_range, check_range_u};
 pub use arm::{ArmModel, ArmPose};
 pub use camera::{Camera, ChangeMap, Frame, HEIGHT, PIXELS, PixelClass, WIDTH};
 pub use file::SHORTHANDS;
-pub use scene::{Scene, Touch, draw_context, obstacle_index, obstacle_present, parse_context};
+pub use scene::{
+    ContextDraw, Scene, Touch, draw_context, draw_context_as, obstacle_index, obstacle_present,
+    parse_context,
+};
 
 /// Number of box obstacles (three per target), the context's bits
 /// ([`crate::percept`]).
@@ -198,6 +201,16 @@ pub struct WorldConfig {
     /// scoop (capsules), metres. Only the sensor collides; these only
     /// decide which pixels are arm-coloured (default: `[0.02, 0.017, 0.015]`).
     pub arm_radius: [f64; 3],
+    /// How each trial's context is drawn: `"by-count"` (the number of
+    /// obstacles uniform in 0..=9, then which ones uniformly) or
+    /// `"independent"` (every obstacle present with probability 1/2, all
+    /// 512 contexts equally likely). The paper says only that "the number
+    /// of the obstacles changes" at every trial; by count, the obstacle-free
+    /// context comes in one trial of ten, its experts learn early and teach
+    /// the others, and C-Transfer reaches the paper's level, which it never
+    /// does with independent draws (docs/screens/c-transfer) (default:
+    /// `"by-count"`).
+    pub context_draw: ContextDraw,
 }
 
 /// The default plates of the side spheres.
@@ -249,6 +262,7 @@ impl Default for WorldConfig {
             camera_target: [0.28, 0.0, 0.06],
             camera_fov_deg: 50.0,
             arm_radius: [0.02, 0.017, 0.015],
+            context_draw: ContextDraw::ByCount,
         }
     }
 }

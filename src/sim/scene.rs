@@ -50,9 +50,77 @@ pub const fn obstacle_present(context: u16, i: usize) -> bool {
 }
 
 /// The context of one trial: 9 uniform bits from the contexts stream
-/// ([`crate::rng::StreamId::Contexts`]), one `u64` draw per trial.
+/// ([`crate::rng::StreamId::Contexts`]), one `u64` draw per trial
+/// ([`ContextDraw::Independent`]).
 pub fn draw_context(stream: &mut Stream) -> u16 {
     (stream.next_u64() & 0x1ff) as u16
+}
+
+/// How each trial's context is drawn (`world.context_draw`). The paper
+/// says only that "at the beginning of each trial, the number of the
+/// obstacles changes, thus configuring a new context" (Section IV-A).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum ContextDraw {
+    /// Every obstacle present with probability 1/2, independently: all 512
+    /// contexts equally likely, one `u64` per trial. Each goal-context then
+    /// comes about 33 times in 50,000 trials, too seldom for any to reach
+    /// the transfer threshold, and C-Transfer stays at 0.1-0.2
+    /// (docs/screens/c-transfer). Every recording made before
+    /// `context_draw` existed drew contexts so.
+    Independent,
+    /// The number of obstacles uniform in 0..=9, then which ones uniformly
+    /// among the C(9, n) sets: the obstacle-free and the all-obstacle
+    /// contexts each come in 1 trial of 10, a two-obstacle context in 1 of
+    /// 360. Two unbiased draws ([`Stream::below`]) per trial. The default:
+    /// the frequent contexts are practised enough to become teachers, and
+    /// C-Transfer reaches the paper's level (docs/screens/c-transfer).
+    #[default]
+    ByCount,
+}
+
+impl ContextDraw {
+    /// The probability of `context` under this draw, exactly, as an integer
+    /// weight out of [`ContextDraw::total_weight`] (what the probe averages
+    /// contexts with).
+    pub fn weight(self, context: u16) -> u64 {
+        match self {
+            ContextDraw::Independent => 1,
+            ContextDraw::ByCount => {
+                BY_COUNT_LCM / contexts_with(context.count_ones()).count() as u64
+            }
+        }
+    }
+
+    /// The sum of [`ContextDraw::weight`] over the 512 contexts.
+    pub fn total_weight(self) -> u64 {
+        match self {
+            ContextDraw::Independent => N_CONTEXTS as u64,
+            ContextDraw::ByCount => (N_OBSTACLES as u64 + 1) * BY_COUNT_LCM,
+        }
+    }
+}
+
+/// The least common multiple of C(9, n) over n: 252, so that every
+/// by-count weight `252 / C(9, n)` is an integer.
+const BY_COUNT_LCM: u64 = 252;
+
+/// The contexts with `n` obstacles, in increasing order.
+fn contexts_with(n: u32) -> impl Iterator<Item = u16> {
+    (0..N_CONTEXTS as u16).filter(move |c| c.count_ones() == n)
+}
+
+/// The context of one trial drawn as `draw` says, from the contexts stream.
+pub fn draw_context_as(draw: ContextDraw, stream: &mut Stream) -> u16 {
+    match draw {
+        ContextDraw::Independent => draw_context(stream),
+        ContextDraw::ByCount => {
+            let n = stream.below(N_OBSTACLES as u64 + 1) as u32;
+            let sets = contexts_with(n).count() as u64;
+            let k = stream.below(sets) as usize;
+            contexts_with(n).nth(k).expect("k is below the number of sets")
+        }
+    }
 }
 
 /// Parse a context given as `0b...` (binary), `0x...` (hex) or decimal;
