@@ -1,5 +1,5 @@
-//! The paper's experiment (Section IV-V) and the five claims of the agent's
-//! issue, as a table beside the paper's numbers.
+//! The paper's experiment (Section IV-V) and the five claims of
+//! `docs/reproduction.md`, as a table beside the paper's numbers.
 //!
 //! ```sh
 //! cargo run --release --example claims -- --seeds 0..10 --trials 50000 --threads 2 --out runs/claims

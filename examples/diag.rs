@@ -1,4 +1,4 @@
-//! Diagnostic of one run (issue #3): for every window of trials and every
+//! Diagnostic of one run: for every window of trials and every
 //! discovered goal, how its trials ended (success, obstacle, another sphere,
 //! time-out, transfer trials); every new relevant feature with the prior
 //! competence, the goal's actual success over its last 30 attempts and the

@@ -1,4 +1,4 @@
-//! Where to put a sphere's plates (world issue, #14): for one sphere, every
+//! Where to put a sphere's plates: for one sphere, every
 //! candidate plate on a grid around it, how often each kind of motion would
 //! touch it before the rollout ends, if it were there.
 //!

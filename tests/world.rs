@@ -929,7 +929,7 @@ fn every_context_is_solvable_for_every_target_with_either_arm() {
 fn in_the_legacy_world_the_obstacle_free_reach_fails_in_some_contexts() {
     // The direct-reach and blocking machinery, on the world whose plates
     // were placed across the direct reaches. (In the default world one
-    // reach serves every context: P3 fails there, README "The world".)
+    // reach serves every context: P3 fails there, docs/world.md.)
     let mut w = legacy();
     for t in 0..3 {
         for arm in Arm::ALL {

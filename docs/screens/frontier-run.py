@@ -1,4 +1,4 @@
-# The frontier of claim 3 (README, "The frontier of claim 3"), on one of two families:
+# The frontier of claim 3 (docs/reproduction.md, "The frontier of claim 3"), on one of two families:
 # python3 docs/screens/frontier-run.py 0.015,0.02,0.025,0.03,0.035,0.045,0.055,0.07
 #   the w0-close family (ungated detector, side plates out of reach);
 #   result docs/screens/frontier-middle-plate.json;

@@ -3,7 +3,7 @@
 //!
 //! The smart context detector, the goal selector and the experts only
 //! behave as Section III describes when the world has four properties
-//! (DESIGN.md, "Environment"). The probe measures the intermediate
+//! (`docs/world.md`, "Designing a world"). The probe measures the intermediate
 //! quantities behind each and judges them:
 //!
 //! - **P1 no retreat.** Per arm, random exploration (an untrained expert:

@@ -1,6 +1,6 @@
 //! What `cgrail probe` reports (`--format json` is [`ProbeReport`]
 //! serialised): the measured figures per arm and per sphere, the verdicts
-//! on P1-P4 of [`super`] (DESIGN.md, "Environment"), and the text form.
+//! on P1-P4 of [`super`] (`docs/world.md`), and the text form.
 
 use serde::Serialize;
 

@@ -75,7 +75,7 @@ impl Arm {
 /// # Why this geometry
 ///
 /// The defaults were designed with `cgrail probe` and screened with the
-/// whole agent (README, "The world"; `docs/screens/`); the world before
+/// whole agent (`docs/world.md`; `docs/screens/`); the world before
 /// them is `docs/screens/legacy.toml`. `tests/world.rs` checks them:
 ///
 /// - **Reach is learnable.** At the start posture both scoops are low in
@@ -107,13 +107,13 @@ impl Arm {
 ///   (`agent.scd_expert_level`: success level 0.2, noise sd 1.6) that heads
 ///   for a sphere ends its failures on that sphere's own plates: the
 ///   centre's left and right plates are where such an expert passes on its
-///   way to the centre (other spheres' plates take 0.14 of its plate
+///   way to the centre (other spheres' plates take 0.07 of its plate
 ///   touches), and the side spheres' plates where it passes on the way to
-///   theirs (0.05 and 0.00).
+///   theirs (0.17 and 0.09; `cgrail probe`).
 /// - **What it does not have.** One reach serves all 8 settings of a
 ///   sphere's plates (P3 fails), so a context-blind Bandit learns every
-///   goal. README, "The world issue (#14)", shows the measured trade-off
-///   (claim 3 against claim 1) and what was tried.
+///   goal. `docs/reproduction.md` ("The frontier of claim 3") shows the
+///   measured trade-off (claim 3 against claim 1) and what was tried.
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
 ///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
 ///   never skipped between two steps.
@@ -182,7 +182,7 @@ pub struct WorldConfig {
     /// square and 8 mm thick, the centre's left and right plates 2 cm
     /// square. Larger plates, or plates nearer the reaches, catch so many
     /// exploratory movements that an actor-critic learns to avoid moving at
-    /// all (README, "The world"). A config file may give
+    /// all (`docs/world.md`). A config file may give
     /// `obstacle_half_extents = X` (`[k]`) instead, meaning `[X, X, X]`, but
     /// not both (default: the side spheres `[[0.015, 0.004, 0.015], [0.015,
     /// 0.015, 0.004], [0.015, 0.004, 0.015]]`, the centre `[[0.01, 0.01,

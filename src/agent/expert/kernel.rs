@@ -8,7 +8,7 @@
 //! is fused (one rounding, as `f64::mul_add`); lanes are independent, so
 //! both give the same bits
 //! (tested). (An AVX-512 version, one 8-lane register per sum, gave the same
-//! bits but whole runs 5% slower on the 2-core Xeon of the README's figures,
+//! bits but whole runs 5% slower on the 2-core Xeon of `docs/performance.md`'s figures,
 //! so it was left out.)
 
 #![allow(
