@@ -6,7 +6,7 @@ mod util;
 mod cli;
 // The recording format through the library: cut and damaged files, resume.
 mod record;
-// Issue #12: flipped bits and cuts in every region; replay, doctor, repair; a reader fuzz test.
+// Flipped bits and cuts in every region; replay, doctor, repair; a reader fuzz test.
 mod damage;
 // The seeded world: kinematics, touch, camera, solvability, `scene`.
 mod world;
@@ -24,17 +24,19 @@ mod golden;
 mod fixtures;
 // `eval`: a scripted agent's blocked reach, threads, nothing changed, CLI.
 mod eval;
-// Issue #19 item 2: every config field said one way, printed, and acted on.
+// Every config field said one way, printed, and acted on.
 mod config;
-// Issue #19 item 1: summarize groups runs by system and settings.
+// `summarize` groups runs by system and settings.
 mod summarize;
 // `probe`: traces agree with World::step in every context; P1-P4 judged.
 mod probe;
-// Issue #19: eval on damaged files, forged checkpoints, hostile files.
+// `eval` on damaged files, forged checkpoints, hostile files.
 mod readers;
 // The step loop allocates nothing (a counting allocator).
 mod alloc;
-// Issue 19 items 6-9: bounded counts, output policy, one CLI convention, progress.
+// Bounded counts, output policy, one CLI convention, progress.
 mod conventions;
 // The module graph of src/ has no cycle; the agent knows no simulator; short files.
 mod modules;
+// Every relative link in README.md and docs/ resolves; README.md stays short.
+mod docs;
