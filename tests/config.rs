@@ -1,4 +1,4 @@
-//! Issue #19, item 2: one way to say each thing in a config.
+//! One way to say each thing in a config.
 //!
 //! `cgrail config` prints every field a config file may set (except the
 //! documented input shorthands, each refused beside the field it
@@ -318,7 +318,7 @@ fn a_recorded_config_from_before_the_one_way_rule_still_reads() {
 
 #[test]
 fn every_screen_config_in_docs_reads() {
-    // The screens of the world issue say their plates one way too.
+    // The screens in docs/screens say their plates one way too.
     let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {

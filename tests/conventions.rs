@@ -1,4 +1,4 @@
-//! Issue 19, items 6-9: counts are bounded, outputs are checked before any
+//! Counts are bounded, outputs are checked before any
 //! work and never overwritten without `--force`, one convention for the
 //! command line (`--format`, versioned JSON, exit codes, goals by sphere,
 //! errors that say what and where), progress on a terminal.

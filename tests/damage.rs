@@ -1,6 +1,7 @@
-//! Issue #12: a flipped bit inside a checkpoint ended the readable prefix
-//! although the later chunks were intact, and `cgrail replay` exited 0
-//! ("verified", with a warning) on 59 of 60 damaged files.
+//! Before the damage-aware readers, a flipped bit inside a checkpoint
+//! ended the readable prefix although the later chunks were intact, and
+//! `cgrail replay` exited 0 ("verified", with a warning) on 59 of 60
+//! damaged files.
 //!
 //! Here one bit is flipped at sampled offsets of every region of a small
 //! recording (header, metadata, each chunk, each attachment, data end,

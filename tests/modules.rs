@@ -1,7 +1,7 @@
 //! The shape of `src/`: no cycles among the library's top-level modules,
 //! the agent knows no simulator, and no file is too long to see whole.
 //!
-//! What went wrong before (issue #15): `config` imported the agent's and the
+//! What went wrong before: `config` imported the agent's and the
 //! world's configs while both took their range checks from `config`;
 //! `agent/goals.rs` implemented its goal image for `sim::ChangeMap`; `diff`,
 //! `replay` and `record` took the record comparison and the report helpers

@@ -1,4 +1,4 @@
-//! Issue #19, items 3-5: every reader's answer is right or refused.
+//! Every reader's answer is right or refused.
 //!
 //! - `eval` on a damaged file: exit 2 as `replay`; `--partial` evaluates
 //!   only states the intact trials check, and says so.

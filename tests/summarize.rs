@@ -1,4 +1,4 @@
-//! Issue #19, item 1: `summarize` pools only seeds of the same run.
+//! `summarize` pools only seeds of the same run.
 //!
 //! Runs are grouped by system and every setting (world, agent, trials);
 //! groups that differ are shown side by side, labelled by what differs;

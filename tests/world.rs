@@ -1,6 +1,6 @@
 //! The seeded world: kinematics, limits, touch, contexts, camera and change
 //! detection, determinism, and that every context is solvable while the
-//! obstacle-free reach is not (issue 2).
+//! obstacle-free reach is not.
 
 use cgrail::rng::{Stream, StreamId};
 use cgrail::sim::plan::{PlanOptions, direct_reach, plan_reach, replay};

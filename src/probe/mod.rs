@@ -25,7 +25,7 @@
 //!   ([`ThresholdExpert`]: the smart context detector adds whatever plate
 //!   ends a failure once the goal-context's predictor passes 0.4, which
 //!   happens while the expert's noise is still high); and the misses of the
-//!   reaches of P2. The screens of the world issue showed the threshold
+//!   reaches of P2. The screens of the default world's design showed the threshold
 //!   expert alone misses collection that happens earlier: worlds where it
 //!   passed still gathered 64-78 goal-contexts, and there the untrained
 //!   exploration's share was 0.3-0.4.
