@@ -62,12 +62,15 @@ fn main() {
                 &mut rng,
             );
             for ctx in 0..N_CONTEXTS as u16 {
-                n += 1;
+                // Each context counted by its probability under the
+                // world's draw (an integer weight, exact).
+                let w = config.world.context_draw.weight(ctx);
+                n += w;
                 let (end, step) = tr.in_context(ctx);
-                let disc = libm::pow(gamma, (step - 1) as f64);
+                let disc = w as f64 * libm::pow(gamma, (step - 1) as f64);
                 match end {
                     End::Sphere(s) => {
-                        sph[s as usize] += 1;
+                        sph[s as usize] += w;
                         sph_disc[s as usize] += disc;
                         ret[s as usize] += disc * a.reward_goal;
                         for (g, r) in ret.iter_mut().enumerate() {
@@ -77,14 +80,14 @@ fn main() {
                         }
                     }
                     End::Plate(p) => {
-                        pl[p as usize] += 1;
+                        pl[p as usize] += w;
                         pl_disc[p as usize] += disc;
                         for r in ret.iter_mut() {
                             *r += disc * a.reward_obstacle;
                         }
                     }
                     End::Timeout => {
-                        to += 1;
+                        to += w;
                         for r in ret.iter_mut() {
                             *r += disc * a.reward_timeout;
                         }
@@ -94,7 +97,7 @@ fn main() {
         }
         let nf = n as f64;
         println!(
-            "{arm:?} arm, {rollouts} rollouts x 512 contexts, sd {sd}: timeouts {:.3}",
+            "{arm:?} arm, {rollouts} rollouts x 512 contexts (as the world draws them), sd {sd}: timeouts {:.3}",
             to as f64 / nf
         );
         for s in 0..N_SPHERES {
