@@ -74,7 +74,10 @@ pub struct EvalArgs {
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
 
-    /// Also draw the heatmap of the last evaluated state as SVG.
+    /// Also draw the heatmap of the last evaluated state as SVG: per goal
+    /// (left, centre, right), its success in each of the 8 settings of its
+    /// own three obstacles (rows, L M R) by the 64 settings of the other
+    /// six (columns), in viridis colours with a colour bar.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
 
@@ -153,7 +156,7 @@ pub fn run(args: EvalArgs) -> anyhow::Result<ExitCode> {
         None => print!("{text}"),
     }
     if let (Some(path), Some(last)) = (&args.plot, report.evaluations.last()) {
-        let svg = cgrail::plot::eval_heatmap_svg(last)?;
+        let svg = cgrail::plot::eval_heatmap_svg(&report, last)?;
         std::fs::write(path, svg).map_err(|e| cgrail::Error::io(path, e))?;
         eprintln!("wrote {}", path.display());
     }

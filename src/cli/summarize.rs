@@ -24,6 +24,8 @@ Examples:
   cgrail summarize runs/c-grail-seed*.mcap --format csv > curves.csv
   cgrail summarize runs/*.mcap --plot fig3.svg
   cgrail summarize runs/c-grail-seed0.mcap --detail-plot fig9.svg --goal left
+  cgrail summarize runs/c-grail-seed0.mcap --detail-plot fig9.svg --log-trials
+  rsvg-convert -o fig3.png fig3.svg    # a PNG, if you want one
 
 Exit codes:
   0  summarised
@@ -46,16 +48,22 @@ pub struct SummarizeArgs {
     #[arg(long, value_name = "N", value_parser = super::policy::parse_positive)]
     pub every: Option<u64>,
 
-    /// Also draw the learning curves (one panel per group of runs with the
-    /// same system and settings, labelled by what differs; mean and min..max
-    /// over its seeds) as SVG to FILE.
+    /// Also draw the learning curves (the paper's Fig. 3) as SVG to FILE:
+    /// one panel per group of runs with the same system and settings,
+    /// labelled by what differs, each goal's performance (success over the
+    /// last 30 attempts per context, mean over contexts) as the mean over
+    /// the group's seeds and a band from their min to their max; one legend
+    /// above the panels. Goals keep their colour and marker in every plot:
+    /// left blue circle, centre orange square, right green triangle.
     #[arg(long, value_name = "FILE.svg")]
     pub plot: Option<PathBuf>,
 
     /// Also draw one goal of the first run in detail (the paper's Fig.
     /// 5/7/9) as SVG to FILE: performance in each of the 8 contexts of the
-    /// target's own three obstacles, new relevant features, transfers, and
-    /// the intrinsic-motivation signal. The goal is chosen with --goal.
+    /// target's own three obstacles (a colour and marker each), a strip of
+    /// events (new relevant features: triangles, also dashed lines;
+    /// transfers where the teacher drove: circles; copies: diamonds), and
+    /// the intrinsic-motivation signal ΔC. The goal is chosen with --goal.
     #[arg(long, value_name = "FILE.svg")]
     pub detail_plot: Option<PathBuf>,
 
@@ -69,6 +77,13 @@ pub struct SummarizeArgs {
     /// Episodes per goal and context of --eval.
     #[arg(long, value_name = "K", default_value_t = cgrail::eval::EvalOptions::default().episodes, requires = "eval")]
     pub eval_episodes: u32,
+
+    /// Draw the trial axis of --plot and --detail-plot on a log scale
+    /// (ticks at the powers of ten, from the power of ten at or below the
+    /// first drawn trial), which spreads out the early trials where the
+    /// curves rise.
+    #[arg(long)]
+    pub log_trials: bool,
 
     /// The goal --detail-plot draws, by target sphere.
     #[arg(long, value_enum, default_value_t = Sphere::Left, requires = "detail_plot")]
@@ -97,6 +112,14 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
             super::policy::svg_output(p, flag, args.force)?;
         }
     }
+    if args.log_trials && args.plot.is_none() && args.detail_plot.is_none() {
+        anyhow::bail!(
+            "--log-trials sets the trial axis of a plot: give --plot FILE.svg or --detail-plot FILE.svg too"
+        );
+    }
+    let opts = cgrail::plot::PlotOptions {
+        log_trials: args.log_trials,
+    };
     let format = if args.json { Format::Json } else { args.format };
     let files = expand(&args.files)?;
     let recs = files
@@ -147,22 +170,24 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(out) = &args.plot {
         // One panel per group (system and settings).
-        let mut panels: Vec<(String, Vec<Vec<cgrail::metrics::CurvePoint>>)> = Vec::new();
-        let mut panel_evals: Vec<Vec<Vec<cgrail::metrics::CurvePoint>>> = Vec::new();
+        let mut panels: Vec<cgrail::plot::Panel> = Vec::new();
         for (i, (r, run)) in recs.iter().zip(&s.runs).enumerate() {
             let curve = cgrail::metrics::curve(&r.records, s.every);
             let label = &s.groups[run.group].label;
-            let k = match panels.iter().position(|(t, _)| t == label) {
+            let k = match panels.iter().position(|p| &p.label == label) {
                 Some(k) => k,
                 None => {
-                    panels.push((label.clone(), Vec::new()));
-                    panel_evals.push(Vec::new());
+                    panels.push(cgrail::plot::Panel {
+                        label: label.clone(),
+                        ..Default::default()
+                    });
                     panels.len() - 1
                 }
             };
-            panels[k].1.push(curve);
+            panels[k].curves.push(curve);
+            panels[k].seeds.push(run.seed);
             if let Some(e) = evals.get(i) {
-                panel_evals[k].push(e.clone());
+                panels[k].evals.push(e.clone());
             }
         }
         // The paper's order (Fig. 3 a-d): bandit, c-transfer, smart-c-bandit,
@@ -174,16 +199,15 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
                 .iter()
                 .position(|x| x.name() == system)
         };
-        let mut order: Vec<usize> = (0..panels.len()).collect();
-        order.sort_by_key(|&k| rank(&panels[k].0));
-        let panels: Vec<_> = order.iter().map(|&k| panels[k].clone()).collect();
-        let panel_evals: Vec<_> = order.iter().map(|&k| panel_evals[k].clone()).collect();
-        let svg = cgrail::plot::learning_curves_svg(&panels, &panel_evals)?;
+        panels.sort_by_key(|p| rank(&p.label));
+        let svg = cgrail::plot::learning_curves_svg(&panels, &opts)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
     if let Some(out) = &args.detail_plot {
         let sphere = args.goal as usize;
-        let svg = cgrail::plot::goal_detail_svg(&recs[0].records, sphere, s.every)?;
+        let spec = &recs[0].header.spec;
+        let run = format!("{}, seed {}", spec.system.name(), spec.seed);
+        let svg = cgrail::plot::goal_detail_svg(&recs[0].records, sphere, s.every, &run, &opts)?;
         std::fs::write(out, svg).map_err(|e| cgrail::Error::io(out, e))?;
     }
     Ok(ExitCode::SUCCESS)
