@@ -152,6 +152,21 @@ fn text_width(s: &str, size: f64) -> f64 {
     s.chars().count() as f64 * size * 0.55
 }
 
+/// The font size, at most `size`, at which bold `s` fits in `width` px.
+fn fit(size: f64, s: &str, width: f64) -> f64 {
+    let w = text_width(s, size) * 1.1;
+    if w <= width {
+        size
+    } else {
+        (size * width / w).floor().max(12.0)
+    }
+}
+
+/// The title of trial axis `x`.
+fn trial_title(x: &Axis) -> &'static str {
+    if x.log { "trial (log scale)" } else { "trial" }
+}
+
 /// A point marker.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Marker {
@@ -826,16 +841,19 @@ pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Resul
         title.push_str(&format!(" · {}", seeds_phrase(s)));
     }
     title.push_str(&format!(" · {} trials", thousands(max_t)));
-    if opts.log_trials {
-        title.push_str(" (log trial axis)");
-    }
 
     let header = 62.0;
     let legend_h = legend.height(width - 40.0);
     let top0 = header + legend_h + 6.0;
     let height = top0 + rows as f64 * cell_h + 6.0;
     let mut svg = Svg::new(width, height);
-    svg.title(width / 2.0, 26.0, 18.0, "middle", &title);
+    svg.title(
+        width / 2.0,
+        26.0,
+        fit(18.0, &title, width - 20.0),
+        "middle",
+        &title,
+    );
     svg.text(width / 2.0, 48.0, 13.0, "middle", &performance_caption());
     legend.draw(&mut svg, 20.0, header, width - 40.0);
     if panels.is_empty() {
@@ -856,10 +874,17 @@ pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Resul
         if !same_seeds && !panel.seeds.is_empty() {
             ptitle.push_str(&format!(" · {}", seeds_phrase(&panel.seeds)));
         }
-        let size = (15.0f64).min((PW + 40.0) / (ptitle.chars().count() as f64 * 0.55));
+        let size = fit(15.0, &ptitle, PW + 40.0);
         svg.title(left + PW / 2.0, cy + 22.0, size, "middle", &ptitle);
         let y_ticks = linear_ticks(0.0, 1.0, 5, false);
-        draw_axes(&mut svg, &x, &y, &y_ticks, Some("trial"), "performance");
+        draw_axes(
+            &mut svg,
+            &x,
+            &y,
+            &y_ticks,
+            Some(trial_title(&x)),
+            "performance",
+        );
         svg.clip_begin(left, top, PW, PH);
         // Bands first, so that no band hides a line.
         let bands: Vec<Vec<(u64, f64, f64, f64)>> =
@@ -1017,10 +1042,7 @@ pub fn goal_detail_svg(
     if !run.is_empty() {
         title.push_str(&format!(" · {run}"));
     }
-    if opts.log_trials {
-        title.push_str(" (log trial axis)");
-    }
-    svg.title(W / 2.0, 26.0, 18.0, "middle", &title);
+    svg.title(W / 2.0, 26.0, fit(18.0, &title, W - 20.0), "middle", &title);
     svg.text(
         W / 2.0,
         48.0,
@@ -1211,7 +1233,7 @@ pub fn goal_detail_svg(
         p1: top2,
     };
     let im_ticks = linear_ticks(lo - pad, hi + pad, 4, false);
-    draw_axes(&mut svg, &x, &yim, &im_ticks, Some("trial"), "ΔC");
+    draw_axes(&mut svg, &x, &yim, &im_ticks, Some(trial_title(&x)), "ΔC");
     svg.clip_begin(LEFT, top2, RIGHT - LEFT, bottom2 - top2);
     for &t in &rcf_marks {
         let px = x.px(t as f64);
@@ -1699,7 +1721,7 @@ mod tests {
         assert!(minor.contains(&20000.0) && minor.contains(&2.0) && !minor.contains(&60000.0));
         let opts = PlotOptions { log_trials: true };
         let svg = goal_detail_svg(&synthetic(1), 0, 50, "c-grail, seed 1", &opts).unwrap();
-        assert!(svg.contains("(log trial axis)"));
+        assert!(svg.contains(">trial (log scale)</text>"));
         for t in [">1</text>", ">10</text>", ">100</text>", ">1,000</text>"] {
             assert!(svg.contains(t), "{t}");
         }

@@ -259,7 +259,8 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     let mut lines = csv.lines();
     assert_eq!(lines.next(), Some(eval::CSV_HEADER));
     assert_eq!(lines.count(), 512 * goals.len());
-    assert!(std::fs::read_to_string(&svg).unwrap().contains("<svg"));
+    let heat = std::fs::read_to_string(&svg).unwrap();
+    assert!(heat.starts_with("<svg") && heat.contains(r#"class="colour-bar""#));
     // summarize --eval: the eval curve at the checkpoints and the end,
     // the same numbers as eval --checkpoints, and drawn in --plot.
     let fig = dir.path("fig.svg");

@@ -196,3 +196,42 @@ fn summarize_says_when_a_group_is_cut_to_the_trials_every_run_holds() {
         serde_json::json!([{"key": "trials", "value": "30"}])
     );
 }
+
+/// `--log-trials` draws the trial axis of both plots on a log scale, with
+/// ticks at the powers of ten; the summary itself does not change, the
+/// same input gives the same SVG bytes, and without a plot the flag is
+/// refused (exit 2) before any recording is read.
+#[test]
+fn log_trials_sets_the_plots_trial_axis_and_needs_a_plot() {
+    let t = TempDir::new("summarize-log-trials");
+    let run = t.path("run.mcap");
+    record(&run, 0, &[]);
+    let (fig3, fig9) = (t.path("fig3.svg"), t.path("fig9.svg"));
+    let (f3, f9) = (fig3.to_str().unwrap(), fig9.to_str().unwrap());
+    let plain = text(&summarize(&[&run], &["--format", "json"]));
+    let plots = ["--log-trials", "--plot", f3, "--detail-plot", f9, "--force"];
+    let logged = text(&summarize(
+        &[&run],
+        &[&["--format", "json"][..], &plots].concat(),
+    ));
+    assert_eq!(plain, logged, "the summary does not depend on the plots");
+    let read = |p: &Path| std::fs::read_to_string(p).unwrap();
+    let (svg3, svg9) = (read(&fig3), read(&fig9));
+    for svg in [&svg3, &svg9] {
+        assert!(svg.contains(">trial (log scale)</text>"), "{svg}");
+        assert!(svg.contains(">1</text>") && svg.contains(">10</text>"));
+    }
+    assert!(svg9.contains("performance per local context · c-grail, seed 0"));
+    text(&summarize(&[&run], &plots));
+    assert_eq!(read(&fig3), svg3, "the same input gives the same bytes");
+    assert_eq!(read(&fig9), svg9);
+
+    let o = summarize(&[&t.path("missing.mcap")], &["--log-trials"]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--log-trials") && e.contains("--plot"), "{e}");
+    assert!(
+        !e.contains("panicked") && !e.contains("missing.mcap"),
+        "{e}"
+    );
+}
