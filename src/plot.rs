@@ -678,7 +678,9 @@ impl LegendRow {
                 used = 0.0;
             }
             used += w;
-            rows.last_mut().map(|r| r.push(i));
+            if let Some(r) = rows.last_mut() {
+                r.push(i);
+            }
         }
         rows
     }
