@@ -6,8 +6,10 @@
 //!   change maps), the base that `agent` and `sim` share.
 //! - [`experiment`]: the trial loop (Algorithm 1), emitting [`experiment::TrialRecord`]s.
 //! - [`metrics`]: the performance metric of Section IV-B.
+//! - [`claims`]: the paper's five claims, judged on runs of the four systems.
 //! - [`record`]: MCAP recordings of those records; reading what survives damage,
 //!   and `repair` by re-execution.
+//! - [`plot`], [`png`]: the paper's figures as SVG, and SVG as PNG.
 //! - [`doctor`]: what in a recording is intact and what is damaged.
 //! - [`config`], [`rng`], [`error`]: parameters, named random streams, the error type.
 //!
@@ -18,6 +20,7 @@
 //! binary does both.
 
 pub mod agent;
+pub mod claims;
 pub mod compare;
 pub mod config;
 pub mod diff;
@@ -29,6 +32,8 @@ pub mod export;
 pub mod metrics;
 pub mod percept;
 pub mod plot;
+pub mod paper;
+pub mod png;
 pub mod probe;
 pub mod record;
 pub mod replay;

@@ -23,6 +23,10 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Sweep(args) => cli::sweep::run(args),
         cli::Command::Probe(args) => cli::probe::run(args),
         cli::Command::Eval(args) => cli::eval::run(args),
+        cli::Command::Claims(args) => cli::claims::run(args),
+        cli::Command::Paper(args) => cli::paper::run(args),
+        cli::Command::Completions(args) => cli::meta::completions(args),
+        cli::Command::Man => cli::meta::man(),
     }
 }
 

@@ -5,10 +5,13 @@ pub mod scene;
 
 use clap::{Parser, Subcommand};
 
+pub mod claims;
 pub mod diff;
 pub mod doctor;
 pub mod eval;
+pub mod meta;
 pub mod export;
+pub mod paper;
 pub mod policy;
 pub mod probe;
 pub mod progress;
@@ -20,7 +23,7 @@ pub mod sweep;
 
 /// Reproducible C-GRAIL experiments: record, replay, diff and summarize runs; doctor and repair damaged recordings.
 #[derive(Debug, Parser)]
-#[command(name = "cgrail", version, about, long_about = None, after_help = "\
+#[command(name = "cgrail", version = meta::VERSION, about, long_about = None, after_help = "\
 Exit codes (each subcommand's --help lists its own):
   0    success: done, the same, verified
   1    different or diverged (diff, replay; probe --check)
@@ -147,4 +150,64 @@ Exit codes:
     Probe(probe::ProbeArgs),
     /// Record many (system, seed) runs in parallel, optionally one shard of them.
     Sweep(sweep::SweepArgs),
+    /// Judge the paper's five claims on a sweep's recordings: a table beside the paper's numbers.
+    ///
+    /// Reads every `{system}-seed{seed}.mcap` in DIR (as `cgrail sweep`
+    /// names them), feeds each trial to the Section IV-B performance metric
+    /// (success over the last 30 attempts per context, mean over contexts),
+    /// and prints per system, as the mean over its seeds: the performance of
+    /// each goal at trial 10,000 and at the end, trials to 0.9 (the first
+    /// point of the mean curve from which it stays at or above 0.9 for 1,000
+    /// trials), goal-contexts (mean and most of any run), the mean drop of a
+    /// goal's performance in the 1,000 trials after a new relevant feature,
+    /// transfers, and what the paper reports; then whether each claim holds:
+    /// 1. C-GRAIL >= 0.9 on every goal by trial 10,000, and holding;
+    /// 2. C-GRAIL reaches 0.9 at least 2x sooner than C-Transfer and Smart
+    /// C-Bandit; 3. Bandit's final mean < 0.7; 4. C-GRAIL <= 32
+    /// goal-contexts in every run, C-Transfer > 100; 5. C-GRAIL's drop after
+    /// a new relevant feature < half of Smart C-Bandit's. A claim is judged
+    /// only when its systems are in DIR. The recordings are only read.
+    Claims(claims::ClaimsArgs),
+    /// The paper in one command: run its protocol, then write the claims table, Fig. 3 and Fig. 9.
+    ///
+    /// Records all four systems on every seed of --seeds, --trials trials
+    /// each, into DIR exactly as `cgrail sweep --systems all
+    /// --skip-existing` does (the same bytes; in parallel; progress on a
+    /// terminal): a complete recording already in DIR is kept, not run
+    /// again, and a cut one is resumed, so an interrupted or finished call
+    /// can simply be run again. Then it reads the recordings and writes
+    /// into DIR the claims table as text and JSON (what `cgrail claims DIR`
+    /// prints), Fig. 3 (each system's learning curves: success over the
+    /// last 30 attempts per context, mean over contexts; mean over seeds
+    /// with the min..max band; a point every trials/100) and Fig. 9
+    /// (C-GRAIL on the first seed, the left sphere's goal: performance per
+    /// local context, new relevant features, transfers, Delta C; a point
+    /// every trials/200), each as SVG and as PNG (drawn in-process at twice
+    /// the SVG's size with the system's fonts). Every table and figure is
+    /// checked before any work: an existing one is replaced only with
+    /// --force. The paper's protocol (the defaults) is 40 recordings of
+    /// 50,000 trials, about 14 minutes on two cores.
+    Paper(paper::PaperArgs),
+    /// Print a shell completion script for cgrail to stdout.
+    #[command(after_help = "\
+Examples:
+  cgrail completions bash > ~/.local/share/bash-completion/completions/cgrail
+  cgrail completions zsh > ~/.zfunc/_cgrail        # with fpath+=~/.zfunc before compinit
+  cgrail completions fish > ~/.config/fish/completions/cgrail.fish
+  cgrail completions powershell >> $PROFILE
+
+Exit codes:
+  0  printed
+  2  an error (an unknown shell)")]
+    Completions(meta::CompletionsArgs),
+    /// Print cgrail's manual page (roff) to stdout.
+    #[command(after_help = "\
+Examples:
+  cgrail man > cgrail.1 && man ./cgrail.1
+  cgrail man | gzip > /usr/local/share/man/man1/cgrail.1.gz
+
+Exit codes:
+  0  printed
+  2  an error (a wrong argument)")]
+    Man,
 }

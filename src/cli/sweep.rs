@@ -139,18 +139,11 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     let mut resume_from = std::collections::BTreeMap::new();
     if args.skip_existing {
-        let mut todo = Vec::new();
-        for j in jobs {
-            match existing(&plan_of(&j))? {
-                Existing::Complete => {}
-                Existing::Missing => todo.push(j),
-                Existing::Cut(p) => {
-                    resume_from.insert(j.index, p);
-                    todo.push(j);
-                }
-            }
-        }
-        jobs = todo;
+        (jobs, resume_from, _) = skip_complete(
+            jobs,
+            &plan_of,
+            "remove it, or pass --force to replace it",
+        )?;
     } else if !args.force {
         let existing: Vec<String> = jobs
             .iter()
@@ -167,13 +160,86 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
             );
         }
     }
+    let done = run_jobs(
+        &jobs,
+        &resume_from,
+        &plan_of,
+        args.threads,
+        args.trials,
+        &args.output,
+    )?;
+    if done.stopped() {
+        eprintln!(
+            "cgrail: {} recording(s) interrupted, {} not started: `cgrail sweep ... --skip-existing` resumes the cut ones and runs the missing ones",
+            done.interrupted, done.not_started
+        );
+        return Ok(ExitCode::from(130));
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Keep the jobs whose recording is not complete yet: returns them, the
+/// cut files to resume (by job index) and how many complete ones were kept.
+///
+/// `what_to_do` ends the message that refuses a recording of another run.
+pub fn skip_complete(
+    jobs: Vec<sweep::Job>,
+    plan_of: &dyn Fn(&sweep::Job) -> RecordPlan,
+    what_to_do: &str,
+) -> cgrail::Result<(
+    Vec<sweep::Job>,
+    std::collections::BTreeMap<usize, PathBuf>,
+    usize,
+)> {
+    let mut todo = Vec::new();
+    let mut resume_from = std::collections::BTreeMap::new();
+    let mut kept = 0;
+    for j in jobs {
+        match existing(&plan_of(&j), what_to_do)? {
+            Existing::Complete => kept += 1,
+            Existing::Missing => todo.push(j),
+            Existing::Cut(p) => {
+                resume_from.insert(j.index, p);
+                todo.push(j);
+            }
+        }
+    }
+    Ok((todo, resume_from, kept))
+}
+
+/// How a batch of recordings ended.
+pub struct Done {
+    /// Recordings cut by Ctrl-C or SIGTERM (closed and resumable).
+    pub interrupted: usize,
+    /// Jobs not started because of a stop.
+    pub not_started: usize,
+}
+
+impl Done {
+    /// Was the batch stopped before every recording was complete?
+    pub fn stopped(&self) -> bool {
+        self.interrupted + self.not_started > 0
+    }
+}
+
+/// Record (or resume, per `resume_from`) every job in parallel, with a
+/// progress bar on a terminal, Ctrl-C / SIGTERM finishing the running
+/// trials, and one line per recording and a closing line on stderr.
+pub fn run_jobs(
+    jobs: &[sweep::Job],
+    resume_from: &std::collections::BTreeMap<usize, PathBuf>,
+    plan_of: &(dyn Fn(&sweep::Job) -> RecordPlan + Sync),
+    threads: usize,
+    trials: u64,
+    output: &std::path::Path,
+) -> cgrail::Result<Done> {
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
         }
     });
 
-    let total = jobs.len() as u64 * args.trials;
+    let total = jobs.len() as u64 * trials;
     let done_trials = AtomicU64::new(0);
     let done_jobs = AtomicU64::new(0);
     let bar = (std::io::stderr().is_terminal() && total > 0).then(|| {
@@ -183,7 +249,7 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
         b
     });
     let started = Instant::now();
-    let reports = sweep::run_parallel(&jobs, args.threads, |job| {
+    let reports = sweep::run_parallel(jobs, threads, |job| {
         if STOP.load(Ordering::SeqCst) {
             return Ok(None); // stopped before this job started
         }
@@ -237,17 +303,14 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "cgrail: sweep of {} recording(s) in {}: {} trials, {steps} learning steps in {secs:.1} s ({:.0} steps/s)",
         reports.len(),
-        args.output.display(),
+        output.display(),
         done_trials.load(Ordering::Relaxed),
         steps as f64 / secs.max(1e-9)
     );
-    if interrupted + not_started > 0 {
-        eprintln!(
-            "cgrail: {interrupted} recording(s) interrupted, {not_started} not started: `cgrail sweep ... --skip-existing` resumes the cut ones and runs the missing ones"
-        );
-        return Ok(ExitCode::from(130));
-    }
-    Ok(ExitCode::SUCCESS)
+    Ok(Done {
+        interrupted,
+        not_started,
+    })
 }
 
 /// What `--skip-existing` finds of one job's recording.
@@ -265,14 +328,14 @@ enum Existing {
 /// same run is resumed; a `.tmp` with no readable header, or one complete but
 /// never renamed, is removed and the run starts over; a recording of another
 /// run (other trials, config or checkpoints) is an error.
-fn existing(plan: &RecordPlan) -> cgrail::Result<Existing> {
+fn existing(plan: &RecordPlan, what_to_do: &str) -> cgrail::Result<Existing> {
     let same = |old: &record::Recording, path: &std::path::Path| {
         if old.header.spec == plan.spec && old.header.checkpoints == plan.checkpoints {
             Ok(())
         } else {
             Err(cgrail::Error::Invalid(format!(
                 "{} is a recording of another run (other trials, config or checkpoints) \
-                 than this sweep's: remove it, or pass --force to replace it",
+                 than this one: {what_to_do}",
                 path.display()
             )))
         }

@@ -1,0 +1,740 @@
+//! The paper's five claims (Section V), checked on runs of the four systems,
+//! as a table beside the paper's numbers.
+//!
+//! Each run is folded, trial by trial, into a small [`RunSummary`] (the
+//! learning curve per target sphere from [`crate::metrics::Performance`],
+//! the goal-contexts, every new relevant feature with its trial, transfers
+//! and copies, learning steps); [`table`] then checks, on the mean curve
+//! over seeds of each system:
+//!
+//! 1. C-GRAIL >= 0.9 on every goal by trial 10,000, and the mean curve stays
+//!    >= 0.9 from there to the end;
+//! 2. trials to reach 0.9 on each goal (the first point of the mean curve
+//!    from which it stays >= 0.9 for 1,000 trials): C-GRAIL at least 2x
+//!    fewer than C-Transfer and Smart C-Bandit (a system that never reaches
+//!    0.9 counts as needing more than the whole run);
+//! 3. Bandit's final mean performance (over goals) < 0.7;
+//! 4. goal-contexts at the end: C-GRAIL <= 32 in every run, C-Transfer > 100
+//!    on average;
+//! 5. the drop of a goal's performance after a new relevant feature of that
+//!    goal is found: the performance at the event minus the lowest
+//!    performance in the next 1,000 trials, averaged over all events of all
+//!    seeds; holds if C-GRAIL's mean drop is less than half of Smart
+//!    C-Bandit's.
+//!
+//! A claim is checked only when the systems it compares are among the
+//! runs. [`from_recordings`] reads the recordings of a `cgrail sweep`
+//! (`DIR/{system}-seed{seed}.mcap`) and refuses, with a message naming the
+//! file and what to do, a folder without recordings, a damaged or
+//! unfinished recording, one whose name does not match its content, and
+//! recordings of different configs, trial counts or seeds.
+//!
+//! # Design
+//!
+//! The curve is sampled every [`DEFAULT_EVERY`] trials, finer than a plot
+//! needs, so that "trials to 0.9" and the drops are resolved to 50 trials.
+//! Everything here is computed from the trial records alone, so the table
+//! of a recording is the table of the run that made it.
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use crate::agent::System;
+use crate::error::{Error, Result};
+use crate::experiment::TrialRecord;
+use crate::metrics::{Performance, SPHERES};
+
+/// Trials between two points of the claims' curves (default: `50`).
+pub const DEFAULT_EVERY: u64 = 50;
+
+/// The trial at which claim 1 reads the performance (`10,000`).
+pub const PERF_AT: u64 = 10_000;
+
+/// How long a curve must stay at or above 0.9 to count as reached, and the
+/// window after a new relevant feature in which its drop is measured
+/// (`1,000` trials).
+pub const SPAN: u64 = 1_000;
+
+/// What the paper reports for each system (Section V, Fig. 3-9), in the
+/// order of [`System::ALL`].
+pub const PAPER: [&str; 4] = [
+    "cannot achieve a sufficient performance",
+    "~0.8 on all goals only at 50k; 512 contexts per goal",
+    "0.45-0.8 at 50k; 16 contexts for goal 1; drops at new contexts",
+    "1.0 on all goals by ~8k trials; 4 contexts for goal 1, 8 in total; no drops",
+];
+
+/// What the claims need of one run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSummary {
+    /// The system.
+    pub system: System,
+    /// The seed.
+    pub seed: u64,
+    /// Trials summarised.
+    pub trials: u64,
+    /// Trials between two curve points.
+    pub every: u64,
+    /// Performance per sphere after every `every` trials.
+    pub curve: Vec<[f64; SPHERES]>,
+    /// Goal-contexts of all goals at the end.
+    pub contexts_total: u32,
+    /// Goal-contexts per target sphere at the end.
+    pub contexts_per_sphere: [u32; SPHERES],
+    /// Goals discovered.
+    pub goals: u32,
+    /// Every new relevant feature: (trial, sphere of the goal, bits added).
+    pub rcf_events: Vec<(u64, u8, u16)>,
+    /// Trials with a transfer.
+    pub transfers: u64,
+    /// Transfers that copied the teacher's parameters.
+    pub copies: u64,
+    /// Learning steps (simulation steps of all trials).
+    pub steps: u64,
+    /// Wall-clock seconds the run took (0 when read from a recording).
+    pub seconds: f64,
+}
+
+/// Folds one run's records, in trial order, into its [`RunSummary`].
+pub struct Summariser {
+    s: RunSummary,
+    perf: Performance,
+    goal_sphere: Vec<u8>,
+    contexts_per_goal: Vec<u32>,
+}
+
+impl Summariser {
+    /// An empty summary of `trials` trials of (`system`, `seed`), a curve point every `every`.
+    pub fn new(system: System, seed: u64, trials: u64, every: u64) -> Self {
+        Summariser {
+            s: RunSummary {
+                system,
+                seed,
+                trials,
+                every: every.max(1),
+                curve: Vec::new(),
+                contexts_total: 0,
+                contexts_per_sphere: [0; SPHERES],
+                goals: 0,
+                rcf_events: Vec::new(),
+                transfers: 0,
+                copies: 0,
+                steps: 0,
+                seconds: 0.0,
+            },
+            perf: Performance::new(),
+            goal_sphere: Vec::new(),
+            contexts_per_goal: Vec::new(),
+        }
+    }
+
+    /// Take in the next trial's record.
+    pub fn observe(&mut self, r: &TrialRecord) {
+        let s = &mut self.s;
+        self.perf.observe(r);
+        for &(g, sph) in &r.discovered_goals {
+            if self.goal_sphere.len() <= g as usize {
+                self.goal_sphere.resize(g as usize + 1, u8::MAX);
+            }
+            self.goal_sphere[g as usize] = sph;
+        }
+        for nc in &r.new_contexts {
+            if self.contexts_per_goal.len() <= nc.goal as usize {
+                self.contexts_per_goal.resize(nc.goal as usize + 1, 0);
+            }
+            self.contexts_per_goal[nc.goal as usize] += 1;
+        }
+        for &(g, bits) in &r.rcf_added {
+            let sph = self.goal_sphere.get(g as usize).copied().unwrap_or(u8::MAX);
+            s.rcf_events.push((r.trial, sph, bits));
+        }
+        if let Some(tr) = &r.transfer {
+            s.transfers += 1;
+            s.copies += tr.copied as u64;
+        }
+        s.steps += r.steps as u64;
+        if (r.trial + 1).is_multiple_of(s.every) {
+            s.curve.push(self.perf.values());
+        }
+        s.contexts_total = r.contexts_total;
+        s.goals = self.goal_sphere.len() as u32;
+    }
+
+    /// Goal-contexts created so far, per goal index.
+    pub fn contexts_per_goal(&self) -> &[u32] {
+        &self.contexts_per_goal
+    }
+
+    /// The summary; goal-contexts per sphere from the records' new contexts.
+    pub fn finish(mut self, seconds: f64) -> RunSummary {
+        for (g, &n) in self.contexts_per_goal.iter().enumerate() {
+            if let Some(&sph) = self.goal_sphere.get(g)
+                && (sph as usize) < SPHERES
+            {
+                self.s.contexts_per_sphere[sph as usize] += n;
+            }
+        }
+        self.s.seconds = seconds;
+        self.s
+    }
+}
+
+/// The summary of `records` (trials in order from 0) of (`system`, `seed`).
+pub fn summarise(system: System, seed: u64, records: &[TrialRecord], every: u64) -> RunSummary {
+    let mut s = Summariser::new(system, seed, records.len() as u64, every);
+    for r in records {
+        s.observe(r);
+    }
+    s.finish(0.0)
+}
+
+/// One system's line of the table (means over its runs).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct SystemRow {
+    /// The system.
+    pub system: System,
+    /// Its seeds, ascending.
+    pub seeds: Vec<u64>,
+    /// Mean performance per goal (left, centre, right) at trial 10,000 (or the end, if sooner).
+    pub perf_at_10k: [f64; SPHERES],
+    /// Mean performance per goal at the end.
+    pub final_perf: [f64; SPHERES],
+    /// The lowest mean performance per goal from trial 10,000 to the end.
+    pub lowest_after_10k: [f64; SPHERES],
+    /// Trials to 0.9 per goal on the mean curve (`None`: never).
+    pub trials_to_0_9: [Option<u64>; SPHERES],
+    /// Goal-contexts at the end: mean over runs.
+    pub goal_contexts_mean: f64,
+    /// Goal-contexts at the end: the most of any run.
+    pub goal_contexts_max: u32,
+    /// Mean drop of a goal's performance after a new relevant feature.
+    pub drop_mean: f64,
+    /// New relevant features the drop is averaged over.
+    pub drop_events: usize,
+    /// Transfers per run (mean, rounded down).
+    pub transfers: u64,
+    /// Copies per run (mean, rounded down).
+    pub copies: u64,
+    /// Learning steps of all its runs.
+    pub steps: u64,
+    /// What the paper reports for this system.
+    pub paper: &'static str,
+}
+
+/// One of the five claims.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Claim {
+    /// 1 to 5.
+    pub claim: u8,
+    /// What is claimed.
+    pub statement: String,
+    /// Whether it holds on these runs.
+    pub holds: bool,
+    /// The numbers it was judged on.
+    pub detail: String,
+}
+
+/// The claims table of a set of runs.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Table {
+    /// Trials of every run.
+    pub trials: u64,
+    /// Trials between two curve points.
+    pub every: u64,
+    /// Runs in all.
+    pub runs: usize,
+    /// The seeds (the same for every system).
+    pub seeds: Vec<u64>,
+    /// Learning steps of all runs.
+    pub steps: u64,
+    /// One line per system present, in the paper's order.
+    pub systems: Vec<SystemRow>,
+    /// The claims whose systems are present, in order.
+    pub claims: Vec<Claim>,
+}
+
+fn mean_curve(runs: &[&RunSummary]) -> Vec<[f64; SPHERES]> {
+    let n = runs.iter().map(|r| r.curve.len()).min().unwrap_or(0);
+    (0..n)
+        .map(|i| {
+            let mut m = [0.0; SPHERES];
+            for r in runs {
+                for (m, x) in m.iter_mut().zip(&r.curve[i]) {
+                    *m += x;
+                }
+            }
+            m.map(|x| x / runs.len() as f64)
+        })
+        .collect()
+}
+
+/// Trials to reach `th` on sphere `k`: the first curve point from which the
+/// curve stays >= `th` for the next [`SPAN`] trials (or to the end), so that
+/// a lucky first attempt (a window of one success) does not count.
+pub fn reach(curve: &[[f64; SPHERES]], every: u64, k: usize, th: f64) -> Option<u64> {
+    let span = (SPAN / every) as usize;
+    (0..curve.len())
+        .find(|&i| {
+            curve[i..(i + span + 1).min(curve.len())]
+                .iter()
+                .all(|p| p[k] >= th)
+        })
+        .map(|i| (i as u64 + 1) * every)
+}
+
+/// The drop after each new relevant feature of run `r` (see the module doc).
+pub fn drops(r: &RunSummary, horizon: u64) -> Vec<f64> {
+    let mut out = Vec::new();
+    if r.curve.is_empty() {
+        return out;
+    }
+    for &(t, sph, _) in &r.rcf_events {
+        if sph as usize >= SPHERES {
+            continue;
+        }
+        let i0 = (t / r.every) as usize;
+        let i1 = (((t + horizon) / r.every) as usize).min(r.curve.len() - 1);
+        if i0 >= r.curve.len() {
+            continue;
+        }
+        let before = r.curve[i0.saturating_sub(1)][sph as usize];
+        let low = (i0..=i1)
+            .map(|i| r.curve[i][sph as usize])
+            .fold(f64::INFINITY, f64::min);
+        out.push((before - low).max(0.0));
+    }
+    out
+}
+
+fn fmt_reach(x: Option<u64>) -> String {
+    x.map(|t| t.to_string()).unwrap_or_else(|| "never".into())
+}
+
+fn triple(p: &[f64; SPHERES]) -> String {
+    format!("{:.2}/{:.2}/{:.2}", p[0], p[1], p[2])
+}
+
+/// The table of `runs` (all of `trials` trials with a point every `every`).
+/// Refuses runs whose curves are shorter than one point.
+pub fn table(runs: &[RunSummary], trials: u64, every: u64) -> Result<Table> {
+    if runs.is_empty() {
+        return Err(Error::Invalid("no runs to judge the claims on".into()));
+    }
+    if let Some(r) = runs.iter().find(|r| r.curve.is_empty()) {
+        return Err(Error::Invalid(format!(
+            "{} seed {}: {} trials give no curve point every {} trials: give a smaller --every",
+            r.system, r.seed, r.trials, r.every
+        )));
+    }
+    let at = |c: &[[f64; SPHERES]], trial: u64| c[((trial / every) as usize).clamp(1, c.len()) - 1];
+    let mut seeds: Vec<u64> = runs.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let mut rows = Vec::new();
+    for (i, &s) in System::ALL.iter().enumerate() {
+        let rs: Vec<&RunSummary> = runs.iter().filter(|r| r.system == s).collect();
+        if rs.is_empty() {
+            continue;
+        }
+        let c = mean_curve(&rs);
+        let d: Vec<f64> = rs.iter().flat_map(|r| drops(r, SPAN)).collect();
+        let i10 = ((PERF_AT / every) as usize)
+            .saturating_sub(1)
+            .min(c.len() - 1);
+        let n = rs.len() as u64;
+        let mut run_seeds: Vec<u64> = rs.iter().map(|r| r.seed).collect();
+        run_seeds.sort_unstable();
+        rows.push(SystemRow {
+            system: s,
+            seeds: run_seeds,
+            perf_at_10k: at(&c, PERF_AT.min(trials)),
+            final_perf: *c.last().expect("a curve point"),
+            lowest_after_10k: std::array::from_fn(|k| {
+                c[i10..].iter().map(|p| p[k]).fold(f64::INFINITY, f64::min)
+            }),
+            trials_to_0_9: std::array::from_fn(|k| reach(&c, every, k, 0.9)),
+            goal_contexts_mean: rs.iter().map(|r| r.contexts_total as f64).sum::<f64>()
+                / rs.len() as f64,
+            goal_contexts_max: rs.iter().map(|r| r.contexts_total).max().unwrap_or(0),
+            drop_mean: if d.is_empty() {
+                0.0
+            } else {
+                d.iter().sum::<f64>() / d.len() as f64
+            },
+            drop_events: d.len(),
+            transfers: rs.iter().map(|r| r.transfers).sum::<u64>() / n,
+            copies: rs.iter().map(|r| r.copies).sum::<u64>() / n,
+            steps: rs.iter().map(|r| r.steps).sum(),
+            paper: PAPER[i],
+        });
+    }
+    let claims = judge(&rows, trials, every);
+    Ok(Table {
+        trials,
+        every,
+        runs: runs.len(),
+        seeds,
+        steps: runs.iter().map(|r| r.steps).sum(),
+        systems: rows,
+        claims,
+    })
+}
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "HOLDS" } else { "DOES NOT HOLD" }
+}
+
+/// The claims whose systems are among `rows`.
+fn judge(rows: &[SystemRow], trials: u64, every: u64) -> Vec<Claim> {
+    let g = |s: System| rows.iter().find(|r| r.system == s);
+    let mut out = Vec::new();
+    let mut claim = |n: u8, statement: &str, holds: bool, detail: String| {
+        out.push(Claim {
+            claim: n,
+            statement: statement.into(),
+            holds,
+            detail,
+        })
+    };
+    if let Some(cg) = g(System::CGrail) {
+        let ok = (0..SPHERES).all(|k| cg.perf_at_10k[k] >= 0.9 && cg.lowest_after_10k[k] >= 0.9);
+        claim(
+            1,
+            "C-GRAIL >= 0.9 on every goal by trial 10,000 and holding",
+            ok,
+            format!(
+                "at 10k {}; lowest after 10k {}",
+                triple(&cg.perf_at_10k),
+                triple(&cg.lowest_after_10k)
+            ),
+        );
+    }
+    if let (Some(cg), Some(ct), Some(sb)) = (
+        g(System::CGrail),
+        g(System::CTransfer),
+        g(System::SmartCBandit),
+    ) {
+        let horizon = trials + every;
+        let mut ok = true;
+        let mut parts = Vec::new();
+        for (k, name) in crate::metrics::SPHERE_NAMES.iter().enumerate() {
+            let c = cg.trials_to_0_9[k].unwrap_or(u64::MAX);
+            let t = ct.trials_to_0_9[k].unwrap_or(horizon);
+            let b = sb.trials_to_0_9[k].unwrap_or(horizon);
+            ok &= c != u64::MAX && 2 * c <= t && 2 * c <= b;
+            parts.push(format!(
+                "{name}: {} vs {} / {}",
+                fmt_reach(cg.trials_to_0_9[k]),
+                fmt_reach(ct.trials_to_0_9[k]),
+                fmt_reach(sb.trials_to_0_9[k])
+            ));
+        }
+        claim(
+            2,
+            "C-GRAIL reaches 0.9 at least 2x sooner than C-Transfer and Smart C-Bandit",
+            ok,
+            parts.join("; "),
+        );
+    }
+    if let Some(b) = g(System::Bandit) {
+        let m = b.final_perf.iter().sum::<f64>() / SPHERES as f64;
+        claim(
+            3,
+            "Bandit final mean performance < 0.7",
+            m < 0.7,
+            format!("{m:.2}"),
+        );
+    }
+    if let (Some(cg), Some(ct)) = (g(System::CGrail), g(System::CTransfer)) {
+        claim(
+            4,
+            "C-GRAIL <= 32 goal-contexts in every run, C-Transfer > 100",
+            cg.goal_contexts_max <= 32 && ct.goal_contexts_mean > 100.0,
+            format!(
+                "C-GRAIL at most {}, C-Transfer {:.0} on average",
+                cg.goal_contexts_max, ct.goal_contexts_mean
+            ),
+        );
+    }
+    if let (Some(cg), Some(sb)) = (g(System::CGrail), g(System::SmartCBandit)) {
+        claim(
+            5,
+            "C-GRAIL's drop after a new relevant context < half of Smart C-Bandit's",
+            cg.drop_mean < 0.5 * sb.drop_mean,
+            format!("{:.3} vs {:.3}", cg.drop_mean, sb.drop_mean),
+        );
+    }
+    out
+}
+
+/// Seeds as a range (`0..10`) when they are consecutive, else listed.
+pub fn seeds_text(seeds: &[u64]) -> String {
+    match (seeds.first(), seeds.last()) {
+        (Some(&a), Some(&b)) if b - a + 1 == seeds.len() as u64 => format!("{a}..{}", b + 1),
+        _ => seeds
+            .iter()
+            .map(u64::to_string)
+            .collect::<Vec<_>>()
+            .join(","),
+    }
+}
+
+/// The table as text: one markdown line per system beside the paper's
+/// numbers, then one line per claim.
+pub fn to_text(t: &Table) -> String {
+    let mut o = String::from(
+        "| system | perf @10k (L/C/R) | final perf (L/C/R) | trials to 0.9 (L/C/R) | goal-contexts (mean, max) | mean drop after new rcf | transfers (copies) | paper |\n\
+         |---|---|---|---|---|---|---|---|\n",
+    );
+    for r in &t.systems {
+        let r9 = &r.trials_to_0_9;
+        o += &format!(
+            "| {} | {} | {} | {}/{}/{} | {:.1}, {} | {:.3} ({} events) | {} ({}) | {} |\n",
+            r.system,
+            triple(&r.perf_at_10k),
+            triple(&r.final_perf),
+            fmt_reach(r9[0]),
+            fmt_reach(r9[1]),
+            fmt_reach(r9[2]),
+            r.goal_contexts_mean,
+            r.goal_contexts_max,
+            r.drop_mean,
+            r.drop_events,
+            r.transfers,
+            r.copies,
+            r.paper
+        );
+    }
+    o.push('\n');
+    for c in &t.claims {
+        o += &format!(
+            "{}. {}: {} ({})\n",
+            c.claim,
+            c.statement,
+            verdict(c.holds),
+            c.detail
+        );
+    }
+    o
+}
+
+/// What [`from_recordings`] reads.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ClaimsPlan {
+    /// The folder of a sweep: `{system}-seed{seed}.mcap` files.
+    pub dir: PathBuf,
+    /// Judge the first this many trials of each (`None`: all the recordings
+    /// hold, which must then be the same for all).
+    pub trials: Option<u64>,
+    /// Trials between two curve points ([`DEFAULT_EVERY`]).
+    pub every: u64,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+}
+
+/// The recordings of a sweep folder, by system (paper order) then seed:
+/// every file named `{system}-seed{seed}.mcap`.
+pub fn sweep_files(dir: &Path) -> Result<Vec<(System, u64, PathBuf)>> {
+    let d = dir.display();
+    if !dir.exists() {
+        return Err(Error::Invalid(format!(
+            "{d} does not exist: give the folder of a `cgrail sweep` or `cgrail paper` run"
+        )));
+    }
+    if !dir.is_dir() {
+        return Err(Error::Invalid(format!(
+            "{d} is not a folder: give the folder that holds a sweep's {{system}}-seed{{seed}}.mcap recordings"
+        )));
+    }
+    let mut out = Vec::new();
+    for e in std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))? {
+        let path = e.map_err(|e| Error::io(dir, e))?.path();
+        let Some(name) = path.file_name().and_then(|n| n.to_str()) else {
+            continue;
+        };
+        let Some(stem) = name.strip_suffix(".mcap") else {
+            continue;
+        };
+        let Some((system, seed)) = stem.rsplit_once("-seed") else {
+            continue;
+        };
+        let (Ok(system), Ok(seed)) = (system.parse::<System>(), seed.parse::<u64>()) else {
+            continue;
+        };
+        out.push((system, seed, path));
+    }
+    out.sort();
+    if out.is_empty() {
+        return Err(Error::Invalid(format!(
+            "{d} holds no recordings named {{system}}-seed{{seed}}.mcap: record them with \
+             `cgrail sweep --systems all --seeds 0..10 -o {d}` (or `cgrail paper -o {d}`)"
+        )));
+    }
+    Ok(out)
+}
+
+/// What one recording gives the claims, with what must agree between them.
+struct Read {
+    summary: RunSummary,
+    path: PathBuf,
+    held: u64,
+    fingerprint: String,
+}
+
+/// The claims table of the recordings in `plan.dir`.
+pub fn from_recordings(plan: &ClaimsPlan) -> Result<Table> {
+    let files = sweep_files(&plan.dir)?;
+    let jobs: Vec<crate::sweep::Job> = files
+        .iter()
+        .enumerate()
+        .map(|(index, (system, seed, _))| crate::sweep::Job {
+            index,
+            system: *system,
+            seed: *seed,
+        })
+        .collect();
+    let read = crate::sweep::run_parallel(&jobs, plan.threads, |j| {
+        read_one(&files[j.index].2, j.system, j.seed, plan)
+    })?;
+    let first = &read[0];
+    let name = |r: &Read| r.path.display().to_string();
+    if let Some(r) = read.iter().find(|r| r.fingerprint != first.fingerprint) {
+        return Err(Error::Invalid(format!(
+            "{} and {} were recorded with different configs (fingerprints {} and {}): \
+             the claims compare the systems in one world; keep each sweep in its own folder \
+             (`cgrail diff` shows what differs)",
+            name(first),
+            name(r),
+            first.fingerprint,
+            r.fingerprint
+        )));
+    }
+    let trials = match plan.trials {
+        Some(t) => t,
+        None => {
+            if let Some(r) = read.iter().find(|r| r.held != first.held) {
+                return Err(Error::Invalid(format!(
+                    "{} holds {} trials and {} holds {}: judge the same trials of every run \
+                     with --trials N (at most the fewest), or finish the short ones",
+                    name(first),
+                    first.held,
+                    name(r),
+                    r.held
+                )));
+            }
+            first.held
+        }
+    };
+    let seeds_of = |s: System| -> Vec<u64> {
+        read.iter()
+            .filter(|r| r.summary.system == s)
+            .map(|r| r.summary.seed)
+            .collect()
+    };
+    let base = seeds_of(first.summary.system);
+    for s in System::ALL {
+        let other = seeds_of(s);
+        if !other.is_empty() && other != base {
+            return Err(Error::Invalid(format!(
+                "{} has seeds {} but {} has seeds {}: the claims compare the systems on the \
+                 same seeds; finish the sweep (`cgrail sweep --seeds ... -o {} --skip-existing`) \
+                 or move the extra recordings away",
+                first.summary.system,
+                seeds_text(&base),
+                s,
+                seeds_text(&other),
+                plan.dir.display()
+            )));
+        }
+    }
+    let summaries: Vec<RunSummary> = read.into_iter().map(|r| r.summary).collect();
+    table(&summaries, trials, plan.every)
+}
+
+fn read_one(path: &Path, system: System, seed: u64, plan: &ClaimsPlan) -> Result<Read> {
+    let p = path.display();
+    let rec = crate::record::read(path)?;
+    if rec.is_damaged() {
+        return Err(Error::Invalid(
+            rec.warning()
+                .unwrap_or_else(|| format!("{p}: damaged; `cgrail doctor {p}` shows where")),
+        ));
+    }
+    let spec = &rec.header.spec;
+    if spec.system != system || spec.seed != seed {
+        return Err(Error::Invalid(format!(
+            "{p} is named for {system} seed {seed} but holds {} seed {}: rename it \
+             {}-seed{}.mcap or move it out of the folder",
+            spec.system,
+            spec.seed,
+            spec.system.name(),
+            spec.seed
+        )));
+    }
+    let held = rec.trials();
+    if held < spec.trials {
+        return Err(Error::Invalid(format!(
+            "{p} holds {held} of its {} trials (the recording was interrupted): \
+             `cgrail record --resume {p}` (or the sweep again with --skip-existing) completes it",
+            spec.trials
+        )));
+    }
+    let trials = plan.trials.unwrap_or(held);
+    if trials > held {
+        return Err(Error::Invalid(format!(
+            "{p} holds {held} trials, fewer than --trials {trials}: give at most {held}"
+        )));
+    }
+    Ok(Read {
+        summary: summarise(system, seed, &rec.records[..trials as usize], plan.every),
+        path: path.to_path_buf(),
+        held,
+        fingerprint: spec.config.fingerprint(),
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn run(system: System, seed: u64, curve: Vec<[f64; SPHERES]>) -> RunSummary {
+        let mut s = Summariser::new(system, seed, curve.len() as u64 * 50, 50).finish(0.0);
+        s.curve = curve;
+        s
+    }
+
+    #[test]
+    fn reach_needs_the_curve_to_stay_above_for_the_span() {
+        // A point every 500 trials: the span is two points.
+        let c: Vec<[f64; SPHERES]> = [0.2, 0.95, 0.5, 0.95, 0.95, 0.95, 0.95]
+            .iter()
+            .map(|&x| [x; SPHERES])
+            .collect();
+        assert_eq!(reach(&c, 500, 0, 0.9), Some(2000));
+        assert_eq!(reach(&c, 500, 0, 0.99), None);
+    }
+
+    #[test]
+    fn drops_are_measured_from_the_point_before_the_event() {
+        let mut r = run(System::SmartCBandit, 0, vec![[0.8; SPHERES], [0.3; SPHERES], [0.9; SPHERES]]);
+        r.rcf_events = vec![(60, 1, 4), (70, u8::MAX, 1)];
+        // Event at trial 60 (point 1): before = point 0 (0.8), lowest 0.3.
+        let d = drops(&r, SPAN);
+        assert_eq!(d.len(), 1);
+        assert!((d[0] - 0.5).abs() < 1e-12, "{d:?}");
+    }
+
+    #[test]
+    fn only_the_claims_of_the_systems_present_are_judged() {
+        let runs = vec![run(System::Bandit, 0, vec![[0.5; SPHERES]; 4])];
+        let t = table(&runs, 200, 50).unwrap();
+        assert_eq!(t.claims.len(), 1);
+        assert_eq!(t.claims[0].claim, 3);
+        assert!(t.claims[0].holds);
+        assert!(to_text(&t).contains("3. Bandit final mean performance < 0.7: HOLDS (0.50)"));
+        assert!(table(&[], 200, 50).is_err());
+        assert_eq!(seeds_text(&[0, 1, 2]), "0..3");
+        assert_eq!(seeds_text(&[0, 2]), "0,2");
+    }
+}

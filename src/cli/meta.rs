@@ -1,0 +1,65 @@
+//! What the command line says about itself: `--version` (with the commit
+//! the binary was built from, see `build.rs`), `cgrail completions SHELL`
+//! (clap_complete) and `cgrail man` (clap_mangen), all generated from the
+//! same clap definitions as the parser.
+
+use std::process::ExitCode;
+
+use clap::CommandFactory;
+
+/// `cgrail --version`: the crate version and the commit, e.g.
+/// `0.1.0 (commit 1a2b3c4d5e6f)`, `0.1.0 (commit 1a2b3c4d5e6f-dirty)` when the
+/// tree had changes, or `0.1.0 (built outside git)`.
+pub const VERSION: &str = concat!(
+    env!("CARGO_PKG_VERSION"),
+    " (",
+    env!("CGRAIL_BUILD_COMMIT"),
+    ")"
+);
+
+/// The shells `cgrail completions` writes for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Shell {
+    /// Bash (bash-completion).
+    Bash,
+    /// Zsh (a `_cgrail` file on `$fpath`).
+    Zsh,
+    /// Fish.
+    Fish,
+    /// PowerShell.
+    Powershell,
+}
+
+/// Arguments of `cgrail completions`.
+#[derive(Debug, clap::Args)]
+pub struct CompletionsArgs {
+    /// The shell to complete for.
+    #[arg(value_enum, value_name = "SHELL")]
+    pub shell: Shell,
+}
+
+/// Run `cgrail completions SHELL`.
+pub fn completions(args: CompletionsArgs) -> anyhow::Result<ExitCode> {
+    let shell = match args.shell {
+        Shell::Bash => clap_complete::Shell::Bash,
+        Shell::Zsh => clap_complete::Shell::Zsh,
+        Shell::Fish => clap_complete::Shell::Fish,
+        Shell::Powershell => clap_complete::Shell::PowerShell,
+    };
+    let mut cmd = super::Cli::command();
+    clap_complete::generate(shell, &mut cmd, "cgrail", &mut std::io::stdout());
+    Ok(ExitCode::SUCCESS)
+}
+
+/// Run `cgrail man`: the manual page of cgrail and all its subcommands.
+pub fn man() -> anyhow::Result<ExitCode> {
+    let mut out = Vec::new();
+    clap_mangen::Man::new(super::Cli::command())
+        .render(&mut out)
+        .map_err(|e| anyhow::anyhow!("cannot write the manual page: {e}"))?;
+    use std::io::Write;
+    std::io::stdout()
+        .write_all(&out)
+        .map_err(|e| anyhow::anyhow!("cannot write the manual page to stdout: {e}"))?;
+    Ok(ExitCode::SUCCESS)
+}
