@@ -41,7 +41,10 @@ fn describe(dir: &Path) -> Option<String> {
     // branch it points to, loose or packed.
     let git_dir = git(dir, &["rev-parse", "--absolute-git-dir"])?;
     println!("cargo:rerun-if-changed={git_dir}/HEAD");
-    if let Some(common) = git(dir, &["rev-parse", "--path-format=absolute", "--git-common-dir"]) {
+    if let Some(common) = git(
+        dir,
+        &["rev-parse", "--path-format=absolute", "--git-common-dir"],
+    ) {
         if let Some(branch) = git(dir, &["symbolic-ref", "-q", "HEAD"]) {
             let loose = Path::new(&common).join(&branch);
             if loose.exists() {

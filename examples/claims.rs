@@ -183,6 +183,9 @@ fn real_main() -> cgrail::Result<()> {
             steps as f64 / cpu
         );
     }
-    print!("{}", claims::to_text(&claims::table(&runs, a.trials, a.every)?));
+    print!(
+        "{}",
+        claims::to_text(&claims::table(&runs, a.trials, a.every)?)
+    );
     Ok(())
 }

@@ -656,10 +656,9 @@ fn read_one(path: &Path, system: System, seed: u64, plan: &ClaimsPlan) -> Result
     let p = path.display();
     let rec = crate::record::read(path)?;
     if rec.is_damaged() {
-        return Err(Error::Invalid(
-            rec.warning()
-                .unwrap_or_else(|| format!("{p}: damaged; `cgrail doctor {p}` shows where")),
-        ));
+        return Err(Error::Invalid(rec.warning().unwrap_or_else(|| {
+            format!("{p}: damaged; `cgrail doctor {p}` shows where")
+        })));
     }
     let spec = &rec.header.spec;
     if spec.system != system || spec.seed != seed {
@@ -717,7 +716,11 @@ mod tests {
 
     #[test]
     fn drops_are_measured_from_the_point_before_the_event() {
-        let mut r = run(System::SmartCBandit, 0, vec![[0.8; SPHERES], [0.3; SPHERES], [0.9; SPHERES]]);
+        let mut r = run(
+            System::SmartCBandit,
+            0,
+            vec![[0.8; SPHERES], [0.3; SPHERES], [0.9; SPHERES]],
+        );
         r.rcf_events = vec![(60, 1, 4), (70, u8::MAX, 1)];
         // Event at trial 60 (point 1): before = point 0 (0.8), lowest 0.3.
         let d = drops(&r, SPAN);

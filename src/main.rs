@@ -26,7 +26,7 @@ fn run(cli: cli::Cli) -> anyhow::Result<ExitCode> {
         cli::Command::Claims(args) => cli::claims::run(args),
         cli::Command::Paper(args) => cli::paper::run(args),
         cli::Command::Completions(args) => cli::meta::completions(args),
-        cli::Command::Man => cli::meta::man(),
+        cli::Command::Man(args) => cli::meta::man(args),
     }
 }
 

@@ -75,7 +75,10 @@ pub fn results(
         if !rec.is_complete() || rec.trials() < trials {
             let p = path.display();
             return Err(Error::Invalid(rec.warning().unwrap_or_else(|| {
-                format!("{p} holds {} trials, not the {trials} asked for", rec.trials())
+                format!(
+                    "{p} holds {} trials, not the {trials} asked for",
+                    rec.trials()
+                )
             })));
         }
         let records = &rec.records[..trials as usize];

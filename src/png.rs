@@ -78,13 +78,14 @@ pub fn from_svg(svg: &str, scale: f32) -> Result<Png> {
     let size = tree.size().to_int_size().scale_by(scale).ok_or_else(|| {
         Error::Invalid(format!("cannot draw the figure at {scale} times its size"))
     })?;
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| {
-        Error::Invalid(format!(
-            "a {}x{} figure is too large to draw",
-            size.width(),
-            size.height()
-        ))
-    })?;
+    let mut pixmap =
+        resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| {
+            Error::Invalid(format!(
+                "a {}x{} figure is too large to draw",
+                size.width(),
+                size.height()
+            ))
+        })?;
     pixmap.fill(resvg::tiny_skia::Color::WHITE);
     resvg::render(
         &tree,

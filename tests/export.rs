@@ -197,3 +197,73 @@ fn a_traced_trial_is_the_trial() {
         assert!(trace.iter().all(|s| s.arm == ra.arm));
     }
 }
+
+#[test]
+fn foxglove_log_times_play_steps_at_10_ms_and_keep_trials_apart() {
+    // As documented in `cgrail export --help` and export::timeline: a trial
+    // takes 1 ms, a step 10 ms, a traced trial 8 s (800 steps) after its
+    // 1 ms; trial t starts at t ms + 8 s per traced trial before it.
+    let t = TempDir::new("export-times");
+    let run = record(&t, 45);
+    let view = t.path("view.mcap");
+    let out = succeed(
+        cgrail()
+            .arg("export")
+            .arg(&run)
+            .args(["--trajectories", "3,44", "--trajectories-every", "25", "-o"])
+            .arg(&view),
+    );
+    let traced = [0u64, 3, 25, 44];
+    let ms = 1_000_000u64;
+    let slot = 800 * 10 * ms;
+    let start =
+        |trial: u64| trial * ms + traced.iter().filter(|&&x| x < trial).count() as u64 * slot;
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("traced trial 0 at 0:00.000, 3 at 0:08.003, 25 at 0:16.025, 44 at 0:24.044"),
+        "{e}"
+    );
+
+    let recording = cgrail::record::read(&run).unwrap();
+    let bytes = std::fs::read(&view).unwrap();
+    let mut scenes: BTreeMap<u64, Vec<u64>> = BTreeMap::new();
+    let mut trial_times = Vec::new();
+    for msg in mcap::MessageStream::new(&bytes).unwrap() {
+        let msg = msg.unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&msg.data).unwrap();
+        match msg.channel.topic.as_str() {
+            "/trial" | "/performance" => {
+                let trial = v["trial"].as_u64().unwrap();
+                assert_eq!(msg.log_time, start(trial), "{} {trial}", msg.channel.topic);
+                if msg.channel.topic == "/trial" {
+                    trial_times.push(msg.log_time);
+                }
+            }
+            "/scene" => {
+                // The traced trial whose slot holds this step.
+                let trial = *traced
+                    .iter()
+                    .rev()
+                    .find(|&&x| start(x) < msg.log_time)
+                    .unwrap();
+                let stamp = &v["entities"][0]["timestamp"];
+                let ns = stamp["sec"].as_u64().unwrap() * 1_000_000_000
+                    + stamp["nsec"].as_u64().unwrap();
+                assert_eq!(ns, msg.log_time);
+                scenes.entry(trial).or_default().push(msg.log_time);
+            }
+            _ => {}
+        }
+    }
+    // Trials in order, 1 ms apart except after a traced one.
+    assert_eq!(trial_times.len(), 45);
+    assert!(trial_times.windows(2).all(|w| w[0] < w[1]));
+    assert_eq!(scenes.keys().copied().collect::<Vec<_>>(), traced);
+    for (&trial, times) in &scenes {
+        let steps = recording.records[trial as usize].steps as u64;
+        let want: Vec<u64> = (1..=steps).map(|s| start(trial) + s * 10 * ms).collect();
+        assert_eq!(times, &want, "trial {trial}");
+        // The last step comes before the next trial starts.
+        assert!(*times.last().unwrap() < start(trial + 1), "trial {trial}");
+    }
+}

@@ -36,5 +36,9 @@ mod readers;
 mod alloc;
 // Issue 19 items 6-9: bounded counts, output policy, one CLI convention, progress.
 mod conventions;
+// `paper` and `claims`: the protocol in one command, the claims table, bad inputs.
+mod paper;
+// `--version` with the commit, completions and the manual page.
+mod meta;
 // The module graph of src/ has no cycle; the agent knows no simulator; short files.
 mod modules;

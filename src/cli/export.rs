@@ -23,6 +23,7 @@ pub enum ExportFormat {
 Examples:
   cgrail export c-grail-seed0.mcap                 # -> c-grail-seed0.foxglove.mcap
   cgrail export run.mcap --trajectories-every 5000 -o view.mcap
+  cgrail export run.mcap --trajectories 0,20000 -o view.mcap   # trial 20000 starts at 0:28.000
   cgrail export run.mcap --format csv              # -> run.csv  (pandas.read_csv)
   cgrail export run.mcap --format jsonl            # -> run.jsonl (pandas.read_json(lines=True))
 
@@ -54,6 +55,9 @@ pub struct ExportArgs {
     #[arg(long, value_name = "N")]
     pub trajectories_every: Option<u64>,
 }
+
+/// How many traced trials' start times `export` prints.
+const SHOW_TRACED: usize = 8;
 
 /// Run `cgrail export`.
 pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
@@ -100,6 +104,11 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
                         .filter(|&t| rec.record(t).is_some()),
                 );
             }
+            let timeline =
+                foxglove::Timeline::new(&trajectories, rec.header.spec.config.world.max_steps);
+            let mut traced = trajectories.clone();
+            traced.sort_unstable();
+            traced.dedup();
             let plan = ExportPlan {
                 input: args.file,
                 output,
@@ -111,6 +120,27 @@ pub fn run(args: ExportArgs) -> anyhow::Result<ExitCode> {
             bar.finish();
             let n = n?;
             eprintln!("cgrail: wrote {n} trials to {}", plan.output.display());
+            if !traced.is_empty() {
+                let clock = cgrail::export::timeline::clock;
+                let shown: Vec<String> = traced
+                    .iter()
+                    .take(SHOW_TRACED)
+                    .map(|&t| {
+                        let at = timeline.trial_start(t);
+                        format!("{t} at {}", clock(at))
+                    })
+                    .collect();
+                eprintln!(
+                    "cgrail: in Foxglove's timeline, traced trial {}{} (each plays for up to {} s)",
+                    shown.join(", "),
+                    if traced.len() > SHOW_TRACED {
+                        ", ..."
+                    } else {
+                        ""
+                    },
+                    timeline.slot() / 1_000_000_000
+                );
+            }
         }
         ExportFormat::Csv | ExportFormat::Jsonl => {
             let rec = cgrail::record::read_with_trials(&args.file)?;

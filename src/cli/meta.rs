@@ -51,10 +51,37 @@ pub fn completions(args: CompletionsArgs) -> anyhow::Result<ExitCode> {
     Ok(ExitCode::SUCCESS)
 }
 
-/// Run `cgrail man`: the manual page of cgrail and all its subcommands.
-pub fn man() -> anyhow::Result<ExitCode> {
+/// Arguments of `cgrail man`.
+#[derive(Debug, clap::Args)]
+pub struct ManArgs {
+    /// A subcommand whose page to print (`cgrail-SUBCOMMAND(1)`) instead of cgrail's.
+    #[arg(value_name = "SUBCOMMAND")]
+    pub command: Option<String>,
+}
+
+/// Run `cgrail man [SUBCOMMAND]`: the manual page of cgrail (its options
+/// and the list of subcommands), or of one subcommand.
+pub fn man(args: ManArgs) -> anyhow::Result<ExitCode> {
+    let mut cmd = super::Cli::command().disable_help_subcommand(true);
+    cmd.build();
+    let page = match &args.command {
+        None => cmd,
+        Some(name) => {
+            let names: Vec<String> = cmd
+                .get_subcommands()
+                .map(|c| c.get_name().to_string())
+                .collect();
+            let sub = cmd.find_subcommand(name).cloned().ok_or_else(|| {
+                anyhow::anyhow!(
+                    "no subcommand '{name}': give one of {}, or none for cgrail's own page",
+                    names.join(", ")
+                )
+            })?;
+            sub.version(VERSION)
+        }
+    };
     let mut out = Vec::new();
-    clap_mangen::Man::new(super::Cli::command())
+    clap_mangen::Man::new(page)
         .render(&mut out)
         .map_err(|e| anyhow::anyhow!("cannot write the manual page: {e}"))?;
     use std::io::Write;

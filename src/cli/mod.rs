@@ -9,8 +9,8 @@ pub mod claims;
 pub mod diff;
 pub mod doctor;
 pub mod eval;
-pub mod meta;
 pub mod export;
+pub mod meta;
 pub mod paper;
 pub mod policy;
 pub mod probe;
@@ -116,14 +116,25 @@ Exit codes:
     ///
     /// The Foxglove copy has `/trial` (every decision record as JSON, with a
     /// JSON Schema) and `/performance` (each goal's Section IV-B performance
-    /// after every trial, ready for a Plot panel); trial t is at t ms of log
-    /// time. With --trajectories or --trajectories-every it also has, for those
-    /// trials, a 3D scene per step (`/scene`, foxglove.SceneUpdate: arms,
-    /// spheres lighting up, obstacles) and the scoops' frames (`/scoop`,
-    /// foxglove.FrameTransform), re-simulated from the nearest checkpoint and
-    /// checked against the recording. Open it in Foxglove (File > Open local
-    /// file). The copy is for viewing: replay, diff and summarize read the
-    /// original.
+    /// after every trial, ready for a Plot panel). With --trajectories or
+    /// --trajectories-every it also has, for those trials, a 3D scene per
+    /// step (`/scene`, foxglove.SceneUpdate: arms, spheres lighting up,
+    /// obstacles) and the scoops' frames (`/scoop`, foxglove.FrameTransform),
+    /// re-simulated from the nearest checkpoint and checked against the
+    /// recording. Open it in Foxglove (File > Open local file). The copy is
+    /// for viewing: replay, diff and summarize read the original.
+    ///
+    /// Log time: a trial takes 1 ms, and a simulated step is taken to be 10
+    /// ms (at most 0.75 degrees per joint per step by default: 75 degrees a
+    /// second, an unhurried reach), so a traced reach plays as fast as an
+    /// arm would make it. A traced trial gets a slot of world.max_steps steps
+    /// (8 s) after its 1 ms, so its steps never overlap the next trial.
+    /// Trial t therefore starts at t ms plus 8 s for every traced trial
+    /// before it; to scrub to trial N, go to that time on Foxglove's
+    /// timeline (it counts from trial 0 at 0 s). Without trajectories, trial
+    /// N is at N ms (trial 20,000 at 20 s; 50,000 trials play in 50 s); with
+    /// --trajectories-every K, at N ms + 8 s x ceil(N / K). The command
+    /// prints where each traced trial starts.
     Export(export::ExportArgs),
     /// Evaluate a recorded agent: every discovered goal in all 512 contexts, no learning.
     ///
@@ -200,14 +211,16 @@ Exit codes:
   0  printed
   2  an error (an unknown shell)")]
     Completions(meta::CompletionsArgs),
-    /// Print cgrail's manual page (roff) to stdout.
+    /// Print cgrail's manual page (roff), or one subcommand's, to stdout.
     #[command(after_help = "\
 Examples:
   cgrail man > cgrail.1 && man ./cgrail.1
-  cgrail man | gzip > /usr/local/share/man/man1/cgrail.1.gz
+  cgrail man paper > cgrail-paper.1
+  for c in '' record replay diff summarize sweep paper claims; do
+    cgrail man $c | gzip > /usr/local/share/man/man1/cgrail${c:+-$c}.1.gz; done
 
 Exit codes:
   0  printed
-  2  an error (a wrong argument)")]
-    Man,
+  2  an error (an unknown subcommand)")]
+    Man(meta::ManArgs),
 }

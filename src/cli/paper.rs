@@ -159,6 +159,7 @@ pub fn run(args: PaperArgs) -> anyhow::Result<ExitCode> {
             return Ok(ExitCode::from(130));
         }
     }
+    eprintln!("cgrail: reading the recordings, judging the claims, drawing Fig. 3 and Fig. 9");
     let results = cgrail::paper::results(dir, &systems, seeds, args.trials, args.threads)?;
     let text = super::claims::report(&results.claims, dir, ReportFormat::Text);
     write(&dir.join("claims.txt"), text.as_bytes())?;

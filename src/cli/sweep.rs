@@ -139,11 +139,8 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     let mut resume_from = std::collections::BTreeMap::new();
     if args.skip_existing {
-        (jobs, resume_from, _) = skip_complete(
-            jobs,
-            &plan_of,
-            "remove it, or pass --force to replace it",
-        )?;
+        (jobs, resume_from, _) =
+            skip_complete(jobs, &plan_of, "remove it, or pass --force to replace it")?;
     } else if !args.force {
         let existing: Vec<String> = jobs
             .iter()

@@ -7,8 +7,10 @@
 //! recording's own schema, so new record fields appear without change here),
 //! and channel `/performance` with the Section IV-B metric after every trial
 //! (`{"trial", "left", "centre", "right"}`). Its header profile is
-//! `cgrail-export`, so cgrail's readers refuse it. Log time is simulated: trial
-//! `t` is at `t` milliseconds, so a 50,000-trial run plays in 50 s. The
+//! `cgrail-export`, so cgrail's readers refuse it. Log time is simulated and
+//! laid out by [`super::timeline`]: trial `t` is at `t` milliseconds (a
+//! 50,000-trial run plays in 50 s), plus 8 s for every trial drawn in 3D
+//! before it, whose steps play at 10 ms each. The
 //! recording's metadata and config attachment are copied; checkpoints are
 //! not. The copy is for viewing only: `replay`, `diff` and `summarize` read
 //! the original.
@@ -24,8 +26,7 @@ use crate::error::{Error, Result};
 use crate::metrics;
 use crate::record::schema;
 
-/// Nanoseconds of log time per trial in the exported copy.
-pub const NS_PER_TRIAL: u64 = 1_000_000;
+pub use super::timeline::{NS_PER_STEP, NS_PER_TRIAL, Timeline};
 
 /// What `cgrail export` should do.
 #[derive(Debug, Clone)]
@@ -118,10 +119,11 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
     let perf_ch = w
         .add_channel(pid, "/performance", "json", &none)
         .map_err(err)?;
+    let timeline = Timeline::new(&wanted, rec.header.spec.config.world.max_steps);
     let mut perf = metrics::Performance::new();
     for r in &rec.records {
         perf.observe(r);
-        let time = r.trial.saturating_mul(NS_PER_TRIAL);
+        let time = timeline.trial_start(r.trial);
         let header = |channel_id| mcap::records::MessageHeader {
             channel_id,
             sequence: r.trial as u32,
@@ -139,7 +141,7 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
             w.flush().map_err(err)?;
         }
     }
-    super::write_traces(&mut w, &rec, &traces, NS_PER_TRIAL)?;
+    super::write_traces(&mut w, &rec, &traces, &timeline)?;
     w.finish().map_err(err)?;
     Ok(rec.trials())
 }

@@ -22,8 +22,11 @@
 //! | `/scene` | `foxglove.SceneUpdate` | both arms (line strips), the spheres (a lit one green), the present obstacles, the touch sensors |
 //! | `/scoop` | `foxglove.FrameTransform` | `world` -> `scoop_left` / `scoop_right` |
 //!
-//! Step `s` of trial `t` is at log time `t * NS_PER_TRIAL + (s + 1) * 1000`
-//! ns, inside the trial's slot of the decision channels.
+//! Log time is laid out by [`timeline`]: a trial takes 1 ms, a simulated
+//! step 10 ms, and each traced trial a slot of `world.max_steps` steps (8 s)
+//! after its own 1 ms, so its steps play at the speed of a reach and never
+//! overlap the next trial. Step `s` of trial `t` is at
+//! [`timeline::Timeline::step_time`]`(t, s)`.
 //!
 //! # Design: trajectories by re-simulation
 //!
@@ -36,6 +39,7 @@
 //! message.
 
 pub mod foxglove;
+pub mod timeline;
 
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
@@ -350,13 +354,12 @@ pub fn retrace_with_progress(
 }
 
 /// Add the trajectory channels to `w` and write every step of `traces`
-/// (from [`retrace`]) of recording `rec`; trial `t` starts at
-/// `t * ns_per_trial` ns of log time.
+/// (from [`retrace`]) of recording `rec` at the log times of `timeline`.
 pub fn write_traces<W: Write + Seek>(
     w: &mut mcap::Writer<W>,
     rec: &Recording,
     traces: &[(u64, Vec<TraceStep>)],
-    ns_per_trial: u64,
+    timeline: &timeline::Timeline,
 ) -> Result<()> {
     if traces.is_empty() {
         return Ok(());
@@ -400,10 +403,9 @@ pub fn write_traces<W: Write + Seek>(
             continue; // retrace only returns intact trials
         };
         world.reset(r.context);
-        let t0 = t.saturating_mul(ns_per_trial);
         let n = steps.len();
         for (s, st) in steps.iter().enumerate() {
-            let ns = t0 + (s as u64 + 1) * 1_000;
+            let ns = timeline.step_time(*t, s as u64);
             let arm = if st.arm == 0 { Arm::Left } else { Arm::Right };
             world.set_joints(arm, st.joints);
             let mut lit = [false; N_SPHERES];
