@@ -171,13 +171,16 @@ Exit codes:
     /// point of the mean curve from which it stays at or above 0.9 for 1,000
     /// trials), goal-contexts (mean and most of any run), the mean drop of a
     /// goal's performance in the 1,000 trials after a new relevant feature,
-    /// transfers, and what the paper reports; then whether each claim holds:
-    /// 1. C-GRAIL >= 0.9 on every goal by trial 10,000, and holding;
-    /// 2. C-GRAIL reaches 0.9 at least 2x sooner than C-Transfer and Smart
-    /// C-Bandit; 3. Bandit's final mean < 0.7; 4. C-GRAIL <= 32
-    /// goal-contexts in every run, C-Transfer > 100; 5. C-GRAIL's drop after
-    /// a new relevant feature < half of Smart C-Bandit's. A claim is judged
-    /// only when its systems are in DIR. The recordings are only read.
+    /// transfers, and what the paper reports; then whether each claim holds
+    /// (HOLDS / DOES NOT HOLD):
+    ///
+    /// (1) C-GRAIL >= 0.9 on every goal by trial 10,000, and holding;
+    /// (2) C-GRAIL reaches 0.9 at least 2x sooner than C-Transfer and Smart
+    /// C-Bandit; (3) Bandit's final mean < 0.7; (4) C-GRAIL <= 32
+    /// goal-contexts in every run, C-Transfer > 100 on average; (5) C-GRAIL's
+    /// drop after a new relevant feature < half of Smart C-Bandit's. A claim
+    /// is judged only when its systems are in DIR. The recordings are only
+    /// read.
     Claims(claims::ClaimsArgs),
     /// The paper in one command: run its protocol, then write the claims table, Fig. 3 and Fig. 9.
     ///
