@@ -91,7 +91,10 @@ fn the_manual_page_is_roff_listing_every_subcommand() {
         assert!(man.contains(&name), "man lacks {sub}");
         // Each subcommand has its own page.
         let page = stdout(&succeed(cgrail().args(["man", &sub])));
-        assert!(page.contains(&format!(".TH cgrail-{sub} 1 ")), "{sub}: {page}");
+        assert!(
+            page.contains(&format!(".TH cgrail-{sub} 1 ")),
+            "{sub}: {page}"
+        );
         let version = format!(".SH VERSION\nv{}", env!("CARGO_PKG_VERSION"));
         assert!(page.contains(&version), "{sub}: {page}");
         assert!(
