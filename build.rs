@@ -5,7 +5,10 @@
 //! It runs `git` if there is one and never fails the build: no git, a
 //! source tree that is not a git checkout of this package (a crates.io
 //! download, a tarball), or any git error all give "built outside git".
-//! Nothing is fetched.
+//! Nothing is fetched. The commit and "-dirty" are found again whenever
+//! HEAD moves (a commit, a checkout) or a file the binary is built from
+//! changes (`src/`, `Cargo.toml`, `Cargo.lock`, `build.rs`); an edit only
+//! elsewhere (tests, docs) shows at the next such rebuild.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
