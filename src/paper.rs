@@ -83,7 +83,11 @@ pub fn results(
         }
         let records = &rec.records[..trials as usize];
         let fig9 = (job.system == System::CGrail && job.seed == fig9_seed)
-            .then(|| crate::plot::goal_detail_svg(records, FIG9_SPHERE, fig9_every(trials)))
+            .then(|| {
+                let run = format!("{}, seed {}", job.system.name(), job.seed);
+                let opts = crate::plot::PlotOptions::default();
+                crate::plot::goal_detail_svg(records, FIG9_SPHERE, fig9_every(trials), &run, &opts)
+            })
             .transpose()?;
         Ok(Part {
             summary: claims::summarise(job.system, job.seed, records, claims::DEFAULT_EVERY),
@@ -91,15 +95,25 @@ pub fn results(
             fig9,
         })
     })?;
-    let mut panels: Vec<(String, Vec<Vec<CurvePoint>>)> = Vec::new();
+    // One panel per system, in the paper's order (Fig. 3 a-d), labelled as
+    // `summarize` labels a group whose settings are all the same.
+    let mut panels: Vec<crate::plot::Panel> = Vec::new();
     for (job, part) in jobs.iter().zip(&parts) {
-        match panels.iter_mut().find(|(t, _)| t == job.system.name()) {
-            Some((_, curves)) => curves.push(part.curve.clone()),
-            None => panels.push((job.system.name().to_string(), vec![part.curve.clone()])),
-        }
+        let k = match panels.iter().position(|p| p.label == job.system.name()) {
+            Some(k) => k,
+            None => {
+                panels.push(crate::plot::Panel {
+                    label: job.system.name().to_string(),
+                    ..Default::default()
+                });
+                panels.len() - 1
+            }
+        };
+        panels[k].curves.push(part.curve.clone());
+        panels[k].seeds.push(job.seed);
     }
-    panels.sort_by_key(|(t, _)| System::ALL.iter().position(|s| s.name() == t));
-    let fig3 = crate::plot::learning_curves_svg(&panels, &[])?;
+    panels.sort_by_key(|p| System::ALL.iter().position(|s| s.name() == p.label));
+    let fig3 = crate::plot::learning_curves_svg(&panels, &crate::plot::PlotOptions::default())?;
     let fig9 = parts
         .iter()
         .find_map(|p| p.fig9.clone())
