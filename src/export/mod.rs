@@ -91,27 +91,40 @@ fn opt<T: ToString>(v: Option<T>) -> String {
     v.map(|x| x.to_string()).unwrap_or_default()
 }
 
-/// Goal index -> target sphere, as discovered so far, and the running metric.
-struct Tracker {
+/// What the CSV and JSON exports add to each trial, computed in trial
+/// order: the target sphere of each goal, as discovered so far, and the
+/// running Section IV-B performance. Other exports of the trials (the
+/// Python package's Arrow tables) use it so that every export agrees.
+pub struct Tracker {
     perf: Performance,
     goal_sphere: BTreeMap<u8, u8>,
 }
 
+impl Default for Tracker {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
 impl Tracker {
-    fn new() -> Self {
+    /// Before trial 0.
+    pub fn new() -> Self {
         Tracker {
             perf: Performance::new(),
             goal_sphere: BTreeMap::new(),
         }
     }
-    fn observe(&mut self, r: &TrialRecord) -> [f64; N_SPHERES] {
+    /// Take the next trial's record (in trial order); the performance
+    /// (left, centre, right) after it.
+    pub fn observe(&mut self, r: &TrialRecord) -> [f64; N_SPHERES] {
         for &(g, s) in &r.discovered_goals {
             self.goal_sphere.insert(g, s);
         }
         self.perf.observe(r);
         self.perf.values()
     }
-    fn sphere(&self, goal: Option<u8>) -> Option<u8> {
+    /// The target sphere of `goal`, once discovered.
+    pub fn sphere(&self, goal: Option<u8>) -> Option<u8> {
         goal.and_then(|g| self.goal_sphere.get(&g).copied())
     }
 }
