@@ -1,0 +1,198 @@
+"""cgrail from Python: read recordings as Arrow tables, run and summarise experiments.
+
+>>> import cgrail, polars as pl
+>>> path = cgrail.run(system="c-grail", seed=0, trials=2000, out="runs/c-grail-0.mcap")
+>>> df = pl.DataFrame(cgrail.read(path))          # one row per trial
+>>> cgrail.summarize([path])["format"]
+'cgrail-summary/2'
+
+Every call is the library behind the ``cgrail`` command line: ``run`` writes
+the bytes ``cgrail record`` writes, ``read`` gives the rows of ``cgrail export
+--format csv`` (and the list fields the CSV flattens), ``summarize`` the
+document of ``cgrail summarize --format json``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import warnings
+from pathlib import Path
+from typing import Any, Callable, Iterable, Mapping, Optional, Union
+
+from . import _cgrail
+from ._cgrail import (
+    ConfigError,
+    DamagedRecording,
+    Error,
+    RecordingError,
+    Table,
+)
+
+__version__: str = _cgrail.__version__
+
+__all__ = [
+    "ConfigError",
+    "DamagedRecording",
+    "Error",
+    "RecordingError",
+    "SYSTEMS",
+    "Table",
+    "read",
+    "run",
+    "summarize",
+]
+
+#: The four systems of the paper (Section IV-B), as ``run(system=...)`` names them.
+SYSTEMS = ("bandit", "c-transfer", "smart-c-bandit", "c-grail")
+
+PathLike = Union[str, "os.PathLike[str]"]
+
+
+class RecordingWarning(UserWarning):
+    """A recording read or summarised is cut, damaged or unfinished."""
+
+
+__all__.append("RecordingWarning")
+
+
+def read(path: PathLike, partial: bool = False) -> Table:
+    """The trials of the recording at ``path``, one row per trial, as an Arrow table.
+
+    The columns are those of ``cgrail export --format csv`` (same names, same
+    values; an empty CSV cell is a null), then the list fields: see
+    ``Table``. Pass the table to any Arrow reader: ``pyarrow.table(t)``,
+    ``polars.DataFrame(t)``; pyarrow is not needed otherwise.
+
+    A cut or damaged file raises ``DamagedRecording`` (the message is the
+    CLI's, naming what is lost) unless ``partial=True``, which reads its
+    intact trials and warns. A missing file raises ``FileNotFoundError``, a
+    file that is not a recording ``RecordingError``.
+    """
+    table = _cgrail.read(os.fspath(path), partial)
+    if table.warning is not None:
+        warnings.warn(table.warning, RecordingWarning, stacklevel=2)
+    return table
+
+
+def _progress(progress: Union[bool, None, Callable[[int, int], Any]]):
+    """The callback for ``run(progress=...)`` and a function that closes it."""
+    if callable(progress):
+        return progress, lambda: None
+    if progress is None:
+        progress = sys.stderr is not None and sys.stderr.isatty()
+    if not progress:
+        return None, lambda: None
+    try:
+        from tqdm.auto import tqdm  # notebook widgets where available
+    except ImportError:
+        state = {"last": -1}
+
+        def plain(done: int, total: int) -> None:
+            pct = 100 * done // max(total, 1)
+            if pct != state["last"]:
+                state["last"] = pct
+                print(f"\rrecording: {done}/{total} trials ({pct}%)", end="", file=sys.stderr, flush=True)
+
+        return plain, lambda: print(file=sys.stderr) if state["last"] >= 0 else None
+    bar = None
+
+    def update(done: int, total: int) -> None:
+        nonlocal bar
+        if bar is None:
+            bar = tqdm(total=total, desc="recording", unit="trials")
+        bar.update(done - bar.n)
+
+    return update, lambda: bar.close() if bar is not None else None
+
+
+def run(
+    system: str = "c-grail",
+    seed: int = 0,
+    trials: int = 50000,
+    config: Union[PathLike, Mapping[str, Any], None] = None,
+    out: Optional[PathLike] = None,
+    *,
+    force: bool = False,
+    checkpoint_every: Optional[int] = None,
+    checkpoint_budget_mb: Optional[int] = None,
+    progress: Union[bool, None, Callable[[int, int], Any]] = None,
+) -> Path:
+    """Run an experiment and record every trial, as ``cgrail record`` does.
+
+    The file at ``out`` (default ``{system}-seed{seed}.mcap``) holds the same
+    bytes as ``cgrail record --system SYSTEM --seed SEED --trials TRIALS
+    [--config FILE] -o OUT`` writes. ``config`` is a TOML file (as ``cgrail
+    config`` prints) or a mapping of the same tables, e.g. ``{"agent":
+    {"goal_tau": 0.02}}``; fields left out keep their defaults.
+    ``checkpoint_every`` and ``checkpoint_budget_mb`` are the CLI's
+    ``--checkpoint-every`` and ``--checkpoint-budget``.
+
+    ``progress``: ``None`` shows a bar (tqdm when installed) only on a
+    terminal, ``True`` always, ``False`` never; a callable gets ``(done,
+    total)`` every 0.1 s.
+
+    The run releases the GIL. Ctrl-C (KeyboardInterrupt) finishes the
+    current trial, closes a valid file that ``cgrail record --resume OUT``
+    completes, and is then raised. Returns the path of the recording.
+    """
+    config_file: Optional[str] = None
+    config_json: Optional[str] = None
+    if isinstance(config, Mapping):
+        config_json = json.dumps(config)
+    elif config is not None:
+        config_file = os.fspath(config)
+    callback, close = _progress(progress)
+    try:
+        path, _written, _asked, _interrupted = _cgrail.run(
+            system,
+            seed,
+            trials,
+            out=None if out is None else os.fspath(out),
+            config_file=config_file,
+            config_json=config_json,
+            force=force,
+            checkpoint_every=checkpoint_every,
+            checkpoint_budget_mb=checkpoint_budget_mb,
+            progress=callback,
+        )
+    finally:
+        close()
+    return Path(path)
+
+
+def _expand(paths: Iterable[PathLike]) -> list:
+    """Files as given; a folder stands for its ``*.mcap`` files by name, without Foxglove copies."""
+    if isinstance(paths, (str, os.PathLike)):
+        paths = [paths]
+    out = []
+    for p in paths:
+        p = Path(p)
+        if p.is_dir():
+            found = sorted(
+                str(f)
+                for f in p.iterdir()
+                if f.name.endswith(".mcap") and not f.name.endswith(".foxglove.mcap")
+            )
+            if not found:
+                raise FileNotFoundError(f"{p}: no .mcap recordings in this directory")
+            out.extend(found)
+        else:
+            out.append(str(p))
+    return out
+
+
+def summarize(paths: Union[PathLike, Iterable[PathLike]], every: Optional[int] = None) -> dict:
+    """The ``cgrail summarize --format json`` document of the recordings, as a dict.
+
+    ``paths`` is one recording, or several, or folders (every ``*.mcap`` in
+    them, by name). ``every`` is the CLI's ``--every``: trials between two
+    curve points. Its ``format`` field names the document's version
+    (``cgrail-summary/2``). A cut or damaged recording is summarised from
+    its intact trials with a ``RecordingWarning``, as the CLI warns.
+    """
+    text, notes = _cgrail.summarize(_expand(paths), every)
+    for note in notes:
+        warnings.warn(note, RecordingWarning, stacklevel=2)
+    return json.loads(text)

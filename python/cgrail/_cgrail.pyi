@@ -1,0 +1,63 @@
+"""Types of the native module ``cgrail._cgrail`` (use it through ``cgrail``)."""
+
+from typing import Any, Callable, List, Optional, Tuple
+
+__version__: str
+
+class Error(Exception):
+    """Base class of cgrail's own errors."""
+
+class RecordingError(Error):
+    """A file that is not a readable cgrail recording."""
+
+class DamagedRecording(RecordingError):
+    """A cut or damaged recording (read it with partial=True to use its intact trials)."""
+
+class ConfigError(Error):
+    """A config that cannot be used: a value out of range, a file that does not parse."""
+
+class Table:
+    """The trials of a recording, one row per trial.
+
+    Columns: those of ``cgrail export --format csv`` (trial, context, goal,
+    sphere, arm, expert, prior, posterior, delta_c, goal_value,
+    transfer_teacher, transfer_copied, outcome, object, success, steps,
+    new_contexts, rcf_added, discovered_sphere, noise_sd, contexts_total,
+    experts_total, perf_left, perf_centre, perf_right, state_digest), then
+    goal_contexts (list<uint16>), goal_probabilities (list<float64>),
+    expert_probabilities (list<float64>), new_context_list (list<struct<goal,
+    context, experts: list<uint32>, initialised_from>>), rcf_added_list
+    (list<struct<goal, bits>>), discovered_goals (list<struct<goal,
+    sphere>>), transfer_teacher_context (uint16).
+
+    Read it with any Arrow reader: ``pyarrow.table(t)``, ``polars.DataFrame(t)``.
+    """
+
+    @property
+    def num_rows(self) -> int: ...
+    @property
+    def column_names(self) -> List[str]: ...
+    @property
+    def path(self) -> str:
+        """The recording the table was read from."""
+    @property
+    def warning(self) -> Optional[str]:
+        """What a cut, damaged or interrupted recording lacks, or None."""
+    def __len__(self) -> int: ...
+    def __arrow_c_stream__(self, requested_schema: Optional[object] = None) -> object: ...
+    def __arrow_c_schema__(self) -> object: ...
+
+def read(path: str, partial: bool = False) -> Table: ...
+def run(
+    system: str,
+    seed: int,
+    trials: int,
+    out: Optional[str] = None,
+    config_file: Optional[str] = None,
+    config_json: Optional[str] = None,
+    force: bool = False,
+    checkpoint_every: Optional[int] = None,
+    checkpoint_budget_mb: Optional[int] = None,
+    progress: Optional[Callable[[int, int], Any]] = None,
+) -> Tuple[str, int, int, bool]: ...
+def summarize(paths: List[str], every: Optional[int] = None) -> Tuple[str, List[str]]: ...

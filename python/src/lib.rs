@@ -1,0 +1,331 @@
+//! `cgrail._cgrail`: the native module under the `cgrail` Python package.
+//!
+//! Thin wrappers over the cgrail library: [`read`] (a recording's trials as
+//! an Arrow [`table::Table`]), [`run`] (`cgrail record` in one call) and
+//! [`summarize`] (`cgrail summarize --format json`). The Python package
+//! (`python/cgrail/`) adds defaults, warnings and progress bars.
+//!
+//! # Errors
+//!
+//! Every library error becomes a Python exception whose message is the
+//! CLI's: a missing or unreadable file an `OSError` subclass
+//! (`FileNotFoundError`, ...), a file that is not a readable recording
+//! `cgrail.RecordingError`, a cut or damaged one `cgrail.DamagedRecording`
+//! (a `RecordingError`), a bad config `cgrail.ConfigError`, anything else
+//! asked that cannot be done `ValueError`. No panic crosses into Python
+//! (pyo3 turns one into `pyo3_runtime.PanicException`, which would be a
+//! bug).
+//!
+//! # Design: the GIL and Ctrl-C
+//!
+//! The work runs with the GIL released (`Python::detach`). A record run
+//! takes the GIL back only for a moment, at most every
+//! [`POLL`] between trials, to call the progress callback and
+//! `check_signals`: a pending Ctrl-C (KeyboardInterrupt) sets the library's
+//! stop flag, the run finishes its trial and closes a valid, resumable file
+//! (as `cgrail record` does on Ctrl-C), and then the KeyboardInterrupt is
+//! raised.
+
+mod table;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::{Duration, Instant};
+
+use cgrail::agent::System;
+use cgrail::experiment::RunSpec;
+use cgrail::record::schema::CheckpointPolicy;
+use cgrail::record::{self, RecordPlan};
+use pyo3::create_exception;
+use pyo3::exceptions::{
+    PyException, PyFileExistsError, PyFileNotFoundError, PyIsADirectoryError, PyOSError,
+    PyPermissionError, PyRuntimeError, PyValueError,
+};
+use pyo3::prelude::*;
+
+create_exception!(
+    cgrail,
+    Error,
+    PyException,
+    "Base class of cgrail's own errors."
+);
+create_exception!(
+    cgrail,
+    RecordingError,
+    Error,
+    "A file that is not a readable cgrail recording."
+);
+create_exception!(
+    cgrail,
+    DamagedRecording,
+    RecordingError,
+    "A cut or damaged recording (read it with partial=True to use its intact trials)."
+);
+create_exception!(
+    cgrail,
+    ConfigError,
+    Error,
+    "A config that cannot be used: a value out of range, a file that does not parse."
+);
+
+/// How often a record run looks at Ctrl-C and reports progress.
+pub const POLL: Duration = Duration::from_millis(100);
+
+/// A library error as the Python exception its kind calls for.
+fn py_err(e: cgrail::Error) -> PyErr {
+    use std::io::ErrorKind;
+    let msg = e.to_string();
+    match &e {
+        cgrail::Error::Io { source, .. } => match source.kind() {
+            ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
+            ErrorKind::AlreadyExists => PyFileExistsError::new_err(msg),
+            ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),
+            ErrorKind::IsADirectory => PyIsADirectoryError::new_err(msg),
+            _ => PyOSError::new_err(msg),
+        },
+        cgrail::Error::Format { .. } => RecordingError::new_err(msg),
+        cgrail::Error::Config { .. } | cgrail::Error::ConfigFile { .. } => {
+            ConfigError::new_err(msg)
+        }
+        cgrail::Error::Invalid(_) => PyValueError::new_err(msg),
+    }
+}
+
+fn arrow_err(e: arrow_schema::ArrowError) -> PyErr {
+    PyRuntimeError::new_err(format!("cannot build the Arrow table: {e}"))
+}
+
+/// What [`read`] found wrong, before it becomes an exception.
+enum ReadError {
+    Cgrail(cgrail::Error),
+    Damaged(String),
+    Arrow(arrow_schema::ArrowError),
+}
+
+/// Read the recording at `path` as a [`table::Table`] of its intact trials.
+///
+/// A cut or damaged file raises `DamagedRecording` with the CLI's warning,
+/// unless `partial`; a recording that holds no intact trial is refused
+/// either way. An interrupted (closed but shorter) recording is read, and
+/// its `warning` says so.
+#[pyfunction]
+#[pyo3(signature = (path, partial=false))]
+fn read(py: Python<'_>, path: PathBuf, partial: bool) -> PyResult<table::Table> {
+    let out = py.detach(|| -> Result<table::Table, ReadError> {
+        let rec = record::read(&path).map_err(ReadError::Cgrail)?;
+        if rec.is_damaged() && !partial {
+            let w = rec.warning().unwrap_or_default();
+            return Err(ReadError::Damaged(format!(
+                "{w}; cgrail.read(..., partial=True) reads its intact trials"
+            )));
+        }
+        if rec.trials() == 0 {
+            // The library's refusal, with its message.
+            let e = record::read_with_trials(&path).err();
+            return Err(match e {
+                Some(cgrail::Error::Format { message, .. }) if rec.is_damaged() => {
+                    ReadError::Damaged(format!("{}: {message}", path.display()))
+                }
+                Some(e) => ReadError::Cgrail(e),
+                None => ReadError::Damaged(format!("{}: holds no trial", path.display())),
+            });
+        }
+        let (schema, batches) = table::batches(&rec.records).map_err(ReadError::Arrow)?;
+        Ok(table::Table::new(
+            schema,
+            batches,
+            path.display().to_string(),
+            rec.warning(),
+        ))
+    });
+    out.map_err(|e| match e {
+        ReadError::Cgrail(e) => py_err(e),
+        ReadError::Damaged(m) => DamagedRecording::new_err(m),
+        ReadError::Arrow(e) => arrow_err(e),
+    })
+}
+
+/// A config from a TOML file or from a JSON text of the same tables
+/// (what the Python package makes of a dict).
+fn config(file: Option<PathBuf>, json: Option<String>) -> Result<cgrail::Config, cgrail::Error> {
+    match (file, json) {
+        (Some(p), _) => cgrail::Config::from_toml_file(&p),
+        (None, Some(text)) => {
+            let name = Path::new("config");
+            let bad = |m: String| cgrail::Error::ConfigFile {
+                path: name.to_path_buf(),
+                message: m,
+            };
+            let v: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| bad(e.to_string()))?;
+            let toml = toml::to_string(&v).map_err(|e| {
+                bad(format!(
+                    "{e} (give tables of numbers, strings, booleans and lists, as `cgrail config` prints)"
+                ))
+            })?;
+            cgrail::Config::from_toml_str(&toml, name)
+        }
+        (None, None) => Ok(cgrail::Config::default()),
+    }
+}
+
+/// The output checks of `cgrail record`, worded for Python.
+fn check_output(out: &Path, force: bool) -> PyResult<()> {
+    let p = out.display();
+    if out.is_dir() {
+        return Err(PyIsADirectoryError::new_err(format!(
+            "{p} is a folder, not a file name: name the output file, e.g. {p}/NAME.mcap"
+        )));
+    }
+    if !force {
+        if out.exists() {
+            return Err(PyFileExistsError::new_err(format!(
+                "{p} exists: pass force=True to replace it, or choose another name"
+            )));
+        }
+        let tmp = record::recorder::temp_path(out);
+        if tmp.exists() {
+            return Err(PyFileExistsError::new_err(format!(
+                "{} exists (a cut recording?): continue it with `cgrail record --resume {}`, \
+                 or pass force=True to start over",
+                tmp.display(),
+                tmp.display()
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Run an experiment and record it, as `cgrail record` does (the same
+/// bytes). Returns `(path, trials written, trials asked for, interrupted)`.
+///
+/// `progress(done, total)` is called at most every [`POLL`], with the GIL.
+#[pyfunction]
+#[pyo3(signature = (system, seed, trials, out=None, config_file=None, config_json=None,
+                    force=false, checkpoint_every=None, checkpoint_budget_mb=None, progress=None))]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    py: Python<'_>,
+    system: &str,
+    seed: u64,
+    trials: u64,
+    out: Option<PathBuf>,
+    config_file: Option<PathBuf>,
+    config_json: Option<String>,
+    force: bool,
+    checkpoint_every: Option<u64>,
+    checkpoint_budget_mb: Option<u64>,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<(PathBuf, u64, u64, bool)> {
+    let system: System = system.parse().map_err(py_err)?;
+    if trials == 0 {
+        return Err(PyValueError::new_err(
+            "trials=0: give a positive number of trials, e.g. 50000",
+        ));
+    }
+    let config = config(config_file, config_json).map_err(py_err)?;
+    let spec = RunSpec {
+        system,
+        seed,
+        trials,
+        config,
+    };
+    let output = out.unwrap_or_else(|| record::recorder::default_output(&spec));
+    check_output(&output, force)?;
+    if let Some(dir) = output.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| py_err(cgrail::Error::io(dir, e)))?;
+    }
+    let defaults = CheckpointPolicy::default();
+    let plan = RecordPlan {
+        output,
+        spec,
+        force,
+        checkpoints: CheckpointPolicy {
+            every: checkpoint_every.unwrap_or(defaults.every),
+            budget_bytes: checkpoint_budget_mb
+                .map_or(defaults.budget_bytes, |mb| mb.saturating_mul(1_000_000)),
+        },
+    };
+    let stop = AtomicBool::new(false);
+    let mut pending: Option<PyErr> = None;
+    let mut last = Instant::now();
+    let report = py.detach(|| {
+        record::record(&plan, &stop, &mut |done, total| {
+            if last.elapsed() < POLL && done < total {
+                return;
+            }
+            last = Instant::now();
+            Python::attach(|py| {
+                let r = py.check_signals().and_then(|()| match &progress {
+                    Some(f) => f.call1(py, (done, total)).map(drop),
+                    None => Ok(()),
+                });
+                if let Err(e) = r
+                    && pending.is_none()
+                {
+                    pending = Some(e);
+                    stop.store(true, Ordering::SeqCst);
+                }
+            });
+        })
+    });
+    let report = report.map_err(py_err)?;
+    if let Some(e) = pending {
+        return Err(e);
+    }
+    Ok((
+        report.output,
+        report.trials,
+        report.requested,
+        report.interrupted,
+    ))
+}
+
+/// `cgrail summarize --format json` of `paths` (files, in order): the JSON
+/// text and the warnings the CLI prints.
+#[pyfunction]
+#[pyo3(signature = (paths, every=None))]
+fn summarize(
+    py: Python<'_>,
+    paths: Vec<PathBuf>,
+    every: Option<u64>,
+) -> PyResult<(String, Vec<String>)> {
+    if every == Some(0) {
+        return Err(PyValueError::new_err(
+            "every=0: give a positive number of trials between curve points, e.g. 1000",
+        ));
+    }
+    py.detach(|| {
+        let recs = paths
+            .iter()
+            .map(|p| record::read_with_trials(p))
+            .collect::<Result<Vec<_>, _>>()?;
+        let mut notes: Vec<String> = recs.iter().filter_map(|r| r.warning()).collect();
+        let s = cgrail::summary::summarize(&recs, every)?;
+        for a in &s.aggregates {
+            if let Some(cut) = &a.cut {
+                notes.push(format!("{}: {cut}", a.label));
+            }
+        }
+        Ok((cgrail::summary::to_json(&s), notes))
+    })
+    .map_err(py_err)
+}
+
+/// The cgrail version this module was built from.
+const VERSION: &str = env!("CARGO_PKG_VERSION");
+
+#[pymodule]
+fn _cgrail(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add("__version__", VERSION)?;
+    m.add("Error", py.get_type::<Error>())?;
+    m.add("RecordingError", py.get_type::<RecordingError>())?;
+    m.add("DamagedRecording", py.get_type::<DamagedRecording>())?;
+    m.add("ConfigError", py.get_type::<ConfigError>())?;
+    m.add_class::<table::Table>()?;
+    m.add_function(wrap_pyfunction!(read, m)?)?;
+    m.add_function(wrap_pyfunction!(run, m)?)?;
+    m.add_function(wrap_pyfunction!(summarize, m)?)?;
+    Ok(())
+}

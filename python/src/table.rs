@@ -1,0 +1,404 @@
+//! A recording's trials as an Arrow table ([`Table`], `cgrail.Table` in
+//! Python), handed to pyarrow, polars and any other Arrow reader through the
+//! Arrow PyCapsule interface (`__arrow_c_stream__`), without copying and
+//! without pyarrow being installed.
+//!
+//! # Columns
+//!
+//! First the columns of `cgrail export --format csv`, in its order and with
+//! its values ([`cgrail::export::CSV_COLUMNS`]; an empty CSV cell is a
+//! null), then the fields the CSV flattens or leaves out, as Arrow lists
+//! ([`LIST_COLUMNS`]).
+//!
+//! # Design
+//!
+//! The rows are built in record batches of [`BATCH_ROWS`] trials from the
+//! library's reader ([`cgrail::record::read_with_trials`]) and its export
+//! annotations ([`cgrail::export::Tracker`]), so a table is the CSV export
+//! in Arrow form, not a second reading of the file.
+
+use std::sync::Arc;
+
+use arrow_array::{
+    Array, ArrayIterator, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch,
+    StringArray, StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
+};
+use arrow_buffer::OffsetBuffer;
+use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
+use cgrail::experiment::{Outcome, TrialRecord};
+use cgrail::export::{CSV_COLUMNS, Tracker};
+use pyo3::prelude::*;
+use pyo3::types::PyCapsule;
+
+/// Trials per record batch.
+pub const BATCH_ROWS: usize = 16_384;
+
+/// The columns after the CSV's, in order.
+pub const LIST_COLUMNS: [&str; 7] = [
+    "goal_contexts",
+    "goal_probabilities",
+    "expert_probabilities",
+    "new_context_list",
+    "rcf_added_list",
+    "discovered_goals",
+    "transfer_teacher_context",
+];
+
+fn list_of(item: DataType) -> DataType {
+    DataType::List(Arc::new(Field::new("item", item, true)))
+}
+
+fn new_context_fields() -> Fields {
+    Fields::from(vec![
+        Field::new("goal", DataType::UInt8, false),
+        Field::new("context", DataType::UInt16, false),
+        Field::new("experts", list_of(DataType::UInt32), false),
+        Field::new("initialised_from", DataType::UInt16, true),
+    ])
+}
+
+fn pair_fields(a: &str, b: &str, bt: DataType) -> Fields {
+    Fields::from(vec![
+        Field::new(a, DataType::UInt8, false),
+        Field::new(b, bt, false),
+    ])
+}
+
+/// The table's schema: the CSV columns, then [`LIST_COLUMNS`].
+pub fn schema() -> SchemaRef {
+    use DataType::*;
+    let csv: [(DataType, bool); 26] = [
+        (UInt64, false),  // trial
+        (UInt16, false),  // context
+        (UInt8, true),    // goal
+        (UInt8, true),    // sphere
+        (UInt8, false),   // arm
+        (UInt32, true),   // expert
+        (Float64, false), // prior
+        (Float64, false), // posterior
+        (Float64, false), // delta_c
+        (Float64, false), // goal_value
+        (UInt32, true),   // transfer_teacher
+        (Boolean, true),  // transfer_copied
+        (Utf8, false),    // outcome
+        (UInt8, true),    // object
+        (Boolean, false), // success
+        (UInt32, false),  // steps
+        (UInt32, false),  // new_contexts (how many)
+        (Utf8, false),    // rcf_added ("goal:bits ...")
+        (UInt8, true),    // discovered_sphere
+        (Float64, false), // noise_sd
+        (UInt32, false),  // contexts_total
+        (UInt32, false),  // experts_total
+        (Float64, false), // perf_left
+        (Float64, false), // perf_centre
+        (Float64, false), // perf_right
+        (Utf8, false),    // state_digest (16 hex digits)
+    ];
+    let mut fields: Vec<Field> = CSV_COLUMNS
+        .iter()
+        .zip(csv)
+        .map(|(name, (t, null))| Field::new(*name, t, null))
+        .collect();
+    let lists = [
+        list_of(UInt16),
+        list_of(Float64),
+        list_of(Float64),
+        list_of(Struct(new_context_fields())),
+        list_of(Struct(pair_fields("goal", "bits", UInt16))),
+        list_of(Struct(pair_fields("goal", "sphere", UInt8))),
+    ];
+    for (name, t) in LIST_COLUMNS.iter().zip(lists) {
+        fields.push(Field::new(*name, t, false));
+    }
+    fields.push(Field::new(LIST_COLUMNS[6], UInt16, true));
+    Arc::new(Schema::new(fields))
+}
+
+/// A list column from one `Vec` of items per row.
+fn list(items: ArrayRef, lengths: impl IntoIterator<Item = usize>) -> Result<ArrayRef, ArrowError> {
+    let field: FieldRef = Arc::new(Field::new("item", items.data_type().clone(), true));
+    let offsets = OffsetBuffer::<i32>::from_lengths(lengths);
+    Ok(Arc::new(ListArray::try_new(field, offsets, items, None)?))
+}
+
+fn structs(fields: Fields, arrays: Vec<ArrayRef>) -> Result<ArrayRef, ArrowError> {
+    Ok(Arc::new(StructArray::try_new(fields, arrays, None)?))
+}
+
+/// One record batch of `records`, the tracker having seen every record before them.
+fn batch(
+    schema: &SchemaRef,
+    tracker: &mut Tracker,
+    records: &[TrialRecord],
+) -> Result<RecordBatch, ArrowError> {
+    let n = records.len();
+    let mut perf = Vec::with_capacity(n);
+    let mut sphere = Vec::with_capacity(n);
+    for r in records {
+        perf.push(tracker.observe(r));
+        sphere.push(tracker.sphere(r.goal));
+    }
+    let col = |f: &dyn Fn(&TrialRecord) -> Option<f64>| -> ArrayRef {
+        Arc::new(records.iter().map(f).collect::<Float64Array>())
+    };
+    let (outcome, object): (Vec<&str>, Vec<Option<u8>>) = records
+        .iter()
+        .map(|r| match r.outcome {
+            Outcome::Sphere(i) => ("sphere", Some(i)),
+            Outcome::Obstacle(i) => ("obstacle", Some(i)),
+            Outcome::Timeout => ("timeout", None),
+        })
+        .unzip();
+    let rcf_text: Vec<String> = records
+        .iter()
+        .map(|r| {
+            r.rcf_added
+                .iter()
+                .map(|(g, b)| format!("{g}:{b}"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    let u32s = |f: &dyn Fn(&TrialRecord) -> Option<u32>| -> ArrayRef {
+        Arc::new(records.iter().map(f).collect::<UInt32Array>())
+    };
+    let u8s = |v: Vec<Option<u8>>| -> ArrayRef { Arc::new(UInt8Array::from(v)) };
+    let mut columns: Vec<ArrayRef> = vec![
+        Arc::new(UInt64Array::from_iter_values(records.iter().map(|r| r.trial))),
+        Arc::new(UInt16Array::from_iter_values(records.iter().map(|r| r.context))),
+        u8s(records.iter().map(|r| r.goal).collect()),
+        u8s(sphere),
+        u8s(records.iter().map(|r| Some(r.arm)).collect()),
+        u32s(&|r| r.expert),
+        col(&|r| Some(r.prior)),
+        col(&|r| Some(r.posterior)),
+        col(&|r| Some(r.delta_c)),
+        col(&|r| Some(r.goal_value)),
+        u32s(&|r| r.transfer.as_ref().map(|t| t.teacher)),
+        Arc::new(BooleanArray::from(
+            records
+                .iter()
+                .map(|r| r.transfer.as_ref().map(|t| t.copied))
+                .collect::<Vec<_>>(),
+        )),
+        Arc::new(StringArray::from(outcome)),
+        u8s(object),
+        Arc::new(BooleanArray::from(
+            records.iter().map(|r| r.success).collect::<Vec<_>>(),
+        )),
+        u32s(&|r| Some(r.steps)),
+        u32s(&|r| Some(r.new_contexts.len() as u32)),
+        Arc::new(StringArray::from(rcf_text)),
+        u8s(records
+            .iter()
+            .map(|r| r.discovered_goals.first().map(|&(_, s)| s))
+            .collect()),
+        col(&|r| Some(r.noise_sd)),
+        u32s(&|r| Some(r.contexts_total)),
+        u32s(&|r| Some(r.experts_total)),
+        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[0]))),
+        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[1]))),
+        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[2]))),
+        Arc::new(StringArray::from_iter_values(
+            records.iter().map(|r| format!("{:016x}", r.state_digest)),
+        )),
+    ];
+    // The list columns.
+    columns.push(list(
+        Arc::new(UInt16Array::from_iter_values(
+            records.iter().flat_map(|r| r.goal_contexts.iter().copied()),
+        )),
+        records.iter().map(|r| r.goal_contexts.len()),
+    )?);
+    let floats = |probs: &dyn Fn(&TrialRecord) -> &[f64]| {
+        list(
+            Arc::new(Float64Array::from_iter_values(
+                records.iter().flat_map(|r| probs(r).iter().copied()),
+            )),
+            records.iter().map(|r| probs(r).len()),
+        )
+    };
+    columns.push(floats(&|r| &r.goal_probabilities)?);
+    columns.push(floats(&|r| &r.expert_probabilities)?);
+    let nc: Vec<_> = records.iter().flat_map(|r| r.new_contexts.iter()).collect();
+    let new_contexts = structs(
+        new_context_fields(),
+        vec![
+            Arc::new(UInt8Array::from_iter_values(nc.iter().map(|c| c.goal))),
+            Arc::new(UInt16Array::from_iter_values(nc.iter().map(|c| c.context))),
+            list(
+                Arc::new(UInt32Array::from_iter_values(
+                    nc.iter().flat_map(|c| c.experts.iter().copied()),
+                )),
+                nc.iter().map(|c| c.experts.len()),
+            )?,
+            Arc::new(nc.iter().map(|c| c.initialised_from).collect::<UInt16Array>()),
+        ],
+    )?;
+    columns.push(list(
+        new_contexts,
+        records.iter().map(|r| r.new_contexts.len()),
+    )?);
+    let rcf = records.iter().flat_map(|r| r.rcf_added.iter());
+    columns.push(list(
+        structs(
+            pair_fields("goal", "bits", DataType::UInt16),
+            vec![
+                Arc::new(UInt8Array::from_iter_values(rcf.clone().map(|p| p.0))),
+                Arc::new(UInt16Array::from_iter_values(rcf.map(|p| p.1))),
+            ],
+        )?,
+        records.iter().map(|r| r.rcf_added.len()),
+    )?);
+    let found = records.iter().flat_map(|r| r.discovered_goals.iter());
+    columns.push(list(
+        structs(
+            pair_fields("goal", "sphere", DataType::UInt8),
+            vec![
+                Arc::new(UInt8Array::from_iter_values(found.clone().map(|p| p.0))),
+                Arc::new(UInt8Array::from_iter_values(found.map(|p| p.1))),
+            ],
+        )?,
+        records.iter().map(|r| r.discovered_goals.len()),
+    )?);
+    columns.push(Arc::new(
+        records
+            .iter()
+            .map(|r| r.transfer.as_ref().map(|t| t.teacher_context))
+            .collect::<UInt16Array>(),
+    ));
+    RecordBatch::try_new(schema.clone(), columns)
+}
+
+/// The record batches of `records` (every intact trial, in trial order).
+pub fn batches(records: &[TrialRecord]) -> Result<(SchemaRef, Vec<RecordBatch>), ArrowError> {
+    let schema = schema();
+    let mut tracker = Tracker::new();
+    let out = records
+        .chunks(BATCH_ROWS)
+        .map(|c| batch(&schema, &mut tracker, c))
+        .collect::<Result<Vec<_>, _>>()?;
+    Ok((schema, out))
+}
+
+/// The trials of a recording, one row per trial (`cgrail.read`). Any Arrow
+/// reader takes it through the Arrow PyCapsule interface:
+/// `pyarrow.table(t)`, `polars.DataFrame(t)`.
+#[pyclass(module = "cgrail", name = "Table", frozen)]
+pub struct Table {
+    schema: SchemaRef,
+    batches: Vec<RecordBatch>,
+    path: String,
+    warning: Option<String>,
+}
+
+impl Table {
+    /// A table of `batches` read from `path`, with the reader's warning if any.
+    pub fn new(
+        schema: SchemaRef,
+        batches: Vec<RecordBatch>,
+        path: String,
+        warning: Option<String>,
+    ) -> Self {
+        Table {
+            schema,
+            batches,
+            path,
+            warning,
+        }
+    }
+}
+
+#[pymethods]
+impl Table {
+    /// The Arrow C stream of the record batches (Arrow PyCapsule interface).
+    #[pyo3(signature = (requested_schema=None))]
+    fn __arrow_c_stream__<'py>(
+        &self,
+        py: Python<'py>,
+        requested_schema: Option<Bound<'py, PyCapsule>>,
+    ) -> PyResult<Bound<'py, PyCapsule>> {
+        let field = Field::new_struct("", self.schema.fields().clone(), false)
+            .with_metadata(self.schema.metadata.clone());
+        let arrays = self
+            .batches
+            .clone()
+            .into_iter()
+            .map(|b| Ok(Arc::new(StructArray::from(b)) as ArrayRef));
+        let reader = Box::new(ArrayIterator::new(arrays, Arc::new(field)));
+        Ok(pyo3_arrow::ffi::to_stream_pycapsule(
+            py,
+            reader,
+            requested_schema,
+        )?)
+    }
+
+    /// The Arrow C schema of the table (Arrow PyCapsule interface).
+    fn __arrow_c_schema__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyCapsule>> {
+        Ok(pyo3_arrow::ffi::to_schema_pycapsule(
+            py,
+            self.schema.as_ref(),
+        )?)
+    }
+
+    fn __len__(&self) -> usize {
+        self.num_rows()
+    }
+
+    /// Number of rows (intact trials).
+    #[getter]
+    fn num_rows(&self) -> usize {
+        self.batches.iter().map(|b| b.num_rows()).sum()
+    }
+
+    /// The column names, in order.
+    #[getter]
+    fn column_names(&self) -> Vec<String> {
+        self.schema.fields().iter().map(|f| f.name().clone()).collect()
+    }
+
+    /// The recording the table was read from.
+    #[getter]
+    fn path(&self) -> &str {
+        &self.path
+    }
+
+    /// What is missing from a cut, damaged or interrupted recording (the
+    /// CLI's warning), or None when every trial asked for is there.
+    #[getter]
+    fn warning(&self) -> Option<&str> {
+        self.warning.as_deref()
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "cgrail.Table({} trials of {}, columns: {})",
+            self.num_rows(),
+            self.path,
+            self.column_names().join(", ")
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_schema_starts_with_the_csv_columns() {
+        let s = schema();
+        let names: Vec<&str> = s.fields().iter().map(|f| f.name().as_str()).collect();
+        assert_eq!(&names[..CSV_COLUMNS.len()], &CSV_COLUMNS[..]);
+        assert_eq!(&names[CSV_COLUMNS.len()..], &LIST_COLUMNS[..]);
+    }
+
+    #[test]
+    fn empty_trials_give_no_batch() {
+        let (_, b) = batches(&[]).unwrap();
+        assert!(b.is_empty());
+        let one = [TrialRecord::default()];
+        let (_, b) = batches(&one).unwrap();
+        assert_eq!(b[0].num_rows(), 1);
+    }
+}
