@@ -93,3 +93,34 @@ def test_summarize_of_a_folder_is_its_recordings_by_name(cli):
 def test_summarize_of_a_missing_file_names_it(tmp_path):
     with pytest.raises(FileNotFoundError, match="gone.mcap"):
         cgrail.summarize([tmp_path / "gone.mcap"])
+
+
+def test_ctrl_c_closes_a_resumable_file_then_raises_keyboard_interrupt(cli, tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "interrupted.mcap"
+    script = (
+        "import cgrail, sys\n"
+        "try:\n"
+        f"    cgrail.run(system='bandit', seed=0, trials=1_000_000, out={str(out)!r}, progress=False)\n"
+        "except KeyboardInterrupt:\n"
+        "    sys.exit(130)\n"
+        "sys.exit(0)\n"
+    )
+    proc = subprocess.Popen([sys.executable, "-c", script])
+    tmp = tmp_path / "interrupted.mcap.tmp"
+    deadline = time.monotonic() + 60
+    while not (tmp.exists() and tmp.stat().st_size > 20_000):
+        assert proc.poll() is None and time.monotonic() < deadline, "the run did not start"
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    assert proc.wait(timeout=60) == 130
+    # As `cgrail record` on Ctrl-C: a closed, valid file that --resume completes.
+    assert out.exists() and not tmp.exists()
+    with pytest.warns(cgrail.RecordingWarning, match="interrupted"):
+        t = cgrail.read(out)
+    assert 0 < t.num_rows < 1_000_000
+    assert cli("doctor", out, check=False).returncode == 0
