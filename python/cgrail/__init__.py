@@ -76,12 +76,19 @@ def read(path: PathLike, partial: bool = False) -> Table:
     return table
 
 
+def _interactive() -> bool:
+    """A terminal on stderr, or a notebook (an IPython kernel)."""
+    if "ipykernel" in sys.modules:
+        return True
+    return sys.stderr is not None and hasattr(sys.stderr, "isatty") and sys.stderr.isatty()
+
+
 def _progress(progress: Union[bool, None, Callable[[int, int], Any]]):
     """The callback for ``run(progress=...)`` and a function that closes it."""
     if callable(progress):
         return progress, lambda: None
     if progress is None:
-        progress = sys.stderr is not None and sys.stderr.isatty()
+        progress = _interactive()
     if not progress:
         return None, lambda: None
     try:
@@ -130,8 +137,8 @@ def run(
     ``--checkpoint-every`` and ``--checkpoint-budget``.
 
     ``progress``: ``None`` shows a bar (tqdm when installed) only on a
-    terminal, ``True`` always, ``False`` never; a callable gets ``(done,
-    total)`` every 0.1 s.
+    terminal or in a notebook, ``True`` always, ``False`` never; a callable
+    gets ``(done, total)`` every 0.1 s.
 
     The run releases the GIL. Ctrl-C (KeyboardInterrupt) finishes the
     current trial, closes a valid file that ``cgrail record --resume OUT``

@@ -124,3 +124,11 @@ def test_ctrl_c_closes_a_resumable_file_then_raises_keyboard_interrupt(cli, tmp_
         t = cgrail.read(out)
     assert 0 < t.num_rows < 1_000_000
     assert cli("doctor", out, check=False).returncode == 0
+
+
+def test_progress_true_draws_a_bar_on_stderr_and_false_draws_none(tmp_path, capfd):
+    cgrail.run(system="bandit", trials=30, out=tmp_path / "a.mcap", progress=True)
+    err = capfd.readouterr().err
+    assert "30" in err and ("recording" in err)
+    cgrail.run(system="bandit", trials=30, out=tmp_path / "b.mcap", progress=False)
+    assert capfd.readouterr().err == ""
