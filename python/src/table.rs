@@ -165,8 +165,12 @@ fn batch(
     };
     let u8s = |v: Vec<Option<u8>>| -> ArrayRef { Arc::new(UInt8Array::from(v)) };
     let mut columns: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from_iter_values(records.iter().map(|r| r.trial))),
-        Arc::new(UInt16Array::from_iter_values(records.iter().map(|r| r.context))),
+        Arc::new(UInt64Array::from_iter_values(
+            records.iter().map(|r| r.trial),
+        )),
+        Arc::new(UInt16Array::from_iter_values(
+            records.iter().map(|r| r.context),
+        )),
         u8s(records.iter().map(|r| r.goal).collect()),
         u8s(sphere),
         u8s(records.iter().map(|r| Some(r.arm)).collect()),
@@ -233,7 +237,11 @@ fn batch(
                 )),
                 nc.iter().map(|c| c.experts.len()),
             )?,
-            Arc::new(nc.iter().map(|c| c.initialised_from).collect::<UInt16Array>()),
+            Arc::new(
+                nc.iter()
+                    .map(|c| c.initialised_from)
+                    .collect::<UInt16Array>(),
+            ),
         ],
     )?;
     columns.push(list(
@@ -355,7 +363,11 @@ impl Table {
     /// The column names, in order.
     #[getter]
     fn column_names(&self) -> Vec<String> {
-        self.schema.fields().iter().map(|f| f.name().clone()).collect()
+        self.schema
+            .fields()
+            .iter()
+            .map(|f| f.name().clone())
+            .collect()
     }
 
     /// The recording the table was read from.
