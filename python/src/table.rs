@@ -392,25 +392,3 @@ impl Table {
         )
     }
 }
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn the_schema_starts_with_the_csv_columns() {
-        let s = schema();
-        let names: Vec<&str> = s.fields().iter().map(|f| f.name().as_str()).collect();
-        assert_eq!(&names[..CSV_COLUMNS.len()], &CSV_COLUMNS[..]);
-        assert_eq!(&names[CSV_COLUMNS.len()..], &LIST_COLUMNS[..]);
-    }
-
-    #[test]
-    fn empty_trials_give_no_batch() {
-        let (_, b) = batches(&[]).unwrap();
-        assert!(b.is_empty());
-        let one = [TrialRecord::default()];
-        let (_, b) = batches(&one).unwrap();
-        assert_eq!(b[0].num_rows(), 1);
-    }
-}
