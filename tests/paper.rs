@@ -67,12 +67,15 @@ fn png_size(bytes: &[u8]) -> (u32, u32) {
     (be(16), be(20))
 }
 
-/// The `width="…"` and `height="…"` of an SVG's root element.
+/// The `width="…"` and `height="…"` of an SVG's root element, in whole
+/// pixels (the plots write them as decimals, e.g. `1028.0`).
 fn svg_size(svg: &str) -> (u32, u32) {
     let root = &svg[svg.find("<svg").unwrap()..];
     let attr = |name: &str| -> u32 {
         let at = root.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
-        root[at..].split('"').next().unwrap().parse().unwrap()
+        let v: f64 = root[at..].split('"').next().unwrap().parse().unwrap();
+        assert_eq!(v, v.round(), "{name}=\"{v}\" is not a whole number of pixels");
+        v as u32
     };
     (attr("width"), attr("height"))
 }
