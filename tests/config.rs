@@ -408,7 +408,10 @@ fn a_recording_from_before_context_draw_existed_replays_with_independent_draws()
     let old = toml::to_string(&table).unwrap();
     let path = std::path::Path::new("old.mcap");
     let recorded = Config::from_recorded_toml(&old, path).unwrap();
-    assert_eq!(recorded.world.context_draw, cgrail::sim::ContextDraw::Independent);
+    assert_eq!(
+        recorded.world.context_draw,
+        cgrail::sim::ContextDraw::Independent
+    );
     // A config file that leaves it out gets today's default.
     let fresh = Config::from_toml_str(&old, path).unwrap();
     assert_eq!(fresh.world.context_draw, cgrail::sim::ContextDraw::ByCount);

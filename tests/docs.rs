@@ -158,7 +158,10 @@ fn check(file: &Path, target: &str) -> Result<(), String> {
     {
         let text = std::fs::read_to_string(&dest).unwrap();
         if !anchors(&text).contains(f) {
-            return Err(format!("{} has no heading with the anchor #{f}", dest.display()));
+            return Err(format!(
+                "{} has no heading with the anchor #{f}",
+                dest.display()
+            ));
         }
     }
     Ok(())
@@ -178,7 +181,10 @@ fn every_relative_link_in_the_docs_points_to_a_file_of_the_repository() {
             }
         }
     }
-    assert!(checked > 50, "only {checked} links found: is the link parser broken?");
+    assert!(
+        checked > 50,
+        "only {checked} links found: is the link parser broken?"
+    );
     assert!(broken.is_empty(), "broken links:\n{}", broken.join("\n"));
 }
 
@@ -198,8 +204,14 @@ fn the_link_parser_finds_links_and_skips_code() {
                 `[not](a link)` and\n```\n[nor](this)\n```\n[last](#x)\n";
     let found: Vec<String> = links(text).into_iter().map(|(_, t)| t).collect();
     assert_eq!(found, ["docs/world.md#the-screens", "a.png", "#x"]);
-    assert_eq!(slug(" Designing a world: `cgrail probe`"), "designing-a-world-cgrail-probe");
-    assert_eq!(slug(" The default world's probe"), "the-default-worlds-probe");
+    assert_eq!(
+        slug(" Designing a world: `cgrail probe`"),
+        "designing-a-world-cgrail-probe"
+    );
+    assert_eq!(
+        slug(" The default world's probe"),
+        "the-default-worlds-probe"
+    );
     let a = anchors("# A\n## A\n```\n# B\n```\n#C\n");
     assert_eq!(a, BTreeSet::from(["a".to_string(), "a-1".to_string()]));
 }

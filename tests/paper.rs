@@ -74,7 +74,11 @@ fn svg_size(svg: &str) -> (u32, u32) {
     let attr = |name: &str| -> u32 {
         let at = root.find(&format!(" {name}=\"")).unwrap() + name.len() + 3;
         let v: f64 = root[at..].split('"').next().unwrap().parse().unwrap();
-        assert_eq!(v, v.round(), "{name}=\"{v}\" is not a whole number of pixels");
+        assert_eq!(
+            v,
+            v.round(),
+            "{name}=\"{v}\" is not a whole number of pixels"
+        );
         v as u32
     };
     (attr("width"), attr("height"))

@@ -532,7 +532,10 @@ fn the_by_count_draw_makes_every_obstacle_count_equally_likely() {
     }
     // Each count 0..=9 in 1 trial of 10: 20,000 expected, sd ~134.
     for (k, &m) in by_count.iter().enumerate() {
-        assert!((m as f64 - 20_000.0).abs() < 800.0, "{k} obstacles: {m} of {n}");
+        assert!(
+            (m as f64 - 20_000.0).abs() < 800.0,
+            "{k} obstacles: {m} of {n}"
+        );
     }
     // Within a count, every set equally likely; the empirical frequency
     // agrees with the weight the probe uses, and every context occurs.
@@ -546,7 +549,10 @@ fn the_by_count_draw_makes_every_obstacle_count_equally_likely() {
             "context {c}: {m} draws, {expect:.0} expected"
         );
     }
-    assert!(seen[0] as f64 / n as f64 > 0.09, "the obstacle-free context in 1 of 10");
+    assert!(
+        seen[0] as f64 / n as f64 > 0.09,
+        "the obstacle-free context in 1 of 10"
+    );
     for draw in [ContextDraw::Independent, ContextDraw::ByCount] {
         let sum: u64 = (0..N_CONTEXTS as u16).map(|c| draw.weight(c)).sum();
         assert_eq!(sum, draw.total_weight(), "{draw:?}");

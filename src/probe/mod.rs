@@ -220,7 +220,9 @@ fn grade(traces: &[Trace], draw: ContextDraw) -> [[f64; 8]; N_SPHERES] {
         }
     }
     let n = traces.len().max(1) as f64;
-    std::array::from_fn(|s| std::array::from_fn(|c| hits[s][c] as f64 / (n * per_setting[s][c] as f64)))
+    std::array::from_fn(|s| {
+        std::array::from_fn(|c| hits[s][c] as f64 / (n * per_setting[s][c] as f64))
+    })
 }
 
 /// Where the failures on sphere `s` of `traces` end, over the contexts `keep` admits.
@@ -304,7 +306,11 @@ pub fn probe_with_progress(
     let draw = world_cfg.context_draw;
     // A context's weight when sphere `s`'s own plates must be set as `c`.
     let in_setting = |ctx: u16, s: usize, c: usize| {
-        if local_setting(ctx, s) == c { draw.weight(ctx) } else { 0 }
+        if local_setting(ctx, s) == c {
+            draw.weight(ctx)
+        } else {
+            0
+        }
     };
     let ema = agent.noise_ema;
 

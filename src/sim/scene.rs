@@ -118,7 +118,9 @@ pub fn draw_context_as(draw: ContextDraw, stream: &mut Stream) -> u16 {
             let n = stream.below(N_OBSTACLES as u64 + 1) as u32;
             let sets = contexts_with(n).count() as u64;
             let k = stream.below(sets) as usize;
-            contexts_with(n).nth(k).expect("k is below the number of sets")
+            contexts_with(n)
+                .nth(k)
+                .expect("k is below the number of sets")
         }
     }
 }
