@@ -86,9 +86,7 @@ impl ContextDraw {
     pub fn weight(self, context: u16) -> u64 {
         match self {
             ContextDraw::Independent => 1,
-            ContextDraw::ByCount => {
-                BY_COUNT_LCM / contexts_with(context.count_ones()).count() as u64
-            }
+            ContextDraw::ByCount => BY_COUNT_LCM / SETS_WITH[context.count_ones() as usize],
         }
     }
 
@@ -100,6 +98,9 @@ impl ContextDraw {
         }
     }
 }
+
+/// C(9, n): how many contexts have `n` obstacles.
+const SETS_WITH: [u64; N_OBSTACLES + 1] = [1, 9, 36, 84, 126, 126, 84, 36, 9, 1];
 
 /// The least common multiple of C(9, n) over n: 252, so that every
 /// by-count weight `252 / C(9, n)` is an integer.
@@ -116,7 +117,7 @@ pub fn draw_context_as(draw: ContextDraw, stream: &mut Stream) -> u16 {
         ContextDraw::Independent => draw_context(stream),
         ContextDraw::ByCount => {
             let n = stream.below(N_OBSTACLES as u64 + 1) as u32;
-            let sets = contexts_with(n).count() as u64;
+            let sets = SETS_WITH[n as usize];
             let k = stream.below(sets) as usize;
             contexts_with(n)
                 .nth(k)
