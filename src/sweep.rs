@@ -1,7 +1,8 @@
 //! Sweeps: one recording per (system, seed), run in parallel, shardable.
 //!
 //! A sweep is a list of jobs in a fixed order (systems in the order given,
-//! then seeds ascending). `--shard I/N` keeps the jobs whose index is `I`
+//! then seeds ascending); they start longest first ([`start_order`]) and
+//! are reported in that fixed order. `--shard I/N` keeps the jobs whose index is `I`
 //! modulo `N`, so an array job of `N` tasks on a cluster covers the sweep
 //! exactly once. Each job's recording is a pure function of (cgrail version,
 //! config, system, seed, trials): the thread count only changes how many run
@@ -145,21 +146,68 @@ pub fn job_path(dir: &Path, job: &Job) -> PathBuf {
     dir.join(job.file_name())
 }
 
+/// How much work a system's recording is, relative to the others: the mean
+/// learning steps of a 50,000-trial run in the paper's protocol on the
+/// default world, in millions (measured on seeds 0..9: C-Transfer 18.7,
+/// Smart C-Bandit 14.0, C-GRAIL 5.3, Bandit 4.9; docs/performance.md).
+/// Only the order the jobs start in depends on it, never what they write.
+pub fn work_estimate(system: System) -> u32 {
+    match system {
+        System::CTransfer => 19,
+        System::SmartCBandit => 14,
+        System::CGrail => 5,
+        System::Bandit => 5,
+    }
+}
+
+/// The order in which [`run_parallel`] starts `jobs`: positions into
+/// `jobs`, the largest [`work_estimate`] first, ties in job order. Started
+/// longest first, a sweep does not end with one long job running alone on
+/// one core while the others idle.
+pub fn start_order(jobs: &[Job]) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..jobs.len()).collect();
+    order.sort_by_key(|&i| std::cmp::Reverse(work_estimate(jobs[i].system)));
+    order
+}
+
 /// Run `work` on every job with `threads` worker threads (0 = all cores).
-/// Jobs start in order; results come back in job order. The first error is
-/// returned after the running jobs finish.
+/// Jobs start in [`start_order`] (longest first); results come back in job
+/// order. Every job runs; the first error in job order is returned after
+/// all have finished.
 pub fn run_parallel<T, F>(jobs: &[Job], threads: usize, work: F) -> Result<Vec<T>>
 where
     T: Send,
     F: Fn(&Job) -> Result<T> + Sync,
 {
     use rayon::prelude::*;
+    use std::sync::Mutex;
+    use std::sync::atomic::{AtomicUsize, Ordering};
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()
         .map_err(|e| Error::Invalid(format!("cannot start {threads} worker threads: {e}")))?;
-    pool.install(|| jobs.par_iter().map(&work).collect::<Vec<Result<T>>>())
+    let order = start_order(jobs);
+    let next = AtomicUsize::new(0);
+    let slots: Vec<Mutex<Option<Result<T>>>> = jobs.iter().map(|_| Mutex::new(None)).collect();
+    // One worker loop per pool thread, each taking the next job of `order`.
+    let workers = pool.current_num_threads().min(jobs.len()).max(1);
+    pool.install(|| {
+        (0..workers).into_par_iter().for_each(|_| {
+            loop {
+                let k = next.fetch_add(1, Ordering::Relaxed);
+                let Some(&i) = order.get(k) else { break };
+                let r = work(&jobs[i]);
+                *slots[i].lock().unwrap_or_else(|e| e.into_inner()) = Some(r);
+            }
+        })
+    });
+    slots
         .into_iter()
+        .map(|m| {
+            m.into_inner()
+                .unwrap_or_else(|e| e.into_inner())
+                .expect("every job ran")
+        })
         .collect()
 }
 
@@ -476,5 +524,41 @@ mod tests {
             }
         });
         assert!(err.is_err());
+    }
+
+    #[test]
+    fn jobs_start_longest_first_and_results_keep_job_order() {
+        let js = jobs(&System::ALL, 0..3, None);
+        let order = start_order(&js);
+        let systems: Vec<System> = order.iter().map(|&i| js[i].system).collect();
+        let by = |s| vec![s; 3];
+        let expect = [
+            by(System::CTransfer),
+            by(System::SmartCBandit),
+            by(System::Bandit),
+            by(System::CGrail),
+        ]
+        .concat();
+        assert_eq!(systems, expect);
+        // Within a system, seeds keep their order.
+        assert_eq!(&order[..3], &[3, 4, 5]);
+        // With one thread the jobs run exactly in that order.
+        let started = std::sync::Mutex::new(Vec::new());
+        let out = run_parallel(&js, 1, |j| {
+            started.lock().unwrap().push(j.index);
+            Ok(j.seed)
+        })
+        .unwrap();
+        assert_eq!(started.into_inner().unwrap(), order);
+        assert_eq!(out, js.iter().map(|j| j.seed).collect::<Vec<_>>());
+        // The first error in job order wins, whatever ran first.
+        let err = run_parallel(&js, 2, |j| match j.index {
+            1 => Err(Error::Invalid("first".into())),
+            4 => Err(Error::Invalid("second".into())),
+            _ => Ok(()),
+        })
+        .unwrap_err()
+        .to_string();
+        assert!(err.contains("first"), "{err}");
     }
 }
