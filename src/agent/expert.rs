@@ -276,11 +276,16 @@ impl Expert {
 
     /// The five weight rows' dot products at `y` (critic first; no biases).
     pub fn dots(&self, y: &[f64; UNITS]) -> [f64; 1 + JOINTS] {
-        let mut d = [dot(row(&self.critic, 0), y); 1 + JOINTS];
-        for j in 0..JOINTS {
-            d[1 + j] = dot(row(&self.actor, j), y);
-        }
-        d
+        kernel::dots(
+            [
+                row(&self.critic, 0),
+                row(&self.actor, 0),
+                row(&self.actor, 1),
+                row(&self.actor, 2),
+                row(&self.actor, 3),
+            ],
+            y,
+        )
     }
 
     /// The forward pass from raw row dot products `d` (adds the biases).

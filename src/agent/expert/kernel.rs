@@ -148,6 +148,29 @@ mod x86 {
         fold(s)
     }
 
+    /// The five rows' dot products at `y`, side by side: each row's two
+    /// sums are [`dot_avx2`]'s, so each result has its bits, but the five
+    /// rows' ten independent sums hide the fused multiply-add's latency
+    /// that one row's two cannot.
+    #[target_feature(enable = "avx2,fma")]
+    pub fn dots_avx2(w: [&[f64; UNITS]; ROWS], y: &[f64; UNITS]) -> [f64; ROWS] {
+        let mut lo = [_mm256_setzero_pd(); ROWS];
+        let mut hi = [_mm256_setzero_pd(); ROWS];
+        for b in 0..BLOCKS {
+            let i = LANES * b;
+            let (y0, y1) = (load4(y, i), load4(y, i + 4));
+            for r in 0..ROWS {
+                lo[r] = _mm256_fmadd_pd(load4(w[r], i), y0, lo[r]);
+                hi[r] = _mm256_fmadd_pd(load4(w[r], i + 4), y1, hi[r]);
+            }
+        }
+        std::array::from_fn(|r| {
+            let mut s = lanes4(lo[r], hi[r]);
+            s[0] = w[r][UNITS - 1].mul_add(y[UNITS - 1], s[0]);
+            fold(s)
+        })
+    }
+
     #[target_feature(enable = "avx2,fma")]
     pub fn update_avx2<const DOT: bool>(
         w: [&mut [f64; UNITS]; ROWS],
@@ -195,7 +218,21 @@ fn outer_plain(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn outer_avx2(a: &[f64; 25], b: &[f64; 25], y: &mut [f64; UNITS]) {
-    outer_plain(a, b, y)
+    use std::arch::x86_64::*;
+    // `b` as six 4-lane registers and its last element; each row of `y` is
+    // `a[p]` times them (one product per unit, as the plain loop).
+    // SAFETY: every pointer below stays inside `b` (25 f64) or inside the
+    // 25-unit row `row` of `y`.
+    unsafe {
+        let bv: [__m256d; 6] = std::array::from_fn(|k| _mm256_loadu_pd(b.as_ptr().add(4 * k)));
+        for (p, row) in y.chunks_exact_mut(25).enumerate() {
+            let av = _mm256_set1_pd(a[p]);
+            for (k, v) in bv.iter().enumerate() {
+                _mm256_storeu_pd(row.as_mut_ptr().add(4 * k), _mm256_mul_pd(av, *v));
+            }
+            row[24] = a[p] * b[24];
+        }
+    }
 }
 
 /// `y[25 p + q] = a[p] b[q]` at `level` (one product per unit, so every
@@ -266,6 +303,21 @@ pub fn dot_at(level: Level, w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
 /// `w . y` at [`best`].
 pub fn dot(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
     dot_at(best(), w, y)
+}
+
+/// The five rows' `w_r . y` at `level`, each with [`dot_at`]'s bits.
+pub fn dots_at(level: Level, w: [&[f64; UNITS]; ROWS], y: &[f64; UNITS]) -> [f64; ROWS] {
+    match level {
+        #[cfg(target_arch = "x86_64")]
+        // SAFETY: `level` was detected on this CPU.
+        Level::Avx2 => unsafe { x86::dots_avx2(w, y) },
+        _ => w.map(|row| dot_plain(row, y)),
+    }
+}
+
+/// [`dots_at`] at [`best`].
+pub fn dots(w: [&[f64; UNITS]; ROWS], y: &[f64; UNITS]) -> [f64; ROWS] {
+    dots_at(best(), w, y)
 }
 
 /// Critic `+= gc y`, actor output `j` `+= ga_j y`; with `yn`, the five

@@ -110,6 +110,32 @@ fn every_kernel_level_gives_the_documented_bits() {
                 "{level:?}"
             );
         }
+        // The encoding's outer product: one product per unit at every level.
+        let (fa, fb) = (values(seed + 700, 25), values(seed + 800, 25));
+        let (fa, fb): ([f64; 25], [f64; 25]) = (fa.try_into().unwrap(), fb.try_into().unwrap());
+        for &level in &levels {
+            let mut out = [0.0; UNITS];
+            kernel::outer_at(level, &fa, &fb, &mut out);
+            for i in 0..UNITS {
+                assert_eq!(
+                    out[i].to_bits(),
+                    (fa[i / 25] * fb[i % 25]).to_bits(),
+                    "{level:?}"
+                );
+            }
+        }
+        // Five rows at once: each row with the one-row dot's bits.
+        let rows5: Vec<[f64; UNITS]> = (0..5)
+            .map(|r| units(&values(seed + 600 + r, UNITS)))
+            .collect();
+        let refs: [&[f64; UNITS]; 5] = std::array::from_fn(|r| &rows5[r]);
+        for &level in &levels {
+            let got = kernel::dots_at(level, refs, &y);
+            for r in 0..5 {
+                let want = dot_by_definition(&rows5[r], &y);
+                assert_eq!(got[r].to_bits(), want.to_bits(), "{level:?} row {r}");
+            }
+        }
         let yn = units(&values(seed + 200, UNITS));
         let critic0 = values(seed + 300, UNITS);
         let actor0 = values(seed + 400, UNITS * JOINTS);
