@@ -570,3 +570,25 @@ fn long_commands_show_progress_on_a_terminal_only() {
     });
     assert!(!long_rate, "a rate with many decimals:\n{screen}");
 }
+
+#[test]
+fn a_missing_input_file_is_named_with_its_reason_once() {
+    let dir = TempDir::new("missing-input");
+    let missing = dir.path("absent.mcap");
+    let config = dir.path("absent.toml");
+    for args in [
+        vec!["replay", s(&missing)],
+        vec!["summarize", s(&missing)],
+        vec!["probe", "--config", s(&config)],
+    ] {
+        let e = refused(&run(&args));
+        let named = if args[0] == "probe" {
+            &config
+        } else {
+            &missing
+        };
+        assert!(e.contains(s(named)), "{args:?}: {e}");
+        let reason = "No such file or directory";
+        assert_eq!(e.matches(reason).count(), 1, "{args:?}: {e}");
+    }
+}
