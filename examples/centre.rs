@@ -16,40 +16,42 @@ use cgrail::experiment::{Experiment, Outcome, RunSpec, TraceStep};
 use cgrail::metrics::Performance;
 use cgrail::sim::{Arm, World};
 
-fn parse_range(s: &str) -> (u64, u64) {
-    let (a, b) = s.split_once("..").expect("seeds as A..B");
-    (a.parse().unwrap(), b.parse().unwrap())
+/// The centre goal's attempts per seed and window (see the module doc).
+#[derive(clap::Parser)]
+struct Args {
+    /// Seeds, A..B (B excluded).
+    #[arg(value_parser = seeds)]
+    seeds: std::ops::Range<u64>,
+    /// Trials per seed.
+    trials: u64,
+    /// A config file (TOML); the default world without one.
+    config: Option<std::path::PathBuf>,
+    /// The goal to follow, by sphere index (0 left, 1 centre, 2 right).
+    #[arg(long, default_value_t = 1)]
+    goal: u8,
+    /// Attempts of that goal per printed window.
+    #[arg(long, default_value_t = 250)]
+    window: u64,
+    /// The system to run.
+    #[arg(long, default_value = "c-grail")]
+    system: System,
+    /// One summary line per seed only.
+    #[arg(long)]
+    quiet: bool,
+}
+
+fn seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+    cgrail::sweep::parse_seeds(s).map_err(|e| e.to_string())
 }
 
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (s0, s1) = parse_range(&args[0]);
-    let trials: u64 = args[1].parse().unwrap();
-    let mut config = cgrail::Config::default();
-    let mut target: u8 = 1;
-    let mut window: u64 = 250;
-    let mut quiet = false;
-    let mut system = System::CGrail;
-    let mut i = 2;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--goal" => {
-                target = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--window" => {
-                window = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--system" => {
-                system = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--quiet" => quiet = true,
-            p => config = cgrail::Config::from_toml_file(std::path::Path::new(p)).unwrap(),
-        }
-        i += 1;
-    }
+    let args = <Args as clap::Parser>::parse();
+    let config = match &args.config {
+        Some(p) => cgrail::Config::from_toml_file(p).unwrap(),
+        None => cgrail::Config::default(),
+    };
+    let (s0, s1, trials) = (args.seeds.start, args.seeds.end, args.trials);
+    let (target, window, quiet, system) = (args.goal, args.window, args.quiet, args.system);
     let world = World::new(&config.world).unwrap();
     let mut worst_count = 0;
     for seed in s0..s1 {

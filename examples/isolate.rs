@@ -123,43 +123,56 @@ fn run_seed(
     res
 }
 
+/// One goal alone, many seeds (see the module doc).
+#[derive(clap::Parser)]
+struct Args {
+    /// Seeds, A..B (B excluded).
+    #[arg(value_parser = seeds)]
+    seeds: std::ops::Range<u64>,
+    /// Trials per seed.
+    trials: u64,
+    /// A config file (TOML); the default world without one.
+    config: Option<std::path::PathBuf>,
+    /// The goal, by sphere index (0 left, 1 centre, 2 right).
+    #[arg(long, default_value_t = 1)]
+    goal: u8,
+    /// Worker threads.
+    #[arg(long, default_value_t = 2)]
+    threads: usize,
+    /// The system to run.
+    #[arg(long, default_value = "c-grail")]
+    system: System,
+    /// The summary only.
+    #[arg(long)]
+    quiet: bool,
+    /// Keep only these plates, as nine bits (e.g. 0b110111011).
+    #[arg(long, value_parser = mask, default_value = "0b111111111")]
+    mask: u16,
+    /// Let the touch sensor pass through the other spheres.
+    #[arg(long)]
+    pass_other_spheres: bool,
+}
+
+fn seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
+    cgrail::sweep::parse_seeds(s).map_err(|e| e.to_string())
+}
+
+fn mask(s: &str) -> Result<u16, String> {
+    u16::from_str_radix(s.trim_start_matches("0b"), 2)
+        .ok()
+        .filter(|m| *m <= 0x1ff)
+        .ok_or_else(|| format!("'{s}' is not nine bits such as 0b110111011"))
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let (a, b) = args[0].split_once("..").expect("seeds as A..B");
-    let (s0, s1): (u64, u64) = (a.parse().unwrap(), b.parse().unwrap());
-    let trials: u64 = args[1].parse().unwrap();
-    let mut config = cgrail::Config::default();
-    let mut target = 1u8;
-    let mut threads = 2usize;
-    let mut system = System::CGrail;
-    let mut quiet = false;
-    let mut mask = 0x1ffu16;
-    let mut other_ends = true;
-    let mut i = 2;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--goal" => {
-                target = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--threads" => {
-                threads = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--system" => {
-                system = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--quiet" => quiet = true,
-            "--mask" => {
-                mask = u16::from_str_radix(args[i + 1].trim_start_matches("0b"), 2).unwrap();
-                i += 1;
-            }
-            "--pass-other-spheres" => other_ends = false,
-            p => config = cgrail::Config::from_toml_file(std::path::Path::new(p)).unwrap(),
-        }
-        i += 1;
-    }
+    let args = <Args as clap::Parser>::parse();
+    let config = match &args.config {
+        Some(p) => cgrail::Config::from_toml_file(p).unwrap(),
+        None => cgrail::Config::default(),
+    };
+    let (s0, s1, trials) = (args.seeds.start, args.seeds.end, args.trials);
+    let (target, threads, system, quiet) = (args.goal, args.threads, args.system, args.quiet);
+    let (mask, other_ends) = (args.mask, !args.pass_other_spheres);
     let seeds: Vec<u64> = (s0..s1).collect();
     let mut results = vec![SeedResult::default(); seeds.len()];
     let chunk = seeds.len().div_ceil(threads.max(1));

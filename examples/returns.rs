@@ -17,26 +17,26 @@ use cgrail::probe::{End, rollout};
 use cgrail::rng::{Stream, StreamId};
 use cgrail::sim::{Arm, N_CONTEXTS, N_OBSTACLES, N_SPHERES, World};
 
+/// What random exploration is worth to each goal (see the module doc).
+#[derive(clap::Parser)]
+struct Args {
+    /// A config file (TOML); the default world without one.
+    config: Option<std::path::PathBuf>,
+    /// Rollouts per arm.
+    #[arg(long, default_value_t = 2000)]
+    rollouts: u64,
+    /// The exploration noise's sd (the Appendix's initial 2.0).
+    #[arg(long, default_value_t = 2.0)]
+    sd: f64,
+}
+
 fn main() {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let mut config = cgrail::Config::default();
-    let mut rollouts = 2000u64;
-    let mut sd = 2.0;
-    let mut i = 0;
-    while i < args.len() {
-        match args[i].as_str() {
-            "--rollouts" => {
-                rollouts = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            "--sd" => {
-                sd = args[i + 1].parse().unwrap();
-                i += 1;
-            }
-            p => config = cgrail::Config::from_toml_file(std::path::Path::new(p)).unwrap(),
-        }
-        i += 1;
-    }
+    let args = <Args as clap::Parser>::parse();
+    let config = match &args.config {
+        Some(p) => cgrail::Config::from_toml_file(p).unwrap(),
+        None => cgrail::Config::default(),
+    };
+    let (rollouts, sd) = (args.rollouts, args.sd);
     let world = World::new(&config.world).unwrap();
     let a = &config.agent;
     let gamma: f64 = a.discount;
