@@ -10,6 +10,11 @@ Every call is the library behind the ``cgrail`` command line: ``run`` writes
 the bytes ``cgrail record`` writes, ``read`` gives the rows of ``cgrail export
 --format csv`` (and the list fields the CSV flattens), ``summarize`` the
 document of ``cgrail summarize --format json``.
+
+With Gymnasium installed, ``import cgrail`` also registers the world as the
+environment ``cgrail/Reach-v0`` (``cgrail.envs``): ``gym.make("cgrail/Reach-v0",
+goal="left", arm="left")``, and ``gym.make_vec(..., vectorization_mode=
+"vector_entry_point")`` for N worlds stepped in Rust in one call.
 """
 
 from __future__ import annotations
@@ -203,3 +208,17 @@ def summarize(paths: Union[PathLike, Iterable[PathLike]], every: Optional[int] =
     for note in notes:
         warnings.warn(note, RecordingWarning, stacklevel=2)
     return json.loads(text)
+
+
+def _register_envs() -> None:
+    """Register ``cgrail/Reach-v0`` when Gymnasium is installed (it is optional)."""
+    try:
+        import gymnasium  # noqa: F401
+    except ImportError:
+        return
+    from . import envs
+
+    envs.register()
+
+
+_register_envs()

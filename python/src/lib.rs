@@ -2,7 +2,8 @@
 //!
 //! Thin wrappers over the cgrail library: [`read`] (a recording's trials as
 //! an Arrow [`table::Table`]), [`run`] (`cgrail record` in one call) and
-//! [`summarize`] (`cgrail summarize --format json`). The Python package
+//! [`summarize`] (`cgrail summarize --format json`), and [`env::Worlds`]
+//! (the world stepped as the `cgrail/Reach-v0` environment). The Python package
 //! (`python/cgrail/`) adds defaults, warnings and progress bars.
 //!
 //! # Errors
@@ -26,6 +27,7 @@
 //! (as `cgrail record` does on Ctrl-C), and then the KeyboardInterrupt is
 //! raised.
 
+mod env;
 mod table;
 
 use std::path::{Path, PathBuf};
@@ -324,6 +326,7 @@ fn _cgrail(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("DamagedRecording", py.get_type::<DamagedRecording>())?;
     m.add("ConfigError", py.get_type::<ConfigError>())?;
     m.add_class::<table::Table>()?;
+    m.add_class::<env::Worlds>()?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
     m.add_function(wrap_pyfunction!(run, m)?)?;
     m.add_function(wrap_pyfunction!(summarize, m)?)?;
