@@ -1,6 +1,6 @@
 """Types of the native module ``cgrail._cgrail`` (use it through ``cgrail``)."""
 
-from typing import Any, Callable, List, Optional, Tuple
+from typing import Any, Callable, List, Optional, Tuple, Union
 
 __version__: str
 
@@ -61,3 +61,41 @@ def run(
     progress: Optional[Callable[[int, int], Any]] = None,
 ) -> Tuple[str, int, int, bool]: ...
 def summarize(paths: List[str], every: Optional[int] = None) -> Tuple[str, List[str]]: ...
+
+class Worlds:
+    """``n`` worlds of one reaching task (``cgrail/Reach-v0``), stepped together in Rust.
+
+    Use it through ``cgrail.envs`` (``gym.make("cgrail/Reach-v0")``). ``reset``
+    and ``step`` return ``(joints (n, 4) float64, obstacles (n, 9) int8,
+    change (n, 60, 80) float64 or None, reward (n,) float64, terminated (n,)
+    bool, truncated (n,) bool, context, steps, sphere, obstacle (n,) int64)``.
+    """
+
+    def __init__(
+        self,
+        n: int,
+        goal: Union[str, int, None] = None,
+        arm: str = "left",
+        context: Union[int, str, None] = None,
+        config_file: Optional[str] = None,
+        config_json: Optional[str] = None,
+        change_map: bool = False,
+        timeout_truncates: bool = False,
+    ) -> None: ...
+    def __len__(self) -> int: ...
+    @property
+    def max_steps(self) -> int: ...
+    @property
+    def max_delta(self) -> List[float]: ...
+    @property
+    def joint_limits(self) -> Tuple[List[float], List[float]]: ...
+    @property
+    def context(self) -> Optional[int]: ...
+    @property
+    def goal(self) -> int: ...
+    def seeded(self, i: int) -> bool: ...
+    def seed(self, i: int, seed: int) -> None: ...
+    def reset(self, mask: Optional[List[bool]] = None) -> Tuple[Any, ...]: ...
+    def step(self, actions: Any, autoreset: bool = False) -> Tuple[Any, ...]: ...
+    def render(self, i: int) -> Any: ...
+    def render_all(self) -> Any: ...

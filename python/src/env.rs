@@ -524,9 +524,9 @@ impl Worlds {
         batch.into_py(py)
     }
 
-    /// One step of every world. Without `autoreset` a world whose episode
-    /// is not running is an error; with it, such a world is reset instead
-    /// (its action ignored, reward 0).
+    /// One step of every world. A world never reset is an error, and so is
+    /// one whose episode ended, unless `autoreset`: then it is reset
+    /// instead (its action ignored, reward 0).
     #[pyo3(signature = (actions, autoreset=false))]
     fn step(
         &mut self,
@@ -535,7 +535,8 @@ impl Worlds {
         autoreset: bool,
     ) -> PyResult<Py<PyAny>> {
         let acts = self.actions(actions)?;
-        if !autoreset && let Some(i) = self.slots.iter().position(|s| !s.running) {
+        let stuck = |s: &Slot| !s.running && !(autoreset && s.ended);
+        if let Some(i) = self.slots.iter().position(stuck) {
             let what = if self.slots[i].ended {
                 "its episode ended (terminated or truncated)"
             } else {

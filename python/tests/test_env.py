@@ -230,6 +230,8 @@ def test_vector_env_bad_arguments_raise():
     with pytest.raises(ValueError, match="num_envs=0"):
         gym.make_vec(ID, num_envs=0, vectorization_mode="vector_entry_point")
     vec = gym.make_vec(ID, num_envs=3, vectorization_mode="vector_entry_point")
+    with pytest.raises(RuntimeError, match="never reset; call reset"):
+        vec.step(np.zeros((3, 4), np.float32))
     vec.reset(seed=0)
     with pytest.raises(ValueError, match="shape \\(3, 4\\)"):
         vec.step(np.zeros((2, 4), np.float32))
