@@ -19,8 +19,10 @@
 
 use std::sync::Arc;
 
+use arrow_array::ffi::FFI_ArrowSchema;
+use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 use arrow_array::{
-    Array, ArrayIterator, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch,
+    Array, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, RecordBatchIterator,
     StringArray, StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
 };
 use arrow_buffer::OffsetBuffer;
@@ -320,34 +322,33 @@ impl Table {
 
 #[pymethods]
 impl Table {
-    /// The Arrow C stream of the record batches (Arrow PyCapsule interface).
+    /// The Arrow C stream of the record batches (Arrow PyCapsule interface):
+    /// a capsule named `arrow_array_stream` holding an `ArrowArrayStream`
+    /// that the consumer moves out. A `requested_schema` is ignored, as the
+    /// interface allows: the table has one schema.
     #[pyo3(signature = (requested_schema=None))]
     fn __arrow_c_stream__<'py>(
         &self,
         py: Python<'py>,
         requested_schema: Option<Bound<'py, PyCapsule>>,
     ) -> PyResult<Bound<'py, PyCapsule>> {
-        let field = Field::new_struct("", self.schema.fields().clone(), false)
-            .with_metadata(self.schema.metadata.clone());
-        let arrays = self
-            .batches
-            .clone()
-            .into_iter()
-            .map(|b| Ok(Arc::new(StructArray::from(b)) as ArrayRef));
-        let reader = Box::new(ArrayIterator::new(arrays, Arc::new(field)));
-        Ok(pyo3_arrow::ffi::to_stream_pycapsule(
-            py,
-            reader,
-            requested_schema,
-        )?)
+        let _ = requested_schema;
+        let reader = RecordBatchIterator::new(
+            self.batches.clone().into_iter().map(Ok),
+            self.schema.clone(),
+        );
+        let stream = FFI_ArrowArrayStream::new(Box::new(reader));
+        // The capsule owns the stream; a consumer takes it by moving the
+        // struct out and marking it released, so the drop then releases
+        // nothing (the C stream interface's rule).
+        PyCapsule::new_with_value(py, stream, c"arrow_array_stream")
     }
 
-    /// The Arrow C schema of the table (Arrow PyCapsule interface).
+    /// The Arrow C schema of the table (Arrow PyCapsule interface): a
+    /// capsule named `arrow_schema`.
     fn __arrow_c_schema__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyCapsule>> {
-        Ok(pyo3_arrow::ffi::to_schema_pycapsule(
-            py,
-            self.schema.as_ref(),
-        )?)
+        let schema = FFI_ArrowSchema::try_from(self.schema.as_ref()).map_err(crate::arrow_err)?;
+        PyCapsule::new_with_value(py, schema, c"arrow_schema")
     }
 
     fn __len__(&self) -> usize {
