@@ -535,7 +535,8 @@ impl Worlds {
         autoreset: bool,
     ) -> PyResult<Py<PyAny>> {
         let acts = self.actions(actions)?;
-        let stuck = |s: &Slot| !s.running && !(autoreset && s.ended);
+        // Not running, and not an ended episode that autoreset restarts.
+        let stuck = |s: &Slot| !(s.running || autoreset && s.ended);
         if let Some(i) = self.slots.iter().position(stuck) {
             let what = if self.slots[i].ended {
                 "its episode ended (terminated or truncated)"
