@@ -194,7 +194,10 @@ struct Done<'a>(Option<(&'a std::sync::Mutex<Queue>, &'a std::sync::Condvar)>);
 impl Drop for Done<'_> {
     fn drop(&mut self) {
         if let Some((queue, freed)) = self.0 {
-            queue.lock().unwrap_or_else(|e| e.into_inner()).heavy_running -= 1;
+            queue
+                .lock()
+                .unwrap_or_else(|e| e.into_inner())
+                .heavy_running -= 1;
             freed.notify_all();
         }
     }
