@@ -11,47 +11,28 @@
 //! line per seed: the goal's performance at the end, its successes in its
 //! first 100 / 300 / 1000 attempts, the trial it was discovered, and the
 //! mean final scoop position of its time-outs.
-use cgrail::agent::System;
 use cgrail::experiment::{Experiment, Outcome, RunSpec, TraceStep};
 use cgrail::metrics::Performance;
 use cgrail::sim::{Arm, World};
 
+mod common;
+
 /// The centre goal's attempts per seed and window (see the module doc).
 #[derive(clap::Parser)]
 struct Args {
-    /// Seeds, A..B (B excluded).
-    #[arg(value_parser = seeds)]
-    seeds: std::ops::Range<u64>,
-    /// Trials per seed.
-    trials: u64,
-    /// A config file (TOML); the default world without one.
-    config: Option<std::path::PathBuf>,
-    /// The goal to follow, by sphere index (0 left, 1 centre, 2 right).
-    #[arg(long, default_value_t = 1)]
-    goal: u8,
+    #[command(flatten)]
+    runs: common::Runs,
     /// Attempts of that goal per printed window.
     #[arg(long, default_value_t = 250)]
     window: u64,
-    /// The system to run.
-    #[arg(long, default_value = "c-grail")]
-    system: System,
-    /// One summary line per seed only.
-    #[arg(long)]
-    quiet: bool,
-}
-
-fn seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
-    cgrail::sweep::parse_seeds(s).map_err(|e| e.to_string())
 }
 
 fn main() {
     let args = <Args as clap::Parser>::parse();
-    let config = match &args.config {
-        Some(p) => cgrail::Config::from_toml_file(p).unwrap(),
-        None => cgrail::Config::default(),
-    };
-    let (s0, s1, trials) = (args.seeds.start, args.seeds.end, args.trials);
-    let (target, window, quiet, system) = (args.goal, args.window, args.quiet, args.system);
+    let r = &args.runs;
+    let config = r.config();
+    let (s0, s1, trials) = (r.seeds.start, r.seeds.end, r.trials);
+    let (target, window, quiet, system) = (r.goal, args.window, r.quiet, r.system);
     let world = World::new(&config.world).unwrap();
     let mut worst_count = 0;
     for seed in s0..s1 {

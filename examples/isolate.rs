@@ -123,38 +123,22 @@ fn run_seed(
     res
 }
 
+mod common;
+
 /// One goal alone, many seeds (see the module doc).
 #[derive(clap::Parser)]
 struct Args {
-    /// Seeds, A..B (B excluded).
-    #[arg(value_parser = seeds)]
-    seeds: std::ops::Range<u64>,
-    /// Trials per seed.
-    trials: u64,
-    /// A config file (TOML); the default world without one.
-    config: Option<std::path::PathBuf>,
-    /// The goal, by sphere index (0 left, 1 centre, 2 right).
-    #[arg(long, default_value_t = 1)]
-    goal: u8,
+    #[command(flatten)]
+    runs: common::Runs,
     /// Worker threads.
     #[arg(long, default_value_t = 2)]
     threads: usize,
-    /// The system to run.
-    #[arg(long, default_value = "c-grail")]
-    system: System,
-    /// The summary only.
-    #[arg(long)]
-    quiet: bool,
     /// Keep only these plates, as nine bits (e.g. 0b110111011).
     #[arg(long, value_parser = mask, default_value = "0b111111111")]
     mask: u16,
     /// Let the touch sensor pass through the other spheres.
     #[arg(long)]
     pass_other_spheres: bool,
-}
-
-fn seeds(s: &str) -> Result<std::ops::Range<u64>, String> {
-    cgrail::sweep::parse_seeds(s).map_err(|e| e.to_string())
 }
 
 fn mask(s: &str) -> Result<u16, String> {
@@ -166,12 +150,10 @@ fn mask(s: &str) -> Result<u16, String> {
 
 fn main() {
     let args = <Args as clap::Parser>::parse();
-    let config = match &args.config {
-        Some(p) => cgrail::Config::from_toml_file(p).unwrap(),
-        None => cgrail::Config::default(),
-    };
-    let (s0, s1, trials) = (args.seeds.start, args.seeds.end, args.trials);
-    let (target, threads, system, quiet) = (args.goal, args.threads, args.system, args.quiet);
+    let r = &args.runs;
+    let config = r.config();
+    let (s0, s1, trials) = (r.seeds.start, r.seeds.end, r.trials);
+    let (target, threads, system, quiet) = (r.goal, args.threads, r.system, r.quiet);
     let (mask, other_ends) = (args.mask, !args.pass_other_spheres);
     let seeds: Vec<u64> = (s0..s1).collect();
     let mut results = vec![SeedResult::default(); seeds.len()];

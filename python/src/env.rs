@@ -516,11 +516,7 @@ impl Worlds {
             }
             Ok::<Batch, usize>(b)
         });
-        let batch = batch.map_err(|i| {
-            PyRuntimeError::new_err(format!(
-                "world {i} has no contexts stream: reset it with a seed first"
-            ))
-        })?;
+        let batch = batch.map_err(no_stream)?;
         batch.into_py(py)
     }
 
@@ -567,11 +563,7 @@ impl Worlds {
             }
             Ok::<Batch, usize>(b)
         });
-        let batch = batch.map_err(|i| {
-            PyRuntimeError::new_err(format!(
-                "world {i} has no contexts stream: reset it with a seed first"
-            ))
-        })?;
+        let batch = batch.map_err(no_stream)?;
         batch.into_py(py)
     }
 
@@ -609,4 +601,11 @@ impl Worlds {
         }
         PyArray4::from_owned_array(py, img)
     }
+}
+
+/// The error for world `i` stepped or reset before it had a contexts stream.
+fn no_stream(i: usize) -> PyErr {
+    PyRuntimeError::new_err(format!(
+        "world {i} has no contexts stream: reset it with a seed first"
+    ))
 }
