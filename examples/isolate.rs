@@ -212,11 +212,13 @@ fn main() {
         );
     }
     println!(
-        "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}",
+        "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}, goal-contexts {:.1} (max {})",
         seeds.len(),
         below(0.3),
         below(0.5),
         sum / seeds.len() as f64,
         sorted[sorted.len() / 10],
+        results.iter().map(|r| r.contexts).sum::<usize>() as f64 / seeds.len() as f64,
+        results.iter().map(|r| r.contexts).max().unwrap_or(0),
     );
 }
