@@ -148,6 +148,39 @@ fn sampled_offsets(f: &Fixture) -> Vec<u64> {
     v
 }
 
+/// The index of `bytes` says what the whole reading says (or fails with
+/// its error), and its chunks stream exactly the reading's records, in
+/// order; returns the reading.
+fn check_index(bytes: &[u8], what: &str) -> cgrail::Result<record::Recording> {
+    let path = Path::new("damaged.mcap");
+    let read = record::read_bytes(path, bytes);
+    let index = record::read_index(path, bytes);
+    let (r, ix) = match (read, index) {
+        (Ok(r), Ok(ix)) => (r, ix),
+        (Err(a), Err(b)) => {
+            assert_eq!(a.to_string(), b.to_string(), "{what}");
+            return Err(a);
+        }
+        (a, b) => panic!("{what}: read {:?}, index {:?}", a.err(), b.err()),
+    };
+    assert_eq!(ix.header, r.header, "{what}");
+    assert_eq!(ix.trials, r.trials(), "{what}");
+    assert_eq!(ix.expected, r.expected, "{what}");
+    assert_eq!(ix.lost, r.lost, "{what}");
+    assert_eq!(ix.intact, r.intact(), "{what}");
+    assert_eq!(ix.damage, r.damage, "{what}");
+    assert_eq!(ix.warning(), r.warning(), "{what}");
+    assert_eq!(ix.chunks.iter().map(|c| c.count).sum::<u64>(), ix.trials);
+    let mut streamed: Vec<TrialRecord> = Vec::new();
+    for chunk in ix.trials_in(bytes) {
+        let chunk = chunk.unwrap_or_else(|e| panic!("{what}: {e}"));
+        assert!(!chunk.is_empty(), "{what}");
+        streamed.extend(chunk);
+    }
+    assert!(streamed == r.records, "{what}: streamed trials differ");
+    Ok(r)
+}
+
 /// What every reader must do with damaged bytes; returns the recording if
 /// it was readable.
 fn check_read(
@@ -156,7 +189,7 @@ fn check_read(
     what: &str,
     may_lose: Range<u64>,
 ) -> Option<record::Recording> {
-    let r = record::read_bytes(Path::new("damaged.mcap"), bytes).ok()?;
+    let r = check_index(bytes, what).ok()?;
     // No trial differs from the original, and none outside the damage is lost.
     for rec in &r.records {
         assert_eq!(
@@ -409,7 +442,7 @@ proptest::proptest! {
         if let Some(c) = cut {
             b.truncate((c * b.len() as f64) as usize);
         }
-        if let Ok(r) = record::read_bytes(Path::new("fuzzed.mcap"), &b) {
+        if let Ok(r) = check_index(&b, "fuzzed") {
             let mut last = None;
             for rec in &r.records {
                 proptest::prop_assert_eq!(rec, &f.records[rec.trial as usize]);
@@ -426,6 +459,87 @@ proptest::proptest! {
         }
         let _ = cgrail::doctor::doctor_bytes(Path::new("fuzzed.mcap"), &b);
     }
+}
+
+#[test]
+fn the_index_streams_exactly_the_trials_read_of_intact_cut_damaged_and_interrupted_files() {
+    let f = fixture();
+    // Intact.
+    let r = check_index(&f.bytes, "intact").unwrap();
+    assert!(r.is_complete() && r.records == f.records);
+    let ix = record::read_index(Path::new("a.mcap"), &f.bytes).unwrap();
+    assert_eq!(ix.chunks.len(), 4);
+    assert!(ix.warning().is_none() && !ix.is_damaged());
+    // Other bytes than the indexed file's are an error, not other trials.
+    let other = record::read_index(Path::new("a.mcap"), &f.bytes).unwrap();
+    assert!(
+        other
+            .chunk_trials(&f.bytes[..f.bytes.len() / 2], 3)
+            .is_err()
+    );
+    assert!(other.chunk_trials(&f.bytes, 4).is_err());
+    // Cut in the third chunk: two chunks' trials.
+    let (third, _) = &f.chunk_trials[2];
+    let cut = &f.bytes[..(third.start + third.end) as usize / 2];
+    let r = check_index(cut, "cut").unwrap();
+    let ix = record::read_index(Path::new("damaged.mcap"), cut).unwrap();
+    assert!(ix.is_cut() && ix.chunks.len() == 2, "{:?}", ix.chunks);
+    assert_eq!(r.records[..], f.records[..r.records.len()]);
+    // A damaged second chunk: the trials before and after it.
+    let (second, lost) = &f.chunk_trials[1];
+    let mut damaged = f.bytes.clone();
+    damaged[(second.start + second.end) as usize / 2] ^= 0x10;
+    let r = check_index(&damaged, "damaged chunk").unwrap();
+    assert_eq!(r.lost, [(*lost).clone().into()]);
+    let ix = record::read_index(Path::new("damaged.mcap"), &damaged).unwrap();
+    assert!(ix.is_damaged() && ix.chunks.len() == 3);
+    assert!(ix.warning().unwrap().contains("damaged"));
+    // A single flipped bit in a chunk's framing, undone by the scan: the
+    // index reads that chunk with the bit undone.
+    let mut framing = f.bytes.clone();
+    framing[second.start as usize + 3] ^= 0x04;
+    let r = check_index(&framing, "framing").unwrap();
+    assert!(r.records == f.records, "{:?}", r.damage);
+    assert!(r.damage.iter().any(|d| d.corrected), "{:?}", r.damage);
+    // Interrupted (Ctrl-C): closed, undamaged, shorter.
+    let dir = TempDir::new("index-interrupt");
+    let plan = RecordPlan {
+        spec: RunSpec {
+            system: System::CGrail,
+            seed: 12,
+            trials: TRIALS,
+            config: Default::default(),
+        },
+        output: dir.path("int.mcap"),
+        force: true,
+        checkpoints: CheckpointPolicy {
+            every: EVERY,
+            budget_bytes: 1 << 40,
+        },
+    };
+    let stop = AtomicBool::new(false);
+    let report = record::record(&plan, &stop, &mut |done, _| {
+        if done == 130 {
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+    })
+    .unwrap();
+    assert!(report.interrupted && report.trials == 130);
+    let bytes = std::fs::read(&plan.output).unwrap();
+    let r = check_index(&bytes, "interrupted").unwrap();
+    assert!(r.damage.is_empty() && r.records[..] == f.records[..130]);
+    let ix = record::read_index(&plan.output, &bytes).unwrap();
+    assert!(ix.warning().unwrap().contains("130 of 200"));
+    // Refusals are the reader's: no trial at all, and not a recording.
+    let head = &f.bytes[..f.chunk_trials[0].0.start as usize + 20];
+    assert!(check_index(head, "head only").unwrap().records.is_empty());
+    let e = record::read_index(Path::new("damaged.mcap"), head)
+        .unwrap()
+        .require_trials()
+        .unwrap_err();
+    assert!(e.to_string().contains("no intact trial"), "{e}");
+    assert!(check_index(b"", "empty").is_err());
+    assert!(check_index(b"trial,context\n0,1\n", "csv").is_err());
 }
 
 /// The byte range of the first region that `pick` accepts.

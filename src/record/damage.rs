@@ -3,6 +3,7 @@
 //! damaged parts of the file ([`Damage`]) and trial ranges ([`TrialRange`]).
 
 use std::ops::Range;
+use std::path::Path;
 
 use serde::Serialize;
 
@@ -66,4 +67,60 @@ pub fn ranges_text(r: &[TrialRange]) -> String {
         .map(|x| x.to_string())
         .collect::<Vec<_>>()
         .join(", ")
+}
+
+/// The `part` of the [`Damage`] that says a file is cut.
+pub const END_OF_FILE: &str = "end of file";
+
+pub(super) fn is_cut(damage: &[Damage]) -> bool {
+    damage.iter().any(|d| d.part == END_OF_FILE)
+}
+
+/// [`super::Recording::warning`] of a reading: its damage, lost and intact trial
+/// ranges, `n` intact trials of `requested`.
+pub(super) fn warning(
+    path: &Path,
+    damage: &[Damage],
+    lost: &[TrialRange],
+    intact: &[TrialRange],
+    n: u64,
+    requested: u64,
+) -> Option<String> {
+    let p = path.display();
+    if !damage.is_empty() {
+        let what = if is_cut(damage) {
+            "truncated"
+        } else {
+            "damaged"
+        };
+        let parts: Vec<String> = damage
+            .iter()
+            .map(|d| {
+                if d.corrected {
+                    format!("{} (corrected)", d.part)
+                } else {
+                    d.part.clone()
+                }
+            })
+            .collect();
+        let next = if lost.is_empty() {
+            format!("`cgrail repair {p} -o FIXED.mcap` rewrites it")
+        } else {
+            format!("`cgrail repair {p} -o FIXED.mcap` rebuilds the lost trials by re-execution")
+        };
+        return Some(format!(
+            "{p}: {what} ({}); using its {n} intact trials ({}), lost: {}; \
+             `cgrail doctor {p}` shows every part, {next}",
+            parts.join(", "),
+            ranges_text(intact),
+            ranges_text(lost),
+        ));
+    }
+    if n < requested {
+        return Some(format!(
+            "{p}: holds {n} of {requested} trials (the recording was interrupted); \
+             `cgrail record --resume {p}` completes it"
+        ));
+    }
+    None
 }

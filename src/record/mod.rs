@@ -36,8 +36,9 @@
 //! A cut or damaged file loses only what is damaged: [`scan`] walks it
 //! record by record, checking every CRC and finding its way past damage,
 //! [`reader`] keeps every intact trial and checkpoint and lists what is
-//! lost ([`damage`]), and [`repair()`] rebuilds the original bytes by
-//! re-execution.
+//! lost ([`damage`]), [`index`] reads the same trials back one chunk at a
+//! time (for streaming them), and [`repair()`] rebuilds the original bytes
+//! by re-execution.
 //!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
 //! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other
@@ -53,6 +54,7 @@
 pub mod caps;
 pub mod checkpoint;
 pub mod damage;
+pub mod index;
 pub mod reader;
 pub mod recorder;
 pub mod repair;
@@ -61,7 +63,8 @@ pub mod schema;
 pub mod writer;
 
 pub use reader::{
-    Checkpoint, Damage, Recording, TrialRange, read, read_bytes, read_scanned, read_with_trials,
+    Checkpoint, Damage, Index, Recording, TrialRange, UsedChunk, read, read_bytes, read_index,
+    read_scanned, read_with_trials,
 };
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
 pub use repair::{RepairPlan, RepairReport, repair, repair_bytes};

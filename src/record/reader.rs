@@ -39,8 +39,11 @@ use std::path::{Path, PathBuf};
 use mcap::records::Record;
 
 pub use super::checkpoint::Checkpoint;
-pub use super::damage::{Damage, TrialRange, ranges_text};
-use super::scan::{self, DataCrc, Part, Scan, Status};
+pub use super::damage::{Damage, END_OF_FILE, TrialRange, ranges_text};
+use super::damage::{is_cut, warning};
+use super::index::chunk_trials;
+pub use super::index::{Index, UsedChunk, read_index};
+use super::scan::{self, DataCrc, Keep, Part, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
@@ -119,7 +122,7 @@ impl Recording {
 
     /// True when the file is cut (it ends before its data end record).
     pub fn is_cut(&self) -> bool {
-        self.damage.iter().any(|d| d.part == END_OF_FILE)
+        is_cut(&self.damage)
     }
 
     /// True when the file is undamaged and holds every requested trial.
@@ -129,48 +132,14 @@ impl Recording {
 
     /// A one-line warning when the recording is cut, damaged or unfinished.
     pub fn warning(&self) -> Option<String> {
-        let p = self.path.display();
-        let n = self.trials();
-        if !self.damage.is_empty() {
-            let what = if self.is_cut() {
-                "truncated"
-            } else {
-                "damaged"
-            };
-            let parts: Vec<String> = self
-                .damage
-                .iter()
-                .map(|d| {
-                    if d.corrected {
-                        format!("{} (corrected)", d.part)
-                    } else {
-                        d.part.clone()
-                    }
-                })
-                .collect();
-            let next = if self.lost.is_empty() {
-                format!("`cgrail repair {p} -o FIXED.mcap` rewrites it")
-            } else {
-                format!(
-                    "`cgrail repair {p} -o FIXED.mcap` rebuilds the lost trials by re-execution"
-                )
-            };
-            return Some(format!(
-                "{p}: {what} ({}); using its {n} intact trials ({}), lost: {}; \
-                 `cgrail doctor {p}` shows every part, {next}",
-                parts.join(", "),
-                ranges_text(&self.intact()),
-                ranges_text(&self.lost),
-            ));
-        }
-        if n < self.header.spec.trials {
-            return Some(format!(
-                "{p}: holds {n} of {} trials (the recording was interrupted); \
-                 `cgrail record --resume {p}` completes it",
-                self.header.spec.trials
-            ));
-        }
-        None
+        warning(
+            &self.path,
+            &self.damage,
+            &self.lost,
+            &self.intact(),
+            self.trials(),
+            self.header.spec.trials,
+        )
     }
 
     /// The latest checkpoint taken at or before `trial` trials, if any.
@@ -178,9 +147,6 @@ impl Recording {
         self.checkpoints.iter().rev().find(|c| c.trials <= trials)
     }
 }
-
-/// The `part` of the [`Damage`] that says a file is cut.
-pub const END_OF_FILE: &str = "end of file";
 
 /// Read the recording at `path`.
 pub fn read(path: &Path) -> Result<Recording> {
@@ -195,22 +161,31 @@ pub fn read(path: &Path) -> Result<Recording> {
 pub fn read_with_trials(path: &Path) -> Result<Recording> {
     let rec = read(path)?;
     if rec.trials() == 0 {
-        let why = rec
-            .warning()
-            .unwrap_or_else(|| format!("{}: holds no trial", path.display()));
-        return Err(Error::Format {
-            path: path.to_path_buf(),
-            message: format!(
-                "no intact trial to work on ({why}); `cgrail doctor {}` shows why",
-                path.display()
-            ),
-        });
+        return Err(no_trial(path, rec.warning()));
     }
     Ok(rec)
 }
 
+/// The refusal of [`read_with_trials`] (and [`Index::require_trials`]).
+pub(super) fn no_trial(path: &Path, warning: Option<String>) -> Error {
+    let why = warning.unwrap_or_else(|| format!("{}: holds no trial", path.display()));
+    Error::Format {
+        path: path.to_path_buf(),
+        message: format!(
+            "no intact trial to work on ({why}); `cgrail doctor {}` shows why",
+            path.display()
+        ),
+    }
+}
+
 /// Read a recording from `bytes`; `path` names it in messages.
 pub fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Recording> {
+    not_empty(path, bytes)?;
+    let s = scan::scan(bytes);
+    read_scanned(path, &s)
+}
+
+pub(super) fn not_empty(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.is_empty() {
         return Err(Error::Format {
             path: path.to_path_buf(),
@@ -219,12 +194,48 @@ pub fn read_bytes(path: &Path, bytes: &[u8]) -> Result<Recording> {
                     .into(),
         });
     }
-    let s = scan::scan(bytes);
-    read_scanned(path, &s)
+    Ok(())
 }
 
-/// Turn a [`scan::scan`] of a file into a [`Recording`] (see the module doc).
+/// Turn a [`scan::scan`] of a file into a [`Recording`] (see the module
+/// doc). The scan must keep every record ([`Keep::Everything`]; a scan
+/// that does not is refused as [`Error::Invalid`]: read its file with
+/// [`read_index`]).
 pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
+    if s.kept != Keep::Everything {
+        return Err(Error::Invalid(
+            "read_scanned needs a scan that keeps every chunk's records".into(),
+        ));
+    }
+    let mut records: Vec<TrialRecord> = Vec::new();
+    let (index, checkpoints, checkpoint_spans) =
+        assemble(path, s, None, &mut |got| records.extend(got))?;
+    Ok(Recording {
+        path: index.path,
+        header: index.header,
+        records,
+        checkpoints,
+        expected: index.expected,
+        lost: index.lost,
+        damage: index.damage,
+        checkpoint_spans,
+    })
+}
+
+/// An [`Index`], the intact checkpoints and where they lie.
+pub(super) type Assembled = (Index, Vec<Checkpoint>, Vec<(u64, Range<u64>)>);
+
+/// The reading rules, for [`read_scanned`] and [`read_index`]: what a
+/// scan of a file holds, checked. Each accepted chunk's trials, read by
+/// [`chunk_trials`], go to `keep`, in trial order. A chunk's records are
+/// the scan's ([`scan::FoundChunk::records`]) or, given the file's `bytes`,
+/// opened again from them one chunk at a time ([`scan::open_chunk`]).
+pub(super) fn assemble(
+    path: &Path,
+    s: &Scan,
+    bytes: Option<&[u8]>,
+    keep: &mut dyn FnMut(Vec<TrialRecord>),
+) -> Result<Assembled> {
     let fail = |message: String| Error::Format {
         path: path.to_path_buf(),
         message,
@@ -367,50 +378,51 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
     };
 
     // Trials, chunk by chunk.
-    let mut records: Vec<TrialRecord> = Vec::new();
-    // (byte range, first trial, one past the last) of each chunk used.
-    let mut spans: Vec<(Range<u64>, u64, u64)> = Vec::new();
+    let mut chunks: Vec<UsedChunk> = Vec::new();
     let mut rejected: BTreeMap<usize, String> = BTreeMap::new();
+    // The trials read so far: how many, their ranges, the gaps between them.
+    let mut count = 0u64;
+    let mut intact: Vec<TrialRange> = Vec::new();
+    let mut lost: Vec<TrialRange> = Vec::new();
     for c in &s.chunks {
-        let mut got = Vec::new();
-        let mut problem = None;
-        let next = records.last().map_or(0, |r| r.trial + 1);
-        for rec in &c.records {
-            let Record::Message { header: mh, data } = rec else {
-                continue;
-            };
-            if Some(mh.channel_id) != channel {
-                continue;
-            }
-            let due = got.last().map_or(next, |r: &TrialRecord| r.trial + 1);
-            match schema::decode_trial(data) {
-                Err(e) => {
-                    problem = Some(format!("trial {} does not decode: {e}", mh.log_time));
-                    break;
-                }
-                Ok(r)
-                    if r.trial != mh.log_time || r.trial < due || r.trial >= header.spec.trials =>
-                {
-                    problem = Some(format!(
-                        "found trial {} (log time {}) where one of trials {due}..{} was due",
-                        r.trial, mh.log_time, header.spec.trials
-                    ));
-                    break;
-                }
-                Ok(r) => got.push(r),
-            }
-        }
-        match problem {
-            Some(m) => {
+        let range = s.regions[c.region].range();
+        let opened = bytes.map(|b| scan::open_chunk(b, range.clone(), s.corrected));
+        let next = chunks.last().map_or(0, |u| u.trials.end);
+        let got = match &opened {
+            None => chunk_trials(&c.records, channel, next, header.spec.trials),
+            Some(Ok(records)) => chunk_trials(records, channel, next, header.spec.trials),
+            Some(Err(why)) => Err(why.clone()),
+        };
+        drop(opened);
+        let got = match got {
+            Ok(got) => got,
+            Err(m) => {
                 rejected.insert(c.region, m);
+                continue;
             }
-            None => {
-                if let (Some(a), Some(b)) = (got.first(), got.last()) {
-                    spans.push((s.regions[c.region].range(), a.trial, b.trial + 1));
+        };
+        let (Some(a), Some(b)) = (got.first(), got.last()) else {
+            continue;
+        };
+        chunks.push(UsedChunk {
+            bytes: range,
+            trials: a.trial..b.trial + 1,
+            count: got.len() as u64,
+        });
+        for r in &got {
+            let at = intact.last().map_or(0, |l| l.to);
+            match intact.last_mut() {
+                Some(last) if last.to == r.trial => last.to += 1,
+                _ => {
+                    if r.trial > at {
+                        lost.push((at..r.trial).into());
+                    }
+                    intact.push((r.trial..r.trial + 1).into());
                 }
-                records.extend(got);
             }
         }
+        count += got.len() as u64;
+        keep(got);
     }
     if channel.is_none() && header.spec.trials > 0 && !data_damaged && s.data_end.is_some() {
         return Err(fail(
@@ -448,7 +460,7 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
     }
 
     // How many trials the file should hold.
-    let end = records.last().map_or(0, |r| r.trial + 1);
+    let end = chunks.last().map_or(0, |u| u.trials.end);
     let stop = checkpoints
         .iter()
         .rev()
@@ -484,8 +496,8 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
             return l;
         }
         match &r.part {
-            Part::Chunk => match spans.iter().find(|(b, _, _)| b.start == r.offset) {
-                Some((_, a, b)) => format!("chunk (trials {a}..{b})"),
+            Part::Chunk => match chunks.iter().find(|u| u.bytes.start == r.offset) {
+                Some(u) => format!("chunk (trials {}..{})", u.trials.start, u.trials.end),
                 None => "chunk".into(),
             },
             other => other.to_string(),
@@ -587,26 +599,18 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
     damage.sort_by_key(|d| (d.offset, d.len));
 
     // Which trials are lost, and with which part.
-    let mut lost: Vec<TrialRange> = Vec::new();
-    let mut at = 0;
-    for r in &records {
-        if r.trial > at {
-            lost.push((at..r.trial).into());
-        }
-        at = r.trial + 1;
-    }
-    if expected > at {
-        lost.push((at..expected).into());
+    if expected > end {
+        lost.push((end..expected).into());
     }
     for l in &lost {
-        let lo = spans
+        let lo = chunks
             .iter()
-            .find(|(_, _, b)| *b == l.from)
-            .map_or(0, |(b, _, _)| b.end);
-        let hi = spans
+            .find(|u| u.trials.end == l.from)
+            .map_or(0, |u| u.bytes.end);
+        let hi = chunks
             .iter()
-            .find(|(_, a, _)| *a == l.to)
-            .map_or(u64::MAX, |(b, _, _)| b.start);
+            .find(|u| u.trials.start == l.to)
+            .map_or(u64::MAX, |u| u.bytes.start);
         let holder = damage
             .iter()
             .position(|d| {
@@ -634,16 +638,19 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
             }),
         }
     }
-    Ok(Recording {
+    let index = Index {
         path: path.to_path_buf(),
         header,
-        records,
-        checkpoints,
+        trials: count,
         expected,
         lost,
+        intact,
         damage,
-        checkpoint_spans,
-    })
+        chunks,
+        channel,
+        corrected: s.corrected,
+    };
+    Ok((index, checkpoints, checkpoint_spans))
 }
 
 fn check_schema(header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<(), String> {

@@ -8,6 +8,12 @@
 //! own, or is damaged, and hands back the content of the intact ones.
 //! [`super::reader`] turns that into a [`super::Recording`].
 //!
+//! [`scan`] keeps every intact chunk's records; [`scan_keeping`] with
+//! [`Keep::Definitions`] checks every chunk just as well but keeps only its
+//! schema and channel records, and [`open_chunk`] decompresses one chunk
+//! again from the file's bytes when its messages are wanted (the reader's
+//! [`super::index::Index`], which streams a recording's trials).
+//!
 //! # Design
 //!
 //! - **Nothing unchecked is used.** A chunk is used only when it
@@ -57,6 +63,7 @@ use std::ops::Range;
 use mcap::records::{self, Record, op};
 
 mod parse;
+pub use parse::open_chunk;
 use parse::{Content, Meter, guess, read_u32, read_u64, record_at, resync, tail};
 
 /// Bytes of a damaged region's start that may hold a located flipped bit.
@@ -168,8 +175,20 @@ pub struct FoundChunk {
     pub region: usize,
     /// Its header.
     pub header: records::ChunkHeader,
-    /// The records it holds, in order.
+    /// The records it holds, in order; only its schema and channel records
+    /// when the scan keeps [`Keep::Definitions`].
     pub records: Vec<Record<'static>>,
+}
+
+/// What a scan keeps of each intact chunk's records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// All of them (schemas, channels, messages).
+    Everything,
+    /// Only its schema and channel records: its messages are checked as
+    /// they are with [`Keep::Everything`] and dropped, so the scan holds at
+    /// most one chunk's messages at a time; [`open_chunk`] reads them again.
+    Definitions,
 }
 
 /// The summary section, when the footer's CRC of it matches.
@@ -245,6 +264,8 @@ pub struct Scan {
     /// Why the walk gave up on the file (its failed checks cost more than
     /// any file cgrail writes can make them cost): readers refuse it.
     pub refused: Option<String>,
+    /// What it kept of the chunks' records.
+    pub kept: Keep,
 }
 
 impl Scan {
@@ -286,9 +307,15 @@ impl Scan {
     }
 }
 
-/// Walk `bytes` as an MCAP file (see the module doc).
+/// Walk `bytes` as an MCAP file (see the module doc), keeping every
+/// intact chunk's records.
 pub fn scan(bytes: &[u8]) -> Scan {
-    let first = walk(bytes);
+    scan_keeping(bytes, Keep::Everything)
+}
+
+/// [`scan`], keeping what `keep` says of the chunks' records.
+pub fn scan_keeping(bytes: &[u8], keep: Keep) -> Scan {
+    let first = walk(bytes, keep);
     if first.refused.is_some() {
         return first;
     }
@@ -305,7 +332,7 @@ pub fn scan(bytes: &[u8]) -> Scan {
     };
     let mut fixed = bytes.to_vec();
     fixed[flip.offset as usize] ^= 1 << flip.bit;
-    let mut second = walk(&fixed);
+    let mut second = walk(&fixed, keep);
     let clean = second.data_crc == DataCrc::Match
         && second
             .regions
@@ -426,7 +453,7 @@ pub fn locate_flip(
 }
 
 /// One pass over the file (no correction).
-fn walk(b: &[u8]) -> Scan {
+fn walk(b: &[u8], keep: Keep) -> Scan {
     let len = b.len() as u64;
     let mut s = Scan {
         len,
@@ -441,6 +468,7 @@ fn walk(b: &[u8]) -> Scan {
         summary_problem: None,
         corrected: None,
         refused: None,
+        kept: keep,
     };
     let mut meter = Meter::new(b.len());
     if b.len() < 8 {
@@ -503,8 +531,11 @@ fn walk(b: &[u8]) -> Scan {
                             data,
                         });
                     }
-                    Content::Chunk(header, records, note) => {
+                    Content::Chunk(header, mut records, note) => {
                         seen_content = true;
+                        if keep == Keep::Definitions {
+                            records.retain(|r| !matches!(r, Record::Message { .. }));
+                        }
                         let status = match note {
                             Some(n) => Status::Inconsistent(n),
                             None => Status::Intact,
@@ -646,37 +677,4 @@ fn region_of(start: usize, end: usize, part: Part, status: Status) -> Region {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn locate_flip_finds_a_single_bit_by_its_crc_syndrome() {
-        let data: Vec<u8> = (0..20_000u32)
-            .map(|i| (i.wrapping_mul(2_654_435_761u32) >> 13) as u8)
-            .collect();
-        let crc = crc32fast::hash(&data);
-        let head = 0..5000u64;
-        for (k, j) in [(0usize, 0u8), (17, 3), (1999, 7), (4000, 5)] {
-            let mut d = data.clone();
-            d[k] ^= 1 << j;
-            let syndrome = crc ^ crc32fast::hash(&d);
-            let got = locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head));
-            assert_eq!(
-                got,
-                Some(Flip {
-                    offset: k as u64,
-                    bit: j
-                }),
-                "byte {k} bit {j}"
-            );
-        }
-        // A bit outside the candidates is not claimed by one inside.
-        let mut d = data.clone();
-        d[15_000] ^= 4;
-        let syndrome = crc ^ crc32fast::hash(&d);
-        assert_eq!(
-            locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head)),
-            None
-        );
-    }
-}
+mod tests;

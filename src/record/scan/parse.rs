@@ -8,6 +8,7 @@
 //! counts what failed checks cost.
 
 use std::collections::BTreeMap;
+use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
@@ -162,7 +163,7 @@ fn check_record(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found,
             Content::Attachment(h, data)
         }
         op::CHUNK => {
-            let (h, records, note) = open_chunk(body)?;
+            let (h, records, note) = check_chunk(body)?;
             Content::Chunk(h, records, note)
         }
         op::DATA_END if rlen == 4 => Content::DataEnd,
@@ -418,11 +419,42 @@ fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>),
     Ok((header, data.to_vec()))
 }
 
+/// The records of the intact chunk at `range` of a file's `bytes` (a
+/// [`super::Region`] of its [`super::Scan`]), checked and decompressed again, with the
+/// scan's [`super::Scan::corrected`] bit undone when it lies in the chunk's framing.
+/// The error says why they do not check, which cannot happen for the bytes
+/// the scan walked.
+pub fn open_chunk(
+    bytes: &[u8],
+    range: Range<u64>,
+    corrected: Option<super::Flip>,
+) -> Result<Vec<Record<'static>>, String> {
+    let outside = || format!("no chunk at bytes {}..{}", range.start, range.end);
+    let start = usize::try_from(range.start).map_err(|_| outside())?;
+    let end = usize::try_from(range.end).map_err(|_| outside())?;
+    let mut record = std::borrow::Cow::Borrowed(bytes.get(start..end).ok_or_else(outside)?);
+    if let Some(f) = corrected.filter(|f| range.contains(&f.offset)) {
+        record.to_mut()[(f.offset - range.start) as usize] ^= 1 << f.bit;
+    }
+    let rlen = read_u64(&record, 1).ok_or_else(outside)?;
+    if record[0] != op::CHUNK || rlen != range.end - range.start - 9 {
+        return Err(outside());
+    }
+    open_chunk_body(&record[9..])
+}
+
+/// The records of a chunk record's `body` (after its opcode and length).
+fn open_chunk_body(body: &[u8]) -> Result<Vec<Record<'static>>, String> {
+    check_chunk(body)
+        .map(|(_, records, _)| records)
+        .map_err(|f| f.why)
+}
+
 type OpenChunk = (records::ChunkHeader, Vec<Record<'static>>, Option<String>);
 
 /// Decompress and check a chunk; the note says which header field disagrees
 /// with its (CRC-checked) content.
-fn open_chunk(body: &[u8]) -> Result<OpenChunk, Failed> {
+fn check_chunk(body: &[u8]) -> Result<OpenChunk, Failed> {
     let bad = || Failed::from("a malformed chunk header");
     let mut c = Cur::new(body);
     let message_start_time = c.u64().ok_or_else(bad)?;

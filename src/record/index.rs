@@ -1,0 +1,183 @@
+//! A recording read for streaming its trials: an [`Index`] of the file
+//! (what [`super::Recording`] says of it, without its trials) and the
+//! file's bytes, read back one chunk of trials at a time.
+//!
+//! # Design
+//!
+//! [`read_index`] applies the reader's rules ([`super::reader`]) with a scan
+//! that keeps no chunk's messages ([`scan::Keep::Definitions`]): each chunk
+//! is decompressed again when its trials are read and checked, and dropped
+//! before the next. So reading the index holds the file and at most one
+//! chunk; [`Index::chunk_trials`] later reads one chunk's trials from the
+//! same bytes. Both go through [`chunk_trials`], the one place a chunk's
+//! messages become trials (or a reason the chunk is not used).
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use mcap::records::Record;
+
+use super::damage::{Damage, TrialRange, is_cut, warning};
+use super::reader::{assemble, no_trial, not_empty};
+use super::scan::{self, Flip, Keep};
+use super::schema::{self, RecordingHeader};
+use crate::error::{Error, Result};
+use crate::experiment::TrialRecord;
+
+/// A recording read without keeping its trials: what [`super::Recording`] says of
+/// the file (the same checks, damage and trial ranges: [`read_index`] and
+/// [`super::read`] apply one set of rules), and which chunks hold its intact
+/// trials, so that [`Index::chunk_trials`] reads them one chunk at a time
+/// from the file's bytes.
+#[derive(Debug, Clone)]
+pub struct Index {
+    /// The file it was read from.
+    pub path: PathBuf,
+    /// What the recording says about itself.
+    pub header: RecordingHeader,
+    /// Number of intact trial records ([`super::Recording::trials`]).
+    pub trials: u64,
+    /// How many trials the file should hold ([`super::Recording::expected`]).
+    pub expected: u64,
+    /// Trial ranges of `0..expected` that are lost ([`super::Recording::lost`]).
+    pub lost: Vec<TrialRange>,
+    /// The intact trial ranges, in order ([`super::Recording::intact`]).
+    pub intact: Vec<TrialRange>,
+    /// Every damaged part, in file order ([`super::Recording::damage`]).
+    pub damage: Vec<Damage>,
+    /// The chunks whose trials are used, in file and trial order: their
+    /// trials, in this order, are [`super::Recording::records`].
+    pub chunks: Vec<UsedChunk>,
+    /// The `/trial` channel's id, when known.
+    pub channel: Option<u16>,
+    /// The flipped bit the scan located and undid, if any.
+    pub corrected: Option<Flip>,
+}
+
+/// A chunk whose trials a reading uses.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct UsedChunk {
+    /// Its byte range in the file.
+    pub bytes: Range<u64>,
+    /// Its first trial and one past its last.
+    pub trials: Range<u64>,
+    /// How many trials it holds.
+    pub count: u64,
+}
+
+impl Index {
+    /// True when some part of the file is damaged or it is cut.
+    pub fn is_damaged(&self) -> bool {
+        !self.damage.is_empty()
+    }
+
+    /// True when the file is cut (it ends before its data end record).
+    pub fn is_cut(&self) -> bool {
+        is_cut(&self.damage)
+    }
+
+    /// [`super::Recording::warning`].
+    pub fn warning(&self) -> Option<String> {
+        warning(
+            &self.path,
+            &self.damage,
+            &self.lost,
+            &self.intact,
+            self.trials,
+            self.header.spec.trials,
+        )
+    }
+
+    /// The index, unless it holds no intact trial: then the refusal of
+    /// [`super::read_with_trials`], with its message.
+    pub fn require_trials(self) -> Result<Index> {
+        if self.trials == 0 {
+            return Err(no_trial(&self.path, self.warning()));
+        }
+        Ok(self)
+    }
+
+    /// The trials of [`Index::chunks`]`[i]`, in trial order, decompressed
+    /// and decoded again from `bytes`, the file the index was read from.
+    /// Other bytes than those give an error.
+    pub fn chunk_trials(&self, bytes: &[u8], i: usize) -> Result<Vec<TrialRecord>> {
+        let changed = |why: String| Error::Format {
+            path: self.path.clone(),
+            message: format!(
+                "its chunk {i} no longer reads as it did when the file was indexed ({why}): \
+                 the bytes are not the file's"
+            ),
+        };
+        let u = self
+            .chunks
+            .get(i)
+            .ok_or_else(|| changed(format!("the index has {} chunks", self.chunks.len())))?;
+        let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
+        let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected).map_err(&changed)?;
+        let got = chunk_trials(&records, self.channel, next, self.header.spec.trials)
+            .map_err(&changed)?;
+        let first = got.first().map(|r| r.trial);
+        let end = got.last().map(|r| r.trial + 1);
+        if got.len() as u64 != u.count || first != Some(u.trials.start) || end != Some(u.trials.end)
+        {
+            return Err(changed(format!(
+                "{} trials from {first:?}, not {} from {}",
+                got.len(),
+                u.count,
+                u.trials.start
+            )));
+        }
+        Ok(got)
+    }
+
+    /// Every intact trial, one chunk's trials at a time ([`Index::chunk_trials`]).
+    pub fn trials_in<'a>(
+        &'a self,
+        bytes: &'a [u8],
+    ) -> impl Iterator<Item = Result<Vec<TrialRecord>>> + 'a {
+        (0..self.chunks.len()).map(move |i| self.chunk_trials(bytes, i))
+    }
+}
+
+/// Read the [`Index`] of a recording from its `bytes` (`path` names it in
+/// messages): the same checks, damage and trial ranges as [`super::read_bytes`],
+/// holding no trial and at most one chunk's records at a time.
+pub fn read_index(path: &Path, bytes: &[u8]) -> Result<Index> {
+    not_empty(path, bytes)?;
+    let s = scan::scan_keeping(bytes, Keep::Definitions);
+    let (index, _, _) = assemble(path, &s, Some(bytes), &mut |_| {})?;
+    Ok(index)
+}
+
+/// The trials of one intact chunk's `records`, or why the chunk is not
+/// used: every message on `channel` must decode as a trial record whose
+/// trial is its log time, after the previous one (the first at `next` or
+/// later) and below the `requested` trial count.
+pub(super) fn chunk_trials(
+    records: &[Record<'_>],
+    channel: Option<u16>,
+    next: u64,
+    requested: u64,
+) -> std::result::Result<Vec<TrialRecord>, String> {
+    let mut got: Vec<TrialRecord> = Vec::new();
+    for rec in records {
+        let Record::Message { header: mh, data } = rec else {
+            continue;
+        };
+        if Some(mh.channel_id) != channel {
+            continue;
+        }
+        let due = got.last().map_or(next, |r| r.trial + 1);
+        match schema::decode_trial(data) {
+            Err(e) => return Err(format!("trial {} does not decode: {e}", mh.log_time)),
+            Ok(r) if r.trial != mh.log_time || r.trial < due || r.trial >= requested => {
+                return Err(format!(
+                    "found trial {} (log time {}) where one of trials {due}..{requested} was due",
+                    r.trial, mh.log_time
+                ));
+            }
+            Ok(r) => got.push(r),
+        }
+    }
+    Ok(got)
+}
