@@ -101,49 +101,45 @@ fn arrow_err(e: arrow_schema::ArrowError) -> PyErr {
 enum ReadError {
     Cgrail(cgrail::Error),
     Damaged(String),
-    Arrow(arrow_schema::ArrowError),
 }
 
 /// Read the recording at `path` as a [`table::Table`] of its intact trials.
 ///
-/// A cut or damaged file raises `DamagedRecording` with the CLI's warning,
-/// unless `partial`; a recording that holds no intact trial is refused
-/// either way. An interrupted (closed but shorter) recording is read, and
-/// its `warning` says so.
+/// The whole file is checked now, by the library's reader rules
+/// ([`record::read_index`]); the table keeps the file's bytes and streams
+/// its rows when a consumer reads it. A cut or damaged file raises
+/// `DamagedRecording` with the CLI's warning, unless `partial`; a recording
+/// that holds no intact trial is refused either way. An interrupted
+/// (closed but shorter) recording is read, and its `warning` says so.
 #[pyfunction]
 #[pyo3(signature = (path, partial=false))]
 fn read(py: Python<'_>, path: PathBuf, partial: bool) -> PyResult<table::Table> {
     let out = py.detach(|| -> Result<table::Table, ReadError> {
-        let rec = record::read(&path).map_err(ReadError::Cgrail)?;
-        if rec.is_damaged() && !partial {
-            let w = rec.warning().unwrap_or_default();
+        let bytes =
+            std::fs::read(&path).map_err(|e| ReadError::Cgrail(cgrail::Error::io(&path, e)))?;
+        let index = record::read_index(&path, &bytes).map_err(ReadError::Cgrail)?;
+        let damaged = index.is_damaged();
+        if damaged && !partial {
+            let w = index.warning().unwrap_or_default();
             return Err(ReadError::Damaged(format!(
                 "{w}; cgrail.read(..., partial=True) reads its intact trials"
             )));
         }
-        if rec.trials() == 0 {
-            // The library's refusal, with its message.
-            let e = record::read_with_trials(&path).err();
-            return Err(match e {
-                Some(cgrail::Error::Format { message, .. }) if rec.is_damaged() => {
-                    ReadError::Damaged(format!("{}: {message}", path.display()))
-                }
-                Some(e) => ReadError::Cgrail(e),
-                None => ReadError::Damaged(format!("{}: holds no trial", path.display())),
-            });
-        }
-        let (schema, batches) = table::batches(&rec.records).map_err(ReadError::Arrow)?;
+        // The library's refusal of a file without trials, with its message.
+        let index = index.require_trials().map_err(|e| match e {
+            cgrail::Error::Format { message, .. } if damaged => {
+                ReadError::Damaged(format!("{}: {message}", path.display()))
+            }
+            e => ReadError::Cgrail(e),
+        })?;
         Ok(table::Table::new(
-            schema,
-            batches,
+            table::Source::new(bytes, index),
             path.display().to_string(),
-            rec.warning(),
         ))
     });
     out.map_err(|e| match e {
         ReadError::Cgrail(e) => py_err(e),
         ReadError::Damaged(m) => DamagedRecording::new_err(m),
-        ReadError::Arrow(e) => arrow_err(e),
     })
 }
 

@@ -12,23 +12,38 @@
 //!
 //! # Design
 //!
-//! The rows are built in record batches of [`BATCH_ROWS`] trials from the
-//! library's reader ([`cgrail::record::read_with_trials`]) and its export
-//! annotations ([`cgrail::export::Tracker`]), so a table is the CSV export
-//! in Arrow form, not a second reading of the file.
+//! A table holds the file's bytes, compressed as they were read (so the
+//! file changing on disk later cannot change the table), and the library's
+//! index of them ([`cgrail::record::Index`]: the reader's checks, damage
+//! and trial ranges, and which chunks hold the intact trials), never the
+//! decoded trials. [`cgrail::record::read_index`] checks the whole file
+//! when `cgrail.read` is called, holding at most one chunk's records at a
+//! time, so damage is reported then, with the CLI's message.
+//!
+//! Each `__arrow_c_stream__` streams the rows afresh: as the consumer asks
+//! for the next record batch, the stream decompresses and decodes the next
+//! used chunks ([`cgrail::record::Index::chunk_trials`]), feeds their
+//! records to the export annotations ([`cgrail::export::Tracker`]) and the
+//! batch builder, and hands over a batch of [`BATCH_ROWS`] trials (the last
+//! one shorter). So a table is the CSV export in Arrow form, not a second
+//! reading of the file, and reading one holds the file, one batch being
+//! built and what the consumer keeps of the batches (`pa.table` keeps them
+//! all, zero-copy): a 50,000-trial recording never sits in memory twice.
+//! Streaming twice gives the same batches.
 
 use std::sync::Arc;
 
 use arrow_array::ffi::FFI_ArrowSchema;
 use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, RecordBatchIterator,
+    Array, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, RecordBatchReader,
     StringArray, StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
 };
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
 use cgrail::experiment::{Outcome, TrialRecord};
 use cgrail::export::{CSV_COLUMNS, Tracker};
+use cgrail::record::Index;
 use pyo3::prelude::*;
 use pyo3::types::PyCapsule;
 
@@ -281,15 +296,65 @@ fn batch(
     RecordBatch::try_new(schema.clone(), columns)
 }
 
-/// The record batches of `records` (every intact trial, in trial order).
-pub fn batches(records: &[TrialRecord]) -> Result<(SchemaRef, Vec<RecordBatch>), ArrowError> {
-    let schema = schema();
-    let mut tracker = Tracker::new();
-    let out = records
-        .chunks(BATCH_ROWS)
-        .map(|c| batch(&schema, &mut tracker, c))
-        .collect::<Result<Vec<_>, _>>()?;
-    Ok((schema, out))
+/// A recording's bytes and their index, shared by a [`Table`] and its streams.
+pub struct Source {
+    bytes: Vec<u8>,
+    index: Index,
+}
+
+impl Source {
+    /// `bytes` (a file as read) and [`cgrail::record::read_index`] of them.
+    pub fn new(bytes: Vec<u8>, index: Index) -> Self {
+        Source { bytes, index }
+    }
+}
+
+/// The record batches of a [`Source`]'s intact trials, in trial order,
+/// built as they are asked for (see the module doc).
+struct Batches {
+    schema: SchemaRef,
+    source: Arc<Source>,
+    /// The next used chunk to read.
+    chunk: usize,
+    /// Trials read and not yet in a batch (fewer than [`BATCH_ROWS`] and
+    /// one chunk's).
+    pending: Vec<TrialRecord>,
+    tracker: Tracker,
+}
+
+impl Iterator for Batches {
+    type Item = Result<RecordBatch, ArrowError>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let chunks = self.source.index.chunks.len();
+        while self.pending.len() < BATCH_ROWS && self.chunk < chunks {
+            match self
+                .source
+                .index
+                .chunk_trials(&self.source.bytes, self.chunk)
+            {
+                Ok(trials) => self.pending.extend(trials),
+                Err(e) => {
+                    self.chunk = chunks;
+                    self.pending = Vec::new();
+                    return Some(Err(ArrowError::ExternalError(Box::new(e))));
+                }
+            }
+            self.chunk += 1;
+        }
+        if self.pending.is_empty() {
+            return None;
+        }
+        let rest = self.pending.split_off(BATCH_ROWS.min(self.pending.len()));
+        let rows = std::mem::replace(&mut self.pending, rest);
+        Some(batch(&self.schema, &mut self.tracker, &rows))
+    }
+}
+
+impl RecordBatchReader for Batches {
+    fn schema(&self) -> SchemaRef {
+        self.schema.clone()
+    }
 }
 
 /// The trials of a recording, one row per trial (`cgrail.read`). Any Arrow
@@ -298,24 +363,19 @@ pub fn batches(records: &[TrialRecord]) -> Result<(SchemaRef, Vec<RecordBatch>),
 #[pyclass(module = "cgrail", name = "Table", frozen)]
 pub struct Table {
     schema: SchemaRef,
-    batches: Vec<RecordBatch>,
+    source: Arc<Source>,
     path: String,
     warning: Option<String>,
 }
 
 impl Table {
-    /// A table of `batches` read from `path`, with the reader's warning if any.
-    pub fn new(
-        schema: SchemaRef,
-        batches: Vec<RecordBatch>,
-        path: String,
-        warning: Option<String>,
-    ) -> Self {
+    /// The table of `source`'s intact trials, read from `path`.
+    pub fn new(source: Source, path: String) -> Self {
         Table {
-            schema,
-            batches,
+            schema: schema(),
+            warning: source.index.warning(),
+            source: Arc::new(source),
             path,
-            warning,
         }
     }
 }
@@ -324,7 +384,8 @@ impl Table {
 impl Table {
     /// The Arrow C stream of the record batches (Arrow PyCapsule interface):
     /// a capsule named `arrow_array_stream` holding an `ArrowArrayStream`
-    /// that the consumer moves out. A `requested_schema` is ignored, as the
+    /// that the consumer moves out; each batch is built when the consumer
+    /// asks for it (module doc). A `requested_schema` is ignored, as the
     /// interface allows: the table has one schema.
     #[pyo3(signature = (requested_schema=None))]
     fn __arrow_c_stream__<'py>(
@@ -333,10 +394,13 @@ impl Table {
         requested_schema: Option<Bound<'py, PyCapsule>>,
     ) -> PyResult<Bound<'py, PyCapsule>> {
         let _ = requested_schema;
-        let reader = RecordBatchIterator::new(
-            self.batches.clone().into_iter().map(Ok),
-            self.schema.clone(),
-        );
+        let reader = Batches {
+            schema: self.schema.clone(),
+            source: self.source.clone(),
+            chunk: 0,
+            pending: Vec::new(),
+            tracker: Tracker::new(),
+        };
         let stream = FFI_ArrowArrayStream::new(Box::new(reader));
         // The capsule owns the stream; a consumer takes it by moving the
         // struct out and marking it released, so the drop then releases
@@ -358,7 +422,7 @@ impl Table {
     /// Number of rows (intact trials).
     #[getter]
     fn num_rows(&self) -> usize {
-        self.batches.iter().map(|b| b.num_rows()).sum()
+        self.source.index.trials as usize
     }
 
     /// The column names, in order.
