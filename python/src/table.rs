@@ -33,11 +33,12 @@
 
 use std::sync::Arc;
 
+use arrow_array::builder::StringBuilder;
 use arrow_array::ffi::FFI_ArrowSchema;
 use arrow_array::ffi_stream::FFI_ArrowArrayStream;
 use arrow_array::{
     Array, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, RecordBatchReader,
-    StringArray, StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
+    StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
 };
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
@@ -143,157 +144,255 @@ fn structs(fields: Fields, arrays: Vec<ArrayRef>) -> Result<ArrayRef, ArrowError
     Ok(Arc::new(StructArray::try_new(fields, arrays, None)?))
 }
 
-/// One record batch of `records`, the tracker having seen every record before them.
-fn batch(
-    schema: &SchemaRef,
-    tracker: &mut Tracker,
-    records: &[TrialRecord],
-) -> Result<RecordBatch, ArrowError> {
-    let n = records.len();
-    let mut perf = Vec::with_capacity(n);
-    let mut sphere = Vec::with_capacity(n);
-    for r in records {
-        perf.push(tracker.observe(r));
-        sphere.push(tracker.sphere(r.goal));
+/// A list column's items, and how many each row has.
+struct Items<T> {
+    items: Vec<T>,
+    lengths: Vec<usize>,
+}
+
+impl<T: Copy> Items<T> {
+    fn new(rows: usize) -> Self {
+        Items {
+            items: Vec::new(),
+            lengths: Vec::with_capacity(rows),
+        }
     }
-    let col = |f: &dyn Fn(&TrialRecord) -> Option<f64>| -> ArrayRef {
-        Arc::new(records.iter().map(f).collect::<Float64Array>())
-    };
-    let (outcome, object): (Vec<&str>, Vec<Option<u8>>) = records
-        .iter()
-        .map(|r| match r.outcome {
+
+    fn push(&mut self, row: &[T]) {
+        self.items.extend_from_slice(row);
+        self.lengths.push(row.len());
+    }
+
+    /// The items, and the list offsets of the rows.
+    fn finish(mut self) -> (Vec<T>, Vec<usize>) {
+        self.items.shrink_to_fit();
+        (self.items, self.lengths)
+    }
+}
+
+/// The columns of one record batch, filled one trial at a time: the
+/// values of [`schema`]'s columns, in its order.
+struct Rows {
+    trial: Vec<u64>,
+    context: Vec<u16>,
+    goal: Vec<Option<u8>>,
+    sphere: Vec<Option<u8>>,
+    arm: Vec<u8>,
+    expert: Vec<Option<u32>>,
+    prior: Vec<f64>,
+    posterior: Vec<f64>,
+    delta_c: Vec<f64>,
+    goal_value: Vec<f64>,
+    transfer_teacher: Vec<Option<u32>>,
+    transfer_copied: Vec<Option<bool>>,
+    outcome: StringBuilder,
+    object: Vec<Option<u8>>,
+    success: Vec<bool>,
+    steps: Vec<u32>,
+    new_contexts: Vec<u32>,
+    rcf_added: StringBuilder,
+    discovered_sphere: Vec<Option<u8>>,
+    noise_sd: Vec<f64>,
+    contexts_total: Vec<u32>,
+    experts_total: Vec<u32>,
+    perf: [Vec<f64>; 3],
+    state_digest: StringBuilder,
+    goal_contexts: Items<u16>,
+    goal_probabilities: Items<f64>,
+    expert_probabilities: Items<f64>,
+    /// `new_context_list`: how many new contexts each row has, then their fields.
+    new_context_list: Vec<usize>,
+    nc_goal: Vec<u8>,
+    nc_context: Vec<u16>,
+    nc_experts: Items<u32>,
+    nc_initialised_from: Vec<Option<u16>>,
+    rcf_added_list: Items<(u8, u16)>,
+    discovered_goals: Items<(u8, u8)>,
+    transfer_teacher_context: Vec<Option<u16>>,
+}
+
+impl Rows {
+    /// Room for `n` rows.
+    fn new(n: usize) -> Self {
+        fn v<T>(n: usize) -> Vec<T> {
+            Vec::with_capacity(n)
+        }
+        Rows {
+            trial: v(n),
+            context: v(n),
+            goal: v(n),
+            sphere: v(n),
+            arm: v(n),
+            expert: v(n),
+            prior: v(n),
+            posterior: v(n),
+            delta_c: v(n),
+            goal_value: v(n),
+            transfer_teacher: v(n),
+            transfer_copied: v(n),
+            outcome: StringBuilder::with_capacity(n, 8 * n),
+            object: v(n),
+            success: v(n),
+            steps: v(n),
+            new_contexts: v(n),
+            rcf_added: StringBuilder::with_capacity(n, 0),
+            discovered_sphere: v(n),
+            noise_sd: v(n),
+            contexts_total: v(n),
+            experts_total: v(n),
+            perf: [v(n), v(n), v(n)],
+            state_digest: StringBuilder::with_capacity(n, 16 * n),
+            goal_contexts: Items::new(n),
+            goal_probabilities: Items::new(n),
+            expert_probabilities: Items::new(n),
+            new_context_list: v(n),
+            nc_goal: Vec::new(),
+            nc_context: Vec::new(),
+            nc_experts: Items::new(0),
+            nc_initialised_from: Vec::new(),
+            rcf_added_list: Items::new(n),
+            discovered_goals: Items::new(n),
+            transfer_teacher_context: v(n),
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.trial.len()
+    }
+
+    /// Add `r`'s row; `perf` and `sphere` are the export annotations
+    /// ([`Tracker::observe`] of `r`, then [`Tracker::sphere`] of its goal).
+    fn push(&mut self, r: &TrialRecord, perf: [f64; 3], sphere: Option<u8>) {
+        use std::fmt::Write;
+        self.trial.push(r.trial);
+        self.context.push(r.context);
+        self.goal.push(r.goal);
+        self.sphere.push(sphere);
+        self.arm.push(r.arm);
+        self.expert.push(r.expert);
+        self.prior.push(r.prior);
+        self.posterior.push(r.posterior);
+        self.delta_c.push(r.delta_c);
+        self.goal_value.push(r.goal_value);
+        self.transfer_teacher
+            .push(r.transfer.as_ref().map(|t| t.teacher));
+        self.transfer_copied
+            .push(r.transfer.as_ref().map(|t| t.copied));
+        let (outcome, object) = match r.outcome {
             Outcome::Sphere(i) => ("sphere", Some(i)),
             Outcome::Obstacle(i) => ("obstacle", Some(i)),
             Outcome::Timeout => ("timeout", None),
-        })
-        .unzip();
-    let rcf_text: Vec<String> = records
-        .iter()
-        .map(|r| {
-            r.rcf_added
-                .iter()
-                .map(|(g, b)| format!("{g}:{b}"))
-                .collect::<Vec<_>>()
-                .join(" ")
-        })
-        .collect();
-    let u32s = |f: &dyn Fn(&TrialRecord) -> Option<u32>| -> ArrayRef {
-        Arc::new(records.iter().map(f).collect::<UInt32Array>())
-    };
-    let u8s = |v: Vec<Option<u8>>| -> ArrayRef { Arc::new(UInt8Array::from(v)) };
-    let mut columns: Vec<ArrayRef> = vec![
-        Arc::new(UInt64Array::from_iter_values(
-            records.iter().map(|r| r.trial),
-        )),
-        Arc::new(UInt16Array::from_iter_values(
-            records.iter().map(|r| r.context),
-        )),
-        u8s(records.iter().map(|r| r.goal).collect()),
-        u8s(sphere),
-        u8s(records.iter().map(|r| Some(r.arm)).collect()),
-        u32s(&|r| r.expert),
-        col(&|r| Some(r.prior)),
-        col(&|r| Some(r.posterior)),
-        col(&|r| Some(r.delta_c)),
-        col(&|r| Some(r.goal_value)),
-        u32s(&|r| r.transfer.as_ref().map(|t| t.teacher)),
-        Arc::new(BooleanArray::from(
-            records
-                .iter()
-                .map(|r| r.transfer.as_ref().map(|t| t.copied))
-                .collect::<Vec<_>>(),
-        )),
-        Arc::new(StringArray::from(outcome)),
-        u8s(object),
-        Arc::new(BooleanArray::from(
-            records.iter().map(|r| r.success).collect::<Vec<_>>(),
-        )),
-        u32s(&|r| Some(r.steps)),
-        u32s(&|r| Some(r.new_contexts.len() as u32)),
-        Arc::new(StringArray::from(rcf_text)),
-        u8s(records
-            .iter()
-            .map(|r| r.discovered_goals.first().map(|&(_, s)| s))
-            .collect()),
-        col(&|r| Some(r.noise_sd)),
-        u32s(&|r| Some(r.contexts_total)),
-        u32s(&|r| Some(r.experts_total)),
-        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[0]))),
-        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[1]))),
-        Arc::new(Float64Array::from_iter_values(perf.iter().map(|p| p[2]))),
-        Arc::new(StringArray::from_iter_values(
-            records.iter().map(|r| format!("{:016x}", r.state_digest)),
-        )),
-    ];
-    // The list columns.
-    columns.push(list(
-        Arc::new(UInt16Array::from_iter_values(
-            records.iter().flat_map(|r| r.goal_contexts.iter().copied()),
-        )),
-        records.iter().map(|r| r.goal_contexts.len()),
-    )?);
-    let floats = |probs: &dyn Fn(&TrialRecord) -> &[f64]| {
-        list(
-            Arc::new(Float64Array::from_iter_values(
-                records.iter().flat_map(|r| probs(r).iter().copied()),
-            )),
-            records.iter().map(|r| probs(r).len()),
-        )
-    };
-    columns.push(floats(&|r| &r.goal_probabilities)?);
-    columns.push(floats(&|r| &r.expert_probabilities)?);
-    let nc: Vec<_> = records.iter().flat_map(|r| r.new_contexts.iter()).collect();
-    let new_contexts = structs(
-        new_context_fields(),
-        vec![
-            Arc::new(UInt8Array::from_iter_values(nc.iter().map(|c| c.goal))),
-            Arc::new(UInt16Array::from_iter_values(nc.iter().map(|c| c.context))),
-            list(
-                Arc::new(UInt32Array::from_iter_values(
-                    nc.iter().flat_map(|c| c.experts.iter().copied()),
-                )),
-                nc.iter().map(|c| c.experts.len()),
+        };
+        self.outcome.append_value(outcome);
+        self.object.push(object);
+        self.success.push(r.success);
+        self.steps.push(r.steps);
+        self.new_contexts.push(r.new_contexts.len() as u32);
+        for (i, (g, b)) in r.rcf_added.iter().enumerate() {
+            let sep = if i == 0 { "" } else { " " };
+            // Writing to a string builder cannot fail.
+            let _ = write!(self.rcf_added, "{sep}{g}:{b}");
+        }
+        self.rcf_added.append_value("");
+        self.discovered_sphere
+            .push(r.discovered_goals.first().map(|&(_, s)| s));
+        self.noise_sd.push(r.noise_sd);
+        self.contexts_total.push(r.contexts_total);
+        self.experts_total.push(r.experts_total);
+        for (column, p) in self.perf.iter_mut().zip(perf) {
+            column.push(p);
+        }
+        let _ = write!(self.state_digest, "{:016x}", r.state_digest);
+        self.state_digest.append_value("");
+        self.goal_contexts.push(&r.goal_contexts);
+        self.goal_probabilities.push(&r.goal_probabilities);
+        self.expert_probabilities.push(&r.expert_probabilities);
+        self.new_context_list.push(r.new_contexts.len());
+        for c in &r.new_contexts {
+            self.nc_goal.push(c.goal);
+            self.nc_context.push(c.context);
+            self.nc_experts.push(&c.experts);
+            self.nc_initialised_from.push(c.initialised_from);
+        }
+        self.rcf_added_list.push(&r.rcf_added);
+        self.discovered_goals.push(&r.discovered_goals);
+        self.transfer_teacher_context
+            .push(r.transfer.as_ref().map(|t| t.teacher_context));
+    }
+
+    /// The record batch of the rows pushed.
+    fn finish(mut self, schema: &SchemaRef) -> Result<RecordBatch, ArrowError> {
+        fn a<T: Into<A>, A: Array + 'static>(v: T) -> ArrayRef {
+            Arc::new(v.into())
+        }
+        let [left, centre, right] = self.perf;
+        let mut columns: Vec<ArrayRef> = vec![
+            a::<_, UInt64Array>(self.trial),
+            a::<_, UInt16Array>(self.context),
+            a::<_, UInt8Array>(self.goal),
+            a::<_, UInt8Array>(self.sphere),
+            a::<_, UInt8Array>(self.arm),
+            a::<_, UInt32Array>(self.expert),
+            a::<_, Float64Array>(self.prior),
+            a::<_, Float64Array>(self.posterior),
+            a::<_, Float64Array>(self.delta_c),
+            a::<_, Float64Array>(self.goal_value),
+            a::<_, UInt32Array>(self.transfer_teacher),
+            a::<_, BooleanArray>(self.transfer_copied),
+            Arc::new(self.outcome.finish()),
+            a::<_, UInt8Array>(self.object),
+            a::<_, BooleanArray>(self.success),
+            a::<_, UInt32Array>(self.steps),
+            a::<_, UInt32Array>(self.new_contexts),
+            Arc::new(self.rcf_added.finish()),
+            a::<_, UInt8Array>(self.discovered_sphere),
+            a::<_, Float64Array>(self.noise_sd),
+            a::<_, UInt32Array>(self.contexts_total),
+            a::<_, UInt32Array>(self.experts_total),
+            a::<_, Float64Array>(left),
+            a::<_, Float64Array>(centre),
+            a::<_, Float64Array>(right),
+            Arc::new(self.state_digest.finish()),
+        ];
+        // The list columns.
+        let (items, lengths) = self.goal_contexts.finish();
+        columns.push(list(a::<_, UInt16Array>(items), lengths)?);
+        for probs in [self.goal_probabilities, self.expert_probabilities] {
+            let (items, lengths) = probs.finish();
+            columns.push(list(a::<_, Float64Array>(items), lengths)?);
+        }
+        let (experts, per_context) = self.nc_experts.finish();
+        let new_contexts = structs(
+            new_context_fields(),
+            vec![
+                a::<_, UInt8Array>(self.nc_goal),
+                a::<_, UInt16Array>(self.nc_context),
+                list(a::<_, UInt32Array>(experts), per_context)?,
+                a::<_, UInt16Array>(self.nc_initialised_from),
+            ],
+        )?;
+        columns.push(list(new_contexts, self.new_context_list)?);
+        let (rcf, per_row) = self.rcf_added_list.finish();
+        let (goals, bits): (Vec<u8>, Vec<u16>) = rcf.into_iter().unzip();
+        columns.push(list(
+            structs(
+                pair_fields("goal", "bits", DataType::UInt16),
+                vec![a::<_, UInt8Array>(goals), a::<_, UInt16Array>(bits)],
             )?,
-            Arc::new(
-                nc.iter()
-                    .map(|c| c.initialised_from)
-                    .collect::<UInt16Array>(),
-            ),
-        ],
-    )?;
-    columns.push(list(
-        new_contexts,
-        records.iter().map(|r| r.new_contexts.len()),
-    )?);
-    let rcf = records.iter().flat_map(|r| r.rcf_added.iter());
-    columns.push(list(
-        structs(
-            pair_fields("goal", "bits", DataType::UInt16),
-            vec![
-                Arc::new(UInt8Array::from_iter_values(rcf.clone().map(|p| p.0))),
-                Arc::new(UInt16Array::from_iter_values(rcf.map(|p| p.1))),
-            ],
-        )?,
-        records.iter().map(|r| r.rcf_added.len()),
-    )?);
-    let found = records.iter().flat_map(|r| r.discovered_goals.iter());
-    columns.push(list(
-        structs(
-            pair_fields("goal", "sphere", DataType::UInt8),
-            vec![
-                Arc::new(UInt8Array::from_iter_values(found.clone().map(|p| p.0))),
-                Arc::new(UInt8Array::from_iter_values(found.map(|p| p.1))),
-            ],
-        )?,
-        records.iter().map(|r| r.discovered_goals.len()),
-    )?);
-    columns.push(Arc::new(
-        records
-            .iter()
-            .map(|r| r.transfer.as_ref().map(|t| t.teacher_context))
-            .collect::<UInt16Array>(),
-    ));
-    RecordBatch::try_new(schema.clone(), columns)
+            per_row,
+        )?);
+        let (found, per_row) = self.discovered_goals.finish();
+        let (goals, spheres): (Vec<u8>, Vec<u8>) = found.into_iter().unzip();
+        columns.push(list(
+            structs(
+                pair_fields("goal", "sphere", DataType::UInt8),
+                vec![a::<_, UInt8Array>(goals), a::<_, UInt8Array>(spheres)],
+            )?,
+            per_row,
+        )?);
+        columns.push(a::<_, UInt16Array>(self.transfer_teacher_context));
+        RecordBatch::try_new(schema.clone(), columns)
+    }
 }
 
 /// A recording's bytes and their index, shared by a [`Table`] and its streams.
@@ -316,10 +415,35 @@ struct Batches {
     source: Arc<Source>,
     /// The next used chunk to read.
     chunk: usize,
-    /// Trials read and not yet in a batch (fewer than [`BATCH_ROWS`] and
-    /// one chunk's).
-    pending: Vec<TrialRecord>,
+    /// The trials of the chunk read last that are not yet in a batch.
+    trials: std::vec::IntoIter<TrialRecord>,
+    /// The batch being built.
+    rows: Rows,
+    /// Rows of the table not yet handed over in a batch.
+    left: usize,
     tracker: Tracker,
+}
+
+impl Batches {
+    fn new(schema: SchemaRef, source: Arc<Source>) -> Self {
+        let left = source.index.trials as usize;
+        Batches {
+            schema,
+            source,
+            chunk: 0,
+            trials: Vec::new().into_iter(),
+            rows: Rows::new(left.min(BATCH_ROWS)),
+            left,
+            tracker: Tracker::new(),
+        }
+    }
+
+    /// The batch of the rows built, making room for the next one.
+    fn hand_over(&mut self) -> Result<RecordBatch, ArrowError> {
+        self.left = self.left.saturating_sub(self.rows.len());
+        let next = Rows::new(self.left.min(BATCH_ROWS));
+        std::mem::replace(&mut self.rows, next).finish(&self.schema)
+    }
 }
 
 impl Iterator for Batches {
@@ -327,27 +451,32 @@ impl Iterator for Batches {
 
     fn next(&mut self) -> Option<Self::Item> {
         let chunks = self.source.index.chunks.len();
-        while self.pending.len() < BATCH_ROWS && self.chunk < chunks {
+        loop {
+            while let Some(r) = self.trials.next() {
+                let perf = self.tracker.observe(&r);
+                let sphere = self.tracker.sphere(r.goal);
+                self.rows.push(&r, perf, sphere);
+                if self.rows.len() == BATCH_ROWS {
+                    return Some(self.hand_over());
+                }
+            }
+            if self.chunk == chunks {
+                return (self.rows.len() > 0).then(|| self.hand_over());
+            }
             match self
                 .source
                 .index
                 .chunk_trials(&self.source.bytes, self.chunk)
             {
-                Ok(trials) => self.pending.extend(trials),
+                Ok(trials) => self.trials = trials.into_iter(),
                 Err(e) => {
                     self.chunk = chunks;
-                    self.pending = Vec::new();
+                    self.rows = Rows::new(0);
                     return Some(Err(ArrowError::ExternalError(Box::new(e))));
                 }
             }
             self.chunk += 1;
         }
-        if self.pending.is_empty() {
-            return None;
-        }
-        let rest = self.pending.split_off(BATCH_ROWS.min(self.pending.len()));
-        let rows = std::mem::replace(&mut self.pending, rest);
-        Some(batch(&self.schema, &mut self.tracker, &rows))
     }
 }
 
@@ -394,13 +523,7 @@ impl Table {
         requested_schema: Option<Bound<'py, PyCapsule>>,
     ) -> PyResult<Bound<'py, PyCapsule>> {
         let _ = requested_schema;
-        let reader = Batches {
-            schema: self.schema.clone(),
-            source: self.source.clone(),
-            chunk: 0,
-            pending: Vec::new(),
-            tracker: Tracker::new(),
-        };
+        let reader = Batches::new(self.schema.clone(), self.source.clone());
         let stream = FFI_ArrowArrayStream::new(Box::new(reader));
         // The capsule owns the stream; a consumer takes it by moving the
         // struct out and marking it released, so the drop then releases

@@ -229,7 +229,8 @@ pub(super) type Assembled = (Index, Vec<Checkpoint>, Vec<(u64, Range<u64>)>);
 /// scan of a file holds, checked. Each accepted chunk's trials, read by
 /// [`chunk_trials`], go to `keep`, in trial order. A chunk's records are
 /// the scan's ([`scan::FoundChunk::records`]) or, given the file's `bytes`,
-/// opened again from them one chunk at a time ([`scan::open_chunk`]).
+/// opened again from them one chunk at a time ([`scan::open_chunk`]);
+/// the checkpoints hold their data only when the scan keeps everything.
 pub(super) fn assemble(
     path: &Path,
     s: &Scan,
@@ -296,7 +297,9 @@ pub(super) fn assemble(
         .attachments
         .iter()
         .find(|a| a.header.name == schema::CONFIG_ATTACHMENT)
-        .and_then(|a| String::from_utf8(a.data.clone()).ok());
+        .and_then(|a| {
+            String::from_utf8(s.attachment_data(a, bytes.unwrap_or_default()).into()).ok()
+        });
     if let Some(text) = config_attachment
         && meta.get("config") != Some(&text)
     {

@@ -58,6 +58,7 @@
 //!   file's size, and its memory is the file, what it keeps of it, and at
 //!   most one chunk being checked.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use mcap::records::{self, Record, op};
@@ -164,8 +165,11 @@ pub struct FoundAttachment {
     pub region: usize,
     /// Its header (name, log time, media type).
     pub header: records::AttachmentHeader,
-    /// Its data.
+    /// Its data; empty when the scan keeps [`Keep::Definitions`] (see
+    /// [`Scan::attachment_data`]).
     pub data: Vec<u8>,
+    /// The byte range of its data in the file.
+    pub data_range: Range<u64>,
 }
 
 /// An intact chunk's records (schemas, channels, messages).
@@ -188,6 +192,8 @@ pub enum Keep {
     /// Only its schema and channel records: its messages are checked as
     /// they are with [`Keep::Everything`] and dropped, so the scan holds at
     /// most one chunk's messages at a time; [`open_chunk`] reads them again.
+    /// Nor does it copy the attachments' data ([`Scan::attachment_data`]
+    /// reads it from the file's bytes).
     Definitions,
 }
 
@@ -288,6 +294,22 @@ impl Scan {
             .iter()
             .find(|a| a.offset == offset && len.is_none_or(|l| a.length == l))
             .map(|a| format!("attachment '{}'", a.name))
+    }
+
+    /// The data of `a`, one of [`Scan::attachments`]: the data kept, or,
+    /// when the scan keeps [`Keep::Definitions`], the range of `bytes` (the
+    /// file the scan walked) that holds it, with the [`Scan::corrected`]
+    /// bit undone.
+    pub fn attachment_data<'a>(&self, a: &'a FoundAttachment, bytes: &'a [u8]) -> Cow<'a, [u8]> {
+        if self.kept == Keep::Everything {
+            return Cow::Borrowed(&a.data);
+        }
+        let r = a.data_range.start as usize..a.data_range.end as usize;
+        let mut data = Cow::Borrowed(bytes.get(r).unwrap_or_default());
+        if let Some(f) = self.corrected.filter(|f| a.data_range.contains(&f.offset)) {
+            data.to_mut()[(f.offset - a.data_range.start) as usize] ^= 1 << f.bit;
+        }
+        data
     }
 
     /// The region holding byte `offset`.
@@ -517,7 +539,7 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
                         ));
                         s.metadata.push((region, m));
                     }
-                    Content::Attachment(header, data) => {
+                    Content::Attachment(header, data_range) => {
                         seen_content = true;
                         s.regions.push(region_of(
                             pos,
@@ -525,16 +547,22 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
                             Part::Attachment(header.name.clone()),
                             Status::Intact,
                         ));
+                        let data = match keep {
+                            Keep::Everything => b[data_range.clone()].to_vec(),
+                            Keep::Definitions => Vec::new(),
+                        };
                         s.attachments.push(FoundAttachment {
                             region,
                             header,
                             data,
+                            data_range: data_range.start as u64..data_range.end as u64,
                         });
                     }
                     Content::Chunk(header, mut records, note) => {
                         seen_content = true;
                         if keep == Keep::Definitions {
                             records.retain(|r| !matches!(r, Record::Message { .. }));
+                            records.shrink_to_fit();
                         }
                         let status = match note {
                             Some(n) => Status::Inconsistent(n),

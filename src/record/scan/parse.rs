@@ -101,7 +101,8 @@ pub(super) struct Found {
 pub(super) enum Content {
     Header(records::Header),
     Metadata(records::Metadata),
-    Attachment(records::AttachmentHeader, Vec<u8>),
+    /// Its header and the byte range of its data in the file.
+    Attachment(records::AttachmentHeader, Range<usize>),
     Chunk(records::ChunkHeader, Vec<Record<'static>>, Option<String>),
     DataEnd,
 }
@@ -160,7 +161,7 @@ fn check_record(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found,
         ),
         op::ATTACHMENT => {
             let (h, data) = parse_attachment(body)?;
-            Content::Attachment(h, data)
+            Content::Attachment(h, pos + 9 + data.start..pos + 9 + data.end)
         }
         op::CHUNK => {
             let (h, records, note) = check_chunk(body)?;
@@ -382,7 +383,8 @@ fn parse_metadata(body: &[u8]) -> Option<records::Metadata> {
     c.done().then_some(records::Metadata { name, metadata })
 }
 
-fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>), Failed> {
+/// An attachment's header and the byte range of its data in `body`.
+fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Range<usize>), Failed> {
     let bad = || Failed::from("a malformed attachment");
     let mut c = Cur::new(body);
     let log_time = c.u64().ok_or_else(bad)?;
@@ -390,8 +392,8 @@ fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>),
     let name = c.short_string().ok_or_else(bad)?;
     let media_type = c.short_string().ok_or_else(bad)?;
     let n = c.u64().ok_or_else(bad)?;
-    let data = c
-        .bytes(usize::try_from(n).map_err(|_| bad())?)
+    let start = c.p;
+    c.bytes(usize::try_from(n).map_err(|_| bad())?)
         .ok_or_else(bad)?;
     let covered = c.p;
     let crc = c.u32().ok_or_else(bad)?;
@@ -416,7 +418,7 @@ fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Vec<u8>),
         name,
         media_type,
     };
-    Ok((header, data.to_vec()))
+    Ok((header, start..covered))
 }
 
 /// The records of the intact chunk at `range` of a file's `bytes` (a
