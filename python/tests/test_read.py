@@ -2,6 +2,7 @@
 
 import csv
 import io
+import json
 import shutil
 import warnings
 
@@ -146,3 +147,86 @@ def test_a_file_cut_before_any_trial_is_refused_even_partially(tmp_path):
     p = cut_copy(tmp_path, fraction=0.02)
     with pytest.raises(cgrail.RecordingError):
         cgrail.read(p, partial=True)
+
+
+# Streaming: a table keeps the file's bytes and builds its batches as a reader asks for them.
+
+LONG_TRIALS = 18_000  # more than one batch (BATCH_ROWS = 16,384), even with a chunk lost
+BATCH_ROWS = 16_384
+
+
+@pytest.fixture(scope="module")
+def long_recording(cli, tmp_path_factory):
+    """An 18,000-trial bandit recording (the cheapest system: about 10 s)."""
+    p = tmp_path_factory.mktemp("long") / "bandit-18000.mcap"
+    cli("record", "--system", "bandit", "--seed", "0", "--trials", LONG_TRIALS, "-o", p)
+    return p
+
+
+def batch_sizes(t):
+    return [b.num_rows for b in pa.RecordBatchReader.from_stream(t)]
+
+
+def assert_rows_equal_csv(table, rows):
+    csv_columns = list(rows[0].keys())
+    assert table.num_rows == len(rows)
+    columns = {name: table.column(name).to_pylist() for name in csv_columns}
+    for i, row in enumerate(rows):
+        for name in csv_columns:
+            value = columns[name][i]
+            assert same(row[name], value), (row["trial"], name, row[name], value)
+
+
+def test_a_long_recording_streams_in_batches_and_equals_the_csv_export(cli, long_recording, tmp_path):
+    t = cgrail.read(long_recording)
+    assert len(t) == LONG_TRIALS and t.warning is None
+    assert batch_sizes(t) == [BATCH_ROWS, LONG_TRIALS - BATCH_ROWS]
+    # The export annotations (perf_*, sphere) carry over from one batch to the next.
+    assert_rows_equal_csv(pa.table(t), csv_rows(cli, long_recording, tmp_path))
+
+
+def test_streaming_twice_gives_the_same_table(long_recording):
+    t = cgrail.read(long_recording)
+    first = pa.table(t)
+    assert first.equals(pa.table(t))
+    assert pl.DataFrame(t).equals(pl.from_arrow(first))
+    assert batch_sizes(t) == batch_sizes(t)
+
+
+def test_the_table_does_not_change_with_the_file(tmp_path):
+    p = tmp_path / "c-grail.mcap"
+    shutil.copy(FIXTURES / "c-grail-seed0.mcap", p)
+    t = cgrail.read(p)
+    before = pa.table(t)
+    p.write_bytes(b"")  # the table holds the bytes it read
+    assert pa.table(t).equals(before) and len(t) == 200
+
+
+def chunk_in_the_middle(cli, path):
+    doc = json.loads(cli("doctor", "--format", "json", path).stdout)
+    chunks = [r for r in doc["regions"] if r["part"].startswith("chunk")]
+    return chunks[len(chunks) // 2]
+
+
+def test_a_damaged_long_recording_read_partially_equals_the_eager_export(cli, long_recording, tmp_path):
+    chunk = chunk_in_the_middle(cli, long_recording)
+    data = bytearray(long_recording.read_bytes())
+    data[chunk["offset"] + chunk["len"] // 2] ^= 0x10
+    p = tmp_path / "damaged.mcap"
+    p.write_bytes(bytes(data))
+    with pytest.raises(cgrail.DamagedRecording, match="damaged"):
+        cgrail.read(p)
+    with pytest.warns(cgrail.RecordingWarning, match="damaged"):
+        t = cgrail.read(p, partial=True)
+    assert BATCH_ROWS < len(t) < LONG_TRIALS
+    assert batch_sizes(t) == [BATCH_ROWS, len(t) - BATCH_ROWS]
+    table = pa.table(t)
+    # `cgrail export` reads the whole file and annotates every intact trial: the same rows.
+    assert_rows_equal_csv(table, csv_rows(cli, p, tmp_path))
+    # The list columns are those of the same trials in the undamaged file.
+    whole = pa.table(cgrail.read(long_recording))
+    trials = table.column("trial").to_pylist()
+    assert trials != list(range(len(trials)))
+    for name in ["goal_contexts", "goal_probabilities", "expert_probabilities",
+                 "new_context_list", "rcf_added_list", "discovered_goals"]:
+        assert table.column(name).to_pylist() == whole.column(name).take(trials).to_pylist(), name
