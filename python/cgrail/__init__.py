@@ -68,7 +68,9 @@ def read(path: PathLike, partial: bool = False) -> Table:
     The columns are those of ``cgrail export --format csv`` (same names, same
     values; an empty CSV cell is a null), then the list fields: see
     ``Table``. Pass the table to any Arrow reader: ``pyarrow.table(t)``,
-    ``polars.DataFrame(t)``; pyarrow is not needed otherwise.
+    ``polars.DataFrame(t)``; pyarrow is not needed otherwise. The whole file
+    is checked now; the table keeps its bytes and streams the rows, record
+    batch by record batch, to each reader.
 
     A cut or damaged file raises ``DamagedRecording`` (the message is the
     CLI's, naming what is lost) unless ``partial=True``, which reads its

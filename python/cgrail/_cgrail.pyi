@@ -31,6 +31,8 @@ class Table:
     sphere>>), transfer_teacher_context (uint16).
 
     Read it with any Arrow reader: ``pyarrow.table(t)``, ``polars.DataFrame(t)``.
+    It holds the recording's bytes, not its rows: each reading streams
+    record batches of 16,384 rows, decoded as the reader asks for them.
     """
 
     @property

@@ -25,11 +25,13 @@
 //! used chunks ([`cgrail::record::Index::chunk_trials`]), feeds their
 //! records to the export annotations ([`cgrail::export::Tracker`]) and the
 //! batch builder, and hands over a batch of [`BATCH_ROWS`] trials (the last
-//! one shorter). So a table is the CSV export in Arrow form, not a second
-//! reading of the file, and reading one holds the file, one batch being
-//! built and what the consumer keeps of the batches (`pa.table` keeps them
-//! all, zero-copy): a 50,000-trial recording never sits in memory twice.
-//! Streaming twice gives the same batches.
+//! one shorter), its columns filled a trial at a time. So a
+//! table is the CSV export in Arrow form, not a second reading of the file,
+//! and reading one holds the file, one chunk's decoded trials, the batch
+//! being built and what the consumer keeps of the batches (`pa.table` keeps
+//! them all, zero-copy): the trials never sit in memory twice. Streaming
+//! twice gives the same batches. `python/benches/read_memory.py` measures
+//! it.
 
 use std::sync::Arc;
 

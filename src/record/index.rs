@@ -9,7 +9,7 @@
 //! is decompressed again when its trials are read and checked, and dropped
 //! before the next. So reading the index holds the file and at most one
 //! chunk; [`Index::chunk_trials`] later reads one chunk's trials from the
-//! same bytes. Both go through [`chunk_trials`], the one place a chunk's
+//! same bytes. Both go through `chunk_trials`, the one place a chunk's
 //! messages become trials (or a reason the chunk is not used).
 
 use std::ops::Range;

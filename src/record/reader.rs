@@ -27,6 +27,11 @@
 //!   attachment, whose CRC checks, the attachment's config is used and the
 //!   metadata is reported damaged.
 //!
+//! [`read_index`] applies the same rules (one function, `assemble`, reads
+//! both, and one, `chunk_trials`, turns a chunk's messages into trials) to a
+//! scan that keeps no chunk's messages, and gives an [`Index`] of the file
+//! instead of its trials, for readers that stream them ([`super::index`]).
+//!
 //! Readers that compute metrics over a recording with gaps (summarize,
 //! diff, export) use the intact trials only: [`crate::metrics`] takes the
 //! records in trial order and the trial indices as they are, so a curve has
