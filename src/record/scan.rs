@@ -8,6 +8,12 @@
 //! own, or is damaged, and hands back the content of the intact ones.
 //! [`super::reader`] turns that into a [`super::Recording`].
 //!
+//! [`scan`] keeps every intact chunk's records; [`scan_keeping`] with
+//! [`Keep::Definitions`] checks every chunk just as well but keeps only its
+//! schema and channel records, and [`open_chunk`] decompresses one chunk
+//! again from the file's bytes when its messages are wanted (the reader's
+//! [`super::index::Index`], which streams a recording's trials).
+//!
 //! # Design
 //!
 //! - **Nothing unchecked is used.** A chunk is used only when it
@@ -52,11 +58,15 @@
 //!   file's size, and its memory is the file, what it keeps of it, and at
 //!   most one chunk being checked.
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
+mod flip;
 mod parse;
+pub use flip::locate_flip;
+pub use parse::open_chunk;
 use parse::{Content, Meter, guess, read_u32, read_u64, record_at, resync, tail};
 
 /// Bytes of a damaged region's start that may hold a located flipped bit.
@@ -157,8 +167,11 @@ pub struct FoundAttachment {
     pub region: usize,
     /// Its header (name, log time, media type).
     pub header: records::AttachmentHeader,
-    /// Its data.
+    /// Its data; empty when the scan keeps [`Keep::Definitions`] (see
+    /// [`Scan::attachment_data`]).
     pub data: Vec<u8>,
+    /// The byte range of its data in the file.
+    pub data_range: Range<u64>,
 }
 
 /// An intact chunk's records (schemas, channels, messages).
@@ -168,8 +181,22 @@ pub struct FoundChunk {
     pub region: usize,
     /// Its header.
     pub header: records::ChunkHeader,
-    /// The records it holds, in order.
+    /// The records it holds, in order; only its schema and channel records
+    /// when the scan keeps [`Keep::Definitions`].
     pub records: Vec<Record<'static>>,
+}
+
+/// What a scan keeps of each intact chunk's records.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Keep {
+    /// All of them (schemas, channels, messages).
+    Everything,
+    /// Only its schema and channel records: its messages are checked as
+    /// they are with [`Keep::Everything`] and dropped, so the scan holds at
+    /// most one chunk's messages at a time; [`open_chunk`] reads them again.
+    /// Nor does it copy the attachments' data ([`Scan::attachment_data`]
+    /// reads it from the file's bytes).
+    Definitions,
 }
 
 /// The summary section, when the footer's CRC of it matches.
@@ -245,6 +272,8 @@ pub struct Scan {
     /// Why the walk gave up on the file (its failed checks cost more than
     /// any file cgrail writes can make them cost): readers refuse it.
     pub refused: Option<String>,
+    /// What it kept of the chunks' records.
+    pub kept: Keep,
 }
 
 impl Scan {
@@ -269,6 +298,22 @@ impl Scan {
             .map(|a| format!("attachment '{}'", a.name))
     }
 
+    /// The data of `a`, one of [`Scan::attachments`]: the data kept, or,
+    /// when the scan keeps [`Keep::Definitions`], the range of `bytes` (the
+    /// file the scan walked) that holds it, with the [`Scan::corrected`]
+    /// bit undone.
+    pub fn attachment_data<'a>(&self, a: &'a FoundAttachment, bytes: &'a [u8]) -> Cow<'a, [u8]> {
+        if self.kept == Keep::Everything {
+            return Cow::Borrowed(&a.data);
+        }
+        let r = a.data_range.start as usize..a.data_range.end as usize;
+        let mut data = Cow::Borrowed(bytes.get(r).unwrap_or_default());
+        if let Some(f) = self.corrected.filter(|f| a.data_range.contains(&f.offset)) {
+            data.to_mut()[(f.offset - a.data_range.start) as usize] ^= 1 << f.bit;
+        }
+        data
+    }
+
     /// The region holding byte `offset`.
     pub fn region_at(&self, offset: u64) -> Option<&Region> {
         self.regions.iter().find(|r| r.range().contains(&offset))
@@ -286,9 +331,15 @@ impl Scan {
     }
 }
 
-/// Walk `bytes` as an MCAP file (see the module doc).
+/// Walk `bytes` as an MCAP file (see the module doc), keeping every
+/// intact chunk's records.
 pub fn scan(bytes: &[u8]) -> Scan {
-    let first = walk(bytes);
+    scan_keeping(bytes, Keep::Everything)
+}
+
+/// [`scan`], keeping what `keep` says of the chunks' records.
+pub fn scan_keeping(bytes: &[u8], keep: Keep) -> Scan {
+    let first = walk(bytes, keep);
     if first.refused.is_some() {
         return first;
     }
@@ -305,7 +356,7 @@ pub fn scan(bytes: &[u8]) -> Scan {
     };
     let mut fixed = bytes.to_vec();
     fixed[flip.offset as usize] ^= 1 << flip.bit;
-    let mut second = walk(&fixed);
+    let mut second = walk(&fixed, keep);
     let clean = second.data_crc == DataCrc::Match
         && second
             .regions
@@ -346,87 +397,8 @@ fn unchecked_bytes(s: &Scan) -> Vec<Range<u64>> {
     out
 }
 
-/// The CRC-32 (IEEE, reflected) byte table.
-fn crc_table() -> [u32; 256] {
-    let mut t = [0u32; 256];
-    for (i, e) in t.iter_mut().enumerate() {
-        let mut c = i as u32;
-        for _ in 0..8 {
-            c = if c & 1 == 1 {
-                0xEDB8_8320 ^ (c >> 1)
-            } else {
-                c >> 1
-            };
-        }
-        *e = c;
-    }
-    t
-}
-
-/// The one bit among `candidates` (byte ranges below `len`) whose flip
-/// changes the CRC-32 of `bytes[..len]` by `syndrome`, if exactly one does.
-///
-/// For two messages of equal length, `crc(a) ^ crc(b)` is the CRC register
-/// (zero start, no final xor) of `a ^ b`; for a single bit `j` at byte `k`
-/// that is `Z^(len-1-k)(T[1 << j])`, with `Z` one zero byte's step.
-pub fn locate_flip(
-    bytes: &[u8],
-    len: usize,
-    syndrome: u32,
-    candidates: &[Range<u64>],
-) -> Option<Flip> {
-    if syndrome == 0 || len == 0 || len > bytes.len() {
-        return None;
-    }
-    let t = crc_table();
-    let mut ranges: Vec<Range<u64>> = candidates
-        .iter()
-        .filter(|r| r.start < r.end && r.start < len as u64)
-        .cloned()
-        .collect();
-    ranges.sort_by_key(|r| r.start);
-    let lowest = ranges.first()?.start as usize;
-    // ranges[..open] start at or before k (k only decreases).
-    let mut open = ranges.len();
-    let mut v: [u32; 8] = std::array::from_fn(|j| t[1 << j]);
-    let mut found = None;
-    let mut k = len - 1;
-    loop {
-        while open > 0 && ranges[open - 1].start > k as u64 {
-            open -= 1;
-        }
-        if open > 0
-            && ranges[..open]
-                .iter()
-                .rev()
-                .take(2)
-                .any(|r| r.contains(&(k as u64)))
-        {
-            for (j, &s) in v.iter().enumerate() {
-                if s == syndrome {
-                    if found.is_some() {
-                        return None; // two bits explain it: ambiguous
-                    }
-                    found = Some(Flip {
-                        offset: k as u64,
-                        bit: j as u8,
-                    });
-                }
-            }
-        }
-        if k == lowest {
-            break;
-        }
-        for s in &mut v {
-            *s = (*s >> 8) ^ t[(*s & 0xff) as usize];
-        }
-        k -= 1;
-    }
-    found
-}
-
 /// One pass over the file (no correction).
-fn walk(b: &[u8]) -> Scan {
+fn walk(b: &[u8], keep: Keep) -> Scan {
     let len = b.len() as u64;
     let mut s = Scan {
         len,
@@ -441,6 +413,7 @@ fn walk(b: &[u8]) -> Scan {
         summary_problem: None,
         corrected: None,
         refused: None,
+        kept: keep,
     };
     let mut meter = Meter::new(b.len());
     if b.len() < 8 {
@@ -489,7 +462,7 @@ fn walk(b: &[u8]) -> Scan {
                         ));
                         s.metadata.push((region, m));
                     }
-                    Content::Attachment(header, data) => {
+                    Content::Attachment(header, data_range) => {
                         seen_content = true;
                         s.regions.push(region_of(
                             pos,
@@ -497,14 +470,23 @@ fn walk(b: &[u8]) -> Scan {
                             Part::Attachment(header.name.clone()),
                             Status::Intact,
                         ));
+                        let data = match keep {
+                            Keep::Everything => b[data_range.clone()].to_vec(),
+                            Keep::Definitions => Vec::new(),
+                        };
                         s.attachments.push(FoundAttachment {
                             region,
                             header,
                             data,
+                            data_range: data_range.start as u64..data_range.end as u64,
                         });
                     }
-                    Content::Chunk(header, records, note) => {
+                    Content::Chunk(header, mut records, note) => {
                         seen_content = true;
+                        if keep == Keep::Definitions {
+                            records.retain(|r| !matches!(r, Record::Message { .. }));
+                            records.shrink_to_fit();
+                        }
                         let status = match note {
                             Some(n) => Status::Inconsistent(n),
                             None => Status::Intact,
@@ -646,37 +628,4 @@ fn region_of(start: usize, end: usize, part: Part, status: Status) -> Region {
 }
 
 #[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn locate_flip_finds_a_single_bit_by_its_crc_syndrome() {
-        let data: Vec<u8> = (0..20_000u32)
-            .map(|i| (i.wrapping_mul(2_654_435_761u32) >> 13) as u8)
-            .collect();
-        let crc = crc32fast::hash(&data);
-        let head = 0..5000u64;
-        for (k, j) in [(0usize, 0u8), (17, 3), (1999, 7), (4000, 5)] {
-            let mut d = data.clone();
-            d[k] ^= 1 << j;
-            let syndrome = crc ^ crc32fast::hash(&d);
-            let got = locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head));
-            assert_eq!(
-                got,
-                Some(Flip {
-                    offset: k as u64,
-                    bit: j
-                }),
-                "byte {k} bit {j}"
-            );
-        }
-        // A bit outside the candidates is not claimed by one inside.
-        let mut d = data.clone();
-        d[15_000] ^= 4;
-        let syndrome = crc ^ crc32fast::hash(&d);
-        assert_eq!(
-            locate_flip(&d, d.len(), syndrome, std::slice::from_ref(&head)),
-            None
-        );
-    }
-}
+mod tests;
