@@ -1,8 +1,10 @@
-//! `fixtures/`: recordings made by this version of cgrail (see
-//! `fixtures/README.md` for the command). Every one must replay exactly —
-//! with the test build here and, when `CGRAIL_RELEASE_BIN` points at a
-//! release binary (as `.ci/run` does), with that too, which catches any
-//! optimisation-dependent arithmetic — and be summarised without a warning.
+//! `fixtures/`: recordings made by this version of cgrail with the debug
+//! build (see `fixtures/README.md` for the command). Every one must replay
+//! exactly with the test build here — in CI `cargo test --release`, so the
+//! release build replays what the debug build wrote, which catches any
+//! optimisation-dependent arithmetic — and, when `CGRAIL_RELEASE_BIN`
+//! points at another binary, with that too; and be summarised without a
+//! warning.
 //! A recording of an older format version is refused with a message that
 //! says which version wrote it and what to do.
 
@@ -40,15 +42,24 @@ fn fixtures_replay_exactly_with_the_test_build() {
 #[test]
 fn fixtures_replay_exactly_with_the_release_build() {
     let Some(bin) = std::env::var_os("CGRAIL_RELEASE_BIN") else {
+        // `cargo test --release` (CI's command) tests the release build
+        // itself: the test above replays the debug build's fixtures with it.
         assert!(
-            std::env::var_os("CI").is_none(),
-            "CI must set CGRAIL_RELEASE_BIN (see .ci/run) so the release build is checked"
+            std::env::var_os("CI").is_none() || !cfg!(debug_assertions),
+            "CI must check the release build: run `cargo test --release` (see .ci/run) or set CGRAIL_RELEASE_BIN"
         );
         eprintln!(
             "skipped: set CGRAIL_RELEASE_BIN=target/release/cgrail to check the release build"
         );
         return;
     };
+    let test_bin = PathBuf::from(env!("CARGO_BIN_EXE_cgrail"));
+    if std::fs::canonicalize(&bin).ok() == std::fs::canonicalize(&test_bin).ok() {
+        eprintln!(
+            "CGRAIL_RELEASE_BIN is the test build (`cargo test --release`): the test above replayed the fixtures with it"
+        );
+        return;
+    }
     for f in fixtures() {
         let out = std::process::Command::new(&bin)
             .arg("replay")
