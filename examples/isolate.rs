@@ -15,9 +15,13 @@
 //! (they neither end the trial nor reward it): mechanism tests.
 //!
 //! Per seed: the trial of discovery, successes in the goal's first 300
-//! attempts, success over its last 500 attempts, goal-contexts; then the
-//! share of seeds below 0.1 over the last 500 attempts (retreat) and the
-//! mean.
+//! attempts, success over its last 500 attempts, goal-contexts, and how the
+//! last 500 went (per arm; their failures on a plate, another sphere or the
+//! time-out); then the share of seeds below 0.1 over the last 500 attempts
+//! (retreat) and the mean, and for the learning seeds: the arms' shares,
+//! where their time-outs end (joints at a limit, mean posture) and the
+//! failure rate with each plate present and absent (a goal whose failures
+//! do not depend on any plate misses on its own reach, not on a plate).
 use cgrail::agent::{Agent, System};
 use cgrail::experiment::{Env, Outcome, SimEnv, Streams, run_trial};
 use cgrail::rng::Stream;
@@ -60,7 +64,7 @@ impl Env for Isolated {
     }
 }
 
-#[derive(Clone, Copy, Default)]
+#[derive(Clone, Copy)]
 struct SeedResult {
     discovered: Option<u64>,
     first300: u32,
@@ -70,6 +74,35 @@ struct SeedResult {
     /// How the goal's first 300 attempts ended: plate 0..9, another sphere,
     /// time-out, success.
     early_ends: [u32; 12],
+    /// The last 500 attempts: per arm (attempts, successes), and how the
+    /// failures ended (a plate, another sphere, the time-out).
+    tail_arms: [(u32, u32); 2],
+    tail_ends: [u32; 3],
+    /// Time-outs of the last 500 attempts: how many joints end within half
+    /// a degree of a limit (summed), and the summed end posture (radians).
+    tail_pinned: u32,
+    tail_end_q: [f64; 4],
+    /// The last 500 attempts by plate k present (index k) and absent
+    /// (9 + k): (attempts, failures).
+    tail_by_plate: [(u32, u32); 18],
+}
+
+impl Default for SeedResult {
+    fn default() -> Self {
+        SeedResult {
+            discovered: None,
+            first300: 0,
+            last_rate: 0.0,
+            contexts: 0,
+            attempts: 0,
+            early_ends: [0; 12],
+            tail_arms: [(0, 0); 2],
+            tail_ends: [0; 3],
+            tail_pinned: 0,
+            tail_end_q: [0.0; 4],
+            tail_by_plate: [(0, 0); 18],
+        }
+    }
 }
 
 fn run_seed(
@@ -94,6 +127,9 @@ fn run_seed(
     let mut digest = 0u64;
     let mut res = SeedResult::default();
     let mut outcomes: Vec<bool> = Vec::new();
+    let mut tail: std::collections::VecDeque<(u8, bool, Outcome, [f64; 4], u16)> =
+        Default::default();
+    let limits = env.joint_limits();
     for t in 0..trials {
         let r = run_trial(t, &mut agent, &mut env, &mut streams, &mut digest);
         if !r.discovered_goals.is_empty() && res.discovered.is_none() {
@@ -113,6 +149,40 @@ fn run_seed(
                 res.early_ends[k] += 1;
             }
             outcomes.push(r.success);
+            tail.push_back((
+                r.arm,
+                r.success,
+                r.outcome,
+                env.joints(r.arm),
+                r.context & mask,
+            ));
+            if tail.len() > 500 {
+                tail.pop_front();
+            }
+        }
+    }
+    for &(arm, success, outcome, q, context) in &tail {
+        for k in 0..9 {
+            let b = &mut res.tail_by_plate[if context >> k & 1 == 1 { k } else { 9 + k }];
+            b.0 += 1;
+            b.1 += u32::from(!success);
+        }
+        if !success && matches!(outcome, Outcome::Timeout) {
+            for j in 0..4 {
+                let near = |x: f64| (q[j] - x).abs() < 0.5f64.to_radians();
+                res.tail_pinned += u32::from(near(limits[j].0) || near(limits[j].1));
+                res.tail_end_q[j] += q[j];
+            }
+        }
+        let a = &mut res.tail_arms[usize::from(arm)];
+        a.0 += 1;
+        a.1 += u32::from(success);
+        if !success {
+            res.tail_ends[match outcome {
+                Outcome::Obstacle(_) => 0,
+                Outcome::Sphere(_) => 1,
+                Outcome::Timeout => 2,
+            }] += 1;
         }
     }
     res.attempts = outcomes.len() as u64;
@@ -173,8 +243,20 @@ fn main() {
     for (s, r) in seeds.iter().zip(&results) {
         if !quiet {
             println!(
-                "seed {s}: discovered {:?} attempts {} first300 {} last500 {:.2} contexts {}",
-                r.discovered, r.attempts, r.first300, r.last_rate, r.contexts
+                "seed {s}: discovered {:?} attempts {} first300 {} last500 {:.2} contexts {} \
+                 (last 500: left arm {}/{}, right arm {}/{} successes/attempts; failures: plates {}, other sphere {}, time-outs {})",
+                r.discovered,
+                r.attempts,
+                r.first300,
+                r.last_rate,
+                r.contexts,
+                r.tail_arms[0].1,
+                r.tail_arms[0].0,
+                r.tail_arms[1].1,
+                r.tail_arms[1].0,
+                r.tail_ends[0],
+                r.tail_ends[1],
+                r.tail_ends[2]
             );
         }
         if r.last_rate < 0.1 {
@@ -211,6 +293,59 @@ fn main() {
             ends[11] as f64 / n
         );
     }
+    let learning: Vec<&SeedResult> = results.iter().filter(|r| r.last_rate >= 0.1).collect();
+    let nl = learning.len().max(1) as f64;
+    let per = |f: &dyn Fn(&SeedResult) -> f64| learning.iter().map(|r| f(r)).sum::<f64>() / nl;
+    let rate = |a: (u32, u32)| {
+        if a.0 == 0 {
+            f64::NAN
+        } else {
+            a.1 as f64 / a.0 as f64
+        }
+    };
+    println!(
+        "  learning seeds, last 500 attempts: the more used arm takes {:.3} of them and succeeds in {:.3}, the other {:.3} (over seeds where it moved at all); failures per 500: plates {:.1}, other sphere {:.1}, time-outs {:.1}",
+        per(&|r| r.tail_arms[0].0.max(r.tail_arms[1].0) as f64
+            / (r.tail_arms[0].0 + r.tail_arms[1].0).max(1) as f64),
+        per(&|r| {
+            let m = usize::from(r.tail_arms[1].0 > r.tail_arms[0].0);
+            rate(r.tail_arms[m])
+        }),
+        {
+            let v: Vec<f64> = learning
+                .iter()
+                .map(|r| rate(r.tail_arms[usize::from(r.tail_arms[1].0 <= r.tail_arms[0].0)]))
+                .filter(|x| !x.is_nan())
+                .collect();
+            v.iter().sum::<f64>() / v.len().max(1) as f64
+        },
+        per(&|r| r.tail_ends[0] as f64),
+        per(&|r| r.tail_ends[1] as f64),
+        per(&|r| r.tail_ends[2] as f64),
+    );
+    let timeouts: f64 = learning
+        .iter()
+        .map(|r| r.tail_ends[2] as f64)
+        .sum::<f64>()
+        .max(1.0);
+    let q: Vec<f64> = (0..4)
+        .map(|j| (learning.iter().map(|r| r.tail_end_q[j]).sum::<f64>() / timeouts).to_degrees())
+        .map(|d| (d * 10.0).round() / 10.0)
+        .collect();
+    println!(
+        "  their time-outs end with {:.2} of 4 joints at a limit on average, mean end posture {q:?} deg",
+        learning.iter().map(|r| r.tail_pinned as f64).sum::<f64>() / timeouts
+    );
+    let fail = |i: usize| {
+        let (a, f) = learning.iter().fold((0u32, 0u32), |(a, f), r| {
+            (a + r.tail_by_plate[i].0, f + r.tail_by_plate[i].1)
+        });
+        (f as f64 / a.max(1) as f64 * 1000.0).round() / 1000.0
+    };
+    println!(
+        "  their failure rate with plate k present / absent, k = 0..9 (left sphere's 0-2, centre's 3-5, right's 6-8): {:?}",
+        (0..9).map(|k| (fail(k), fail(9 + k))).collect::<Vec<_>>()
+    );
     println!(
         "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}, goal-contexts {:.1} (max {})",
         seeds.len(),

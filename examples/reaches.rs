@@ -4,16 +4,16 @@
 //! posture for a whole trial in one context (no noise), per arm.
 //!
 //! ```sh
-//! cargo run --release --example reaches -- [--config FILE] [--levels 9] [--context 0] [--sd 1.2] [--rollouts 400] [--best 10]
+//! cargo run --release --example reaches -- [--config FILE] [--levels 9] [--context 0] [--sd 1.2] [--rollouts 100]
 //! ```
 //!
 //! Per arm and sphere: the share of the grid's commands whose first touch
 //! is that sphere (how much of the command space leads there), the fewest
 //! steps any of them takes and the median over them; and the share that
-//! ends on a plate or times out. Then, per arm and sphere, the `--best`
-//! fastest commands are each run `--rollouts` times under the experts'
-//! exploration noise at `--sd` (as `corner --sd`), and the most reliable
-//! of them is printed with how its rollouts end. A sphere that only a
+//! ends on a plate or times out. Then every command that reaches a sphere
+//! is run `--rollouts` times under the experts' exploration noise at `--sd`
+//! (as `corner --sd`): how many reach it in at least 90% of them, and the
+//! most reliable, with how its rollouts end. A sphere that only a
 //! saturated command reaches, with a long reach, is missed under noise
 //! more often than one reached by interior commands in a few dozen steps
 //! (docs/screens/seeds, "Where the centre lies").
@@ -36,16 +36,19 @@ struct Args {
     /// Exploration noise sd of the reliability test.
     #[arg(long, default_value_t = 1.2)]
     sd: f64,
-    /// Noisy rollouts per tested command.
-    #[arg(long, default_value_t = 400)]
+    /// Noisy rollouts per command that reaches a sphere.
+    #[arg(long, default_value_t = 100)]
     rollouts: u64,
-    /// How many of the fastest commands per arm and sphere to test under noise.
-    #[arg(long, default_value_t = 10)]
-    best: usize,
 }
 
 /// How a trial under one constant command ends: the step and what it touched.
-fn run(world: &mut World, arm: Arm, command: &[f64; 4], context: u16, max_steps: u32) -> Option<(u32, Touch)> {
+fn run(
+    world: &mut World,
+    arm: Arm,
+    command: &[f64; 4],
+    context: u16,
+    max_steps: u32,
+) -> Option<(u32, Touch)> {
     world.reset(context);
     let delta = to_delta(command, &world.max_delta());
     (1..=max_steps).find_map(|t| world.step(arm, delta).touch.map(|x| (t, x)))
@@ -53,8 +56,14 @@ fn run(world: &mut World, arm: Arm, command: &[f64; 4], context: u16, max_steps:
 
 fn main() -> anyhow::Result<()> {
     let args = Args::parse();
-    anyhow::ensure!(args.levels >= 2, "--levels takes at least 2 values per joint");
-    anyhow::ensure!(args.context < 512, "--context is nine obstacle bits, 0..=511");
+    anyhow::ensure!(
+        args.levels >= 2,
+        "--levels takes at least 2 values per joint"
+    );
+    anyhow::ensure!(
+        args.context < 512,
+        "--context is nine obstacle bits, 0..=511"
+    );
     let config = match &args.config {
         Some(p) => cgrail::Config::from_toml_file(p)?,
         None => cgrail::Config::default(),
@@ -64,7 +73,14 @@ fn main() -> anyhow::Result<()> {
     let l = args.levels;
     let value = |i: usize| i as f64 / (l - 1) as f64;
     let commands: Vec<[f64; 4]> = (0..l.pow(4))
-        .map(|n| [value(n % l), value(n / l % l), value(n / (l * l) % l), value(n / (l * l * l))])
+        .map(|n| {
+            [
+                value(n % l),
+                value(n / l % l),
+                value(n / (l * l) % l),
+                value(n / (l * l * l)),
+            ]
+        })
         .collect();
     let names = ["left", "centre", "right"];
     println!(
@@ -96,23 +112,36 @@ fn main() -> anyhow::Result<()> {
                 continue;
             }
             let median = hits[hits.len() / 2].0;
-            let mut best = (0.0, [0.0; 4], [0.0; 5], 0u32);
-            for (t, c) in hits.iter().take(args.best) {
-                let ends = noisy(&mut world, &config, arm, c, args.sd, args.rollouts, args.context);
+            // Every command that reaches it, under noise: the most reliable
+            // one and how many reach it in at least 90% of the rollouts.
+            let mut best = (-1.0, [0.0; 4], [0.0; 5], 0u32);
+            let mut reliable = 0usize;
+            for (t, c) in hits.iter() {
+                let ends = noisy(
+                    &mut world,
+                    &config,
+                    arm,
+                    c,
+                    args.sd,
+                    args.rollouts,
+                    args.context,
+                );
+                reliable += usize::from(ends[s] >= 0.9);
                 if ends[s] > best.0 {
                     best = (ends[s], *c, ends, *t);
                 }
             }
             let e = best.2;
             println!(
-                "  {:6}: {:.3} of the commands, fewest steps {} ({:?}), median {median}; \
-                 at sd {} the most reliable of the {} fastest {:?} ({} steps): L/C/R {:.3}/{:.3}/{:.3}, plates {:.3}, time-outs {:.3}",
+                "  {:6}: {:.3} of the commands, fewest steps {} ({:?}), median {median}; at sd {}: \
+                 {reliable} reach it in >= 0.9 of {} rollouts; the most reliable {:?} ({} steps): \
+                 L/C/R {:.3}/{:.3}/{:.3}, plates {:.3}, time-outs {:.3}",
                 names[s],
                 hits.len() as f64 / n,
                 hits[0].0,
                 hits[0].1,
                 args.sd,
-                args.best.min(hits.len()),
+                args.rollouts,
                 best.1,
                 best.3,
                 e[0],

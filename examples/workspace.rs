@@ -3,7 +3,7 @@
 //! joint limits, not only those a trial's moves pass through).
 //!
 //! ```sh
-//! cargo run --release --example workspace -- [--config FILE] [--grid 40] [--point X,Y,Z]...
+//! cargo run --release --example workspace -- [--config FILE] [--grid 40] [--margin DEG] [--point X,Y,Z]...
 //! ```
 //!
 //! Without `--point`, the config's three sphere centres. Per arm and point:
@@ -15,6 +15,10 @@
 //! edge of the workspace can be touched only at its rim, by postures at the
 //! joint limits, and a reach that misses by a few millimetres has nowhere
 //! to go but the limits (docs/screens/seeds, "Where the centre lies").
+//!
+//! With `--margin M` the search keeps every joint at least M degrees inside
+//! its limits ("at a limit" then means at the shrunk limit): a point whose
+//! depth falls with a small margin is reached only by pinning a joint.
 //!
 //! Method: a grid of `grid^4` postures over the joint limits, then a
 //! pattern search (per-joint steps halved down to 0.01 degrees, clamped to
@@ -30,6 +34,10 @@ struct Args {
     /// Postures per joint in the first, coarse search.
     #[arg(long, default_value_t = 40)]
     grid: usize,
+    /// Search only postures at least this many degrees inside every joint
+    /// limit: whether a point can be reached without pinning a joint.
+    #[arg(long, default_value_t = 0.0)]
+    margin: f64,
     /// A point X,Y,Z in metres (repeatable); the sphere centres without one.
     #[arg(long, value_parser = point)]
     point: Vec<[f64; 3]>,
@@ -64,7 +72,15 @@ fn main() -> anyhow::Result<()> {
     } else {
         args.point.iter().map(|p| (format!("{p:?}"), *p)).collect()
     };
-    let (lo, hi) = (w.joint_min_deg, w.joint_max_deg);
+    let (lo, hi) = (
+        w.joint_min_deg.map(|x| x + args.margin),
+        w.joint_max_deg.map(|x| x - args.margin),
+    );
+    anyhow::ensure!(
+        (0..4).all(|j| lo[j] < hi[j]),
+        "--margin {} leaves no posture inside the joint limits",
+        args.margin
+    );
     let touch = w.sphere_radius + w.sensor_radius;
     let n = args.grid;
     for arm in [Arm::Left, Arm::Right] {
