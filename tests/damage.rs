@@ -52,24 +52,30 @@ struct Fixture {
     chunk_trials: Vec<(Range<u64>, Range<u64>)>,
 }
 
+/// The fixture's run (C-GRAIL, seed 12, `TRIALS` trials, a checkpoint every
+/// `EVERY`), recorded to `output`.
+fn fixture_plan(output: std::path::PathBuf) -> RecordPlan {
+    RecordPlan {
+        spec: RunSpec {
+            system: System::CGrail,
+            seed: 12,
+            trials: TRIALS,
+            config: Default::default(),
+        },
+        output,
+        force: true,
+        checkpoints: CheckpointPolicy {
+            every: EVERY,
+            budget_bytes: 1 << 40,
+        },
+    }
+}
+
 fn fixture() -> &'static Fixture {
     static F: std::sync::OnceLock<Fixture> = std::sync::OnceLock::new();
     F.get_or_init(|| {
         let dir = TempDir::new("damage-fixture");
-        let plan = RecordPlan {
-            spec: RunSpec {
-                system: System::CGrail,
-                seed: 12,
-                trials: TRIALS,
-                config: Default::default(),
-            },
-            output: dir.path("a.mcap"),
-            force: true,
-            checkpoints: CheckpointPolicy {
-                every: EVERY,
-                budget_bytes: 1 << 40,
-            },
-        };
+        let plan = fixture_plan(dir.path("a.mcap"));
         record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap();
         let bytes = std::fs::read(&plan.output).unwrap();
         let r = record::read_bytes(Path::new("a.mcap"), &bytes).unwrap();
@@ -503,20 +509,7 @@ fn the_index_streams_exactly_the_trials_read_of_intact_cut_damaged_and_interrupt
     assert!(r.damage.iter().any(|d| d.corrected), "{:?}", r.damage);
     // Interrupted (Ctrl-C): closed, undamaged, shorter.
     let dir = TempDir::new("index-interrupt");
-    let plan = RecordPlan {
-        spec: RunSpec {
-            system: System::CGrail,
-            seed: 12,
-            trials: TRIALS,
-            config: Default::default(),
-        },
-        output: dir.path("int.mcap"),
-        force: true,
-        checkpoints: CheckpointPolicy {
-            every: EVERY,
-            budget_bytes: 1 << 40,
-        },
-    };
+    let plan = fixture_plan(dir.path("int.mcap"));
     let stop = AtomicBool::new(false);
     let report = record::record(&plan, &stop, &mut |done, _| {
         if done == 130 {

@@ -38,9 +38,10 @@ use std::sync::Arc;
 use arrow_array::builder::StringBuilder;
 use arrow_array::ffi::FFI_ArrowSchema;
 use arrow_array::ffi_stream::FFI_ArrowArrayStream;
+use arrow_array::types::{ArrowPrimitiveType, UInt8Type, UInt16Type};
 use arrow_array::{
-    Array, ArrayRef, BooleanArray, Float64Array, ListArray, RecordBatch, RecordBatchReader,
-    StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
+    Array, ArrayRef, BooleanArray, Float64Array, ListArray, PrimitiveArray, RecordBatch,
+    RecordBatchReader, StructArray, UInt8Array, UInt16Array, UInt32Array, UInt64Array,
 };
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
@@ -144,6 +145,25 @@ fn list(items: ArrayRef, lengths: impl IntoIterator<Item = usize>) -> Result<Arr
 
 fn structs(fields: Fields, arrays: Vec<ArrayRef>) -> Result<ArrayRef, ArrowError> {
     Ok(Arc::new(StructArray::try_new(fields, arrays, None)?))
+}
+
+/// A list column of `{goal, <second>}` structs from `(goal, value)` items.
+fn goal_pairs<T: ArrowPrimitiveType>(
+    pairs: Items<(u8, T::Native)>,
+    second: &str,
+) -> Result<ArrayRef, ArrowError> {
+    let (pairs, per_row) = pairs.finish();
+    let (goals, values): (Vec<u8>, Vec<T::Native>) = pairs.into_iter().unzip();
+    list(
+        structs(
+            pair_fields("goal", second, T::DATA_TYPE),
+            vec![
+                Arc::new(UInt8Array::from(goals)),
+                Arc::new(PrimitiveArray::<T>::from_iter_values(values)),
+            ],
+        )?,
+        per_row,
+    )
 }
 
 /// A list column's items, and how many each row has.
@@ -374,24 +394,8 @@ impl Rows {
             ],
         )?;
         columns.push(list(new_contexts, self.new_context_list)?);
-        let (rcf, per_row) = self.rcf_added_list.finish();
-        let (goals, bits): (Vec<u8>, Vec<u16>) = rcf.into_iter().unzip();
-        columns.push(list(
-            structs(
-                pair_fields("goal", "bits", DataType::UInt16),
-                vec![a::<_, UInt8Array>(goals), a::<_, UInt16Array>(bits)],
-            )?,
-            per_row,
-        )?);
-        let (found, per_row) = self.discovered_goals.finish();
-        let (goals, spheres): (Vec<u8>, Vec<u8>) = found.into_iter().unzip();
-        columns.push(list(
-            structs(
-                pair_fields("goal", "sphere", DataType::UInt8),
-                vec![a::<_, UInt8Array>(goals), a::<_, UInt8Array>(spheres)],
-            )?,
-            per_row,
-        )?);
+        columns.push(goal_pairs::<UInt16Type>(self.rcf_added_list, "bits")?);
+        columns.push(goal_pairs::<UInt8Type>(self.discovered_goals, "sphere")?);
         columns.push(a::<_, UInt16Array>(self.transfer_teacher_context));
         RecordBatch::try_new(schema.clone(), columns)
     }
