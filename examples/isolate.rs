@@ -64,7 +64,7 @@ impl Env for Isolated {
     }
 }
 
-#[derive(Clone, Copy)]
+#[derive(Clone, Copy, Default)]
 struct SeedResult {
     discovered: Option<u64>,
     first300: u32,
@@ -85,24 +85,6 @@ struct SeedResult {
     /// The last 500 attempts by plate k present (index k) and absent
     /// (9 + k): (attempts, failures).
     tail_by_plate: [(u32, u32); 18],
-}
-
-impl Default for SeedResult {
-    fn default() -> Self {
-        SeedResult {
-            discovered: None,
-            first300: 0,
-            last_rate: 0.0,
-            contexts: 0,
-            attempts: 0,
-            early_ends: [0; 12],
-            tail_arms: [(0, 0); 2],
-            tail_ends: [0; 3],
-            tail_pinned: 0,
-            tail_end_q: [0.0; 4],
-            tail_by_plate: [(0, 0); 18],
-        }
-    }
 }
 
 fn run_seed(
@@ -317,7 +299,8 @@ fn main() {
                 .map(|r| rate(r.tail_arms[usize::from(r.tail_arms[1].0 <= r.tail_arms[0].0)]))
                 .filter(|x| !x.is_nan())
                 .collect();
-            v.iter().sum::<f64>() / v.len().max(1) as f64
+            // NaN when the other arm never moved: no rate to give.
+            v.iter().sum::<f64>() / v.len() as f64
         },
         per(&|r| r.tail_ends[0] as f64),
         per(&|r| r.tail_ends[1] as f64),

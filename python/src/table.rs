@@ -45,8 +45,8 @@ use arrow_array::{
 };
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
-use cgrail::experiment::{Outcome, TrialRecord};
-use cgrail::export::{CSV_COLUMNS, Tracker};
+use cgrail::experiment::TrialRecord;
+use cgrail::export::{CSV_COLUMNS, Tracker, digest_text, outcome_parts, rcf_text};
 use cgrail::record::Index;
 use pyo3::prelude::*;
 use pyo3::types::PyCapsule;
@@ -285,7 +285,6 @@ impl Rows {
     /// Add `r`'s row; `perf` and `sphere` are the export annotations
     /// ([`Tracker::observe`] of `r`, then [`Tracker::sphere`] of its goal).
     fn push(&mut self, r: &TrialRecord, perf: [f64; 3], sphere: Option<u8>) {
-        use std::fmt::Write;
         self.trial.push(r.trial);
         self.context.push(r.context);
         self.goal.push(r.goal);
@@ -300,22 +299,13 @@ impl Rows {
             .push(r.transfer.as_ref().map(|t| t.teacher));
         self.transfer_copied
             .push(r.transfer.as_ref().map(|t| t.copied));
-        let (outcome, object) = match r.outcome {
-            Outcome::Sphere(i) => ("sphere", Some(i)),
-            Outcome::Obstacle(i) => ("obstacle", Some(i)),
-            Outcome::Timeout => ("timeout", None),
-        };
+        let (outcome, object) = outcome_parts(r.outcome);
         self.outcome.append_value(outcome);
         self.object.push(object);
         self.success.push(r.success);
         self.steps.push(r.steps);
         self.new_contexts.push(r.new_contexts.len() as u32);
-        for (i, (g, b)) in r.rcf_added.iter().enumerate() {
-            let sep = if i == 0 { "" } else { " " };
-            // Writing to a string builder cannot fail.
-            let _ = write!(self.rcf_added, "{sep}{g}:{b}");
-        }
-        self.rcf_added.append_value("");
+        self.rcf_added.append_value(rcf_text(&r.rcf_added));
         self.discovered_sphere
             .push(r.discovered_goals.first().map(|&(_, s)| s));
         self.noise_sd.push(r.noise_sd);
@@ -324,8 +314,7 @@ impl Rows {
         for (column, p) in self.perf.iter_mut().zip(perf) {
             column.push(p);
         }
-        let _ = write!(self.state_digest, "{:016x}", r.state_digest);
-        self.state_digest.append_value("");
+        self.state_digest.append_value(digest_text(r.state_digest));
         self.goal_contexts.push(&r.goal_contexts);
         self.goal_probabilities.push(&r.goal_probabilities);
         self.expert_probabilities.push(&r.expert_probabilities);

@@ -83,12 +83,28 @@ pub const CSV_COLUMNS: [&str; 26] = [
     "state_digest",
 ];
 
-fn outcome_parts(o: Outcome) -> (&'static str, String) {
+/// The CSV's `outcome` and `object` columns of a trial's outcome: what
+/// ended it, and which sphere or obstacle (none for a time-out).
+pub fn outcome_parts(o: Outcome) -> (&'static str, Option<u8>) {
     match o {
-        Outcome::Sphere(i) => ("sphere", i.to_string()),
-        Outcome::Obstacle(i) => ("obstacle", i.to_string()),
-        Outcome::Timeout => ("timeout", String::new()),
+        Outcome::Sphere(i) => ("sphere", Some(i)),
+        Outcome::Obstacle(i) => ("obstacle", Some(i)),
+        Outcome::Timeout => ("timeout", None),
     }
+}
+
+/// The CSV's `rcf_added` column: the `goal:bits` pairs, separated by spaces.
+pub fn rcf_text(rcf_added: &[(u8, u16)]) -> String {
+    rcf_added
+        .iter()
+        .map(|(g, b)| format!("{g}:{b}"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+/// The CSV's `state_digest` column: 16 hexadecimal digits.
+pub fn digest_text(digest: u64) -> String {
+    format!("{digest:016x}")
 }
 
 fn opt<T: ToString>(v: Option<T>) -> String {
@@ -141,11 +157,6 @@ pub fn to_csv(rec: &Recording) -> String {
     for r in &rec.records {
         let perf = tr.observe(r);
         let (outcome, object) = outcome_parts(r.outcome);
-        let rcf: Vec<String> = r
-            .rcf_added
-            .iter()
-            .map(|(g, b)| format!("{g}:{b}"))
-            .collect();
         let row = [
             r.trial.to_string(),
             r.context.to_string(),
@@ -160,11 +171,11 @@ pub fn to_csv(rec: &Recording) -> String {
             opt(r.transfer.as_ref().map(|t| t.teacher)),
             opt(r.transfer.as_ref().map(|t| t.copied)),
             outcome.to_string(),
-            object,
+            opt(object),
             r.success.to_string(),
             r.steps.to_string(),
             r.new_contexts.len().to_string(),
-            rcf.join(" "),
+            rcf_text(&r.rcf_added),
             opt(r.discovered_goals.first().map(|&(_, s)| s)),
             r.noise_sd.to_string(),
             r.contexts_total.to_string(),
@@ -172,7 +183,7 @@ pub fn to_csv(rec: &Recording) -> String {
             perf[0].to_string(),
             perf[1].to_string(),
             perf[2].to_string(),
-            format!("{:016x}", r.state_digest),
+            digest_text(r.state_digest),
         ];
         out.push_str(&row.join(","));
         out.push('\n');

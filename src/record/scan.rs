@@ -243,6 +243,16 @@ pub struct Flip {
     pub bit: u8,
 }
 
+/// `part`, the file's bytes from offset `start`, with `flip` undone when it
+/// lies in them.
+fn undo_flip(part: &[u8], start: u64, flip: Option<Flip>) -> Cow<'_, [u8]> {
+    let mut out = Cow::Borrowed(part);
+    if let Some(f) = flip.filter(|f| (start..start + part.len() as u64).contains(&f.offset)) {
+        out.to_mut()[(f.offset - start) as usize] ^= 1 << f.bit;
+    }
+    out
+}
+
 /// The result of [`scan`].
 #[derive(Debug)]
 pub struct Scan {
@@ -307,11 +317,11 @@ impl Scan {
             return Cow::Borrowed(&a.data);
         }
         let r = a.data_range.start as usize..a.data_range.end as usize;
-        let mut data = Cow::Borrowed(bytes.get(r).unwrap_or_default());
-        if let Some(f) = self.corrected.filter(|f| a.data_range.contains(&f.offset)) {
-            data.to_mut()[(f.offset - a.data_range.start) as usize] ^= 1 << f.bit;
-        }
-        data
+        undo_flip(
+            bytes.get(r).unwrap_or_default(),
+            a.data_range.start,
+            self.corrected,
+        )
     }
 
     /// The region holding byte `offset`.

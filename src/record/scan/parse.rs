@@ -434,20 +434,16 @@ pub fn open_chunk(
     let outside = || format!("no chunk at bytes {}..{}", range.start, range.end);
     let start = usize::try_from(range.start).map_err(|_| outside())?;
     let end = usize::try_from(range.end).map_err(|_| outside())?;
-    let mut record = std::borrow::Cow::Borrowed(bytes.get(start..end).ok_or_else(outside)?);
-    if let Some(f) = corrected.filter(|f| range.contains(&f.offset)) {
-        record.to_mut()[(f.offset - range.start) as usize] ^= 1 << f.bit;
-    }
+    let record = super::undo_flip(
+        bytes.get(start..end).ok_or_else(outside)?,
+        range.start,
+        corrected,
+    );
     let rlen = read_u64(&record, 1).ok_or_else(outside)?;
     if record[0] != op::CHUNK || rlen != range.end - range.start - 9 {
         return Err(outside());
     }
-    open_chunk_body(&record[9..])
-}
-
-/// The records of a chunk record's `body` (after its opcode and length).
-fn open_chunk_body(body: &[u8]) -> Result<Vec<Record<'static>>, String> {
-    check_chunk(body)
+    check_chunk(&record[9..])
         .map(|(_, records, _)| records)
         .map_err(|f| f.why)
 }
