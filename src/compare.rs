@@ -38,6 +38,12 @@ pub struct FieldDifference {
 /// The first field (in declaration order) where `a` and `b` differ, or
 /// `None` when they are bit-identical.
 pub fn first_field_difference(a: &TrialRecord, b: &TrialRecord) -> Option<FieldDifference> {
+    first_difference(a, b)
+}
+
+/// [`first_field_difference`] of any two records of one serde type (an
+/// outside agent's [`crate::open::record::OpenTrial`]s among them).
+pub fn first_difference<T: Serialize>(a: &T, b: &T) -> Option<FieldDifference> {
     let ea = encode(a);
     let eb = encode(b);
     if ea == eb {
@@ -129,8 +135,8 @@ fn walk(a: &Value, b: &Value, path: &mut String) -> Option<FieldDifference> {
 
 /// The canonical bytes of a record: its postcard encoding (what
 /// `record::schema::encode_trial` writes).
-fn encode(r: &TrialRecord) -> Vec<u8> {
-    postcard::to_stdvec(r).expect("a TrialRecord always serialises")
+fn encode<T: Serialize>(r: &T) -> Vec<u8> {
+    postcard::to_stdvec(r).expect("a record always serialises")
 }
 
 /// The target sphere of each goal index discovered in `records` before

@@ -195,7 +195,7 @@ fn settings_difference(a: &Recording, b: &Recording) -> Vec<SettingDifference> {
     let flat = |r: &Recording| {
         let h = &r.header;
         let mut m = BTreeMap::new();
-        m.insert("system".to_string(), h.spec.system.to_string());
+        m.insert("system".to_string(), h.system_name().to_string());
         m.insert("seed".to_string(), h.spec.seed.to_string());
         m.insert("trials".to_string(), h.spec.trials.to_string());
         m.extend(h.spec.config.settings());

@@ -245,8 +245,17 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         .collect();
     let h = &rec.header;
     let what = format!(
-        "cgrail {}, {} seed {}, {} trials, format {}",
-        h.cgrail_version, h.spec.system, h.spec.seed, h.spec.trials, h.format_version
+        "cgrail {}, {}{} seed {}, {} trials, format {}",
+        h.cgrail_version,
+        h.system_name(),
+        if h.is_open() {
+            " (an outside agent)"
+        } else {
+            ""
+        },
+        h.spec.seed,
+        h.spec.trials,
+        h.format_version
     );
     let header_checked =
         header_damage.is_empty() && (s.data_crc == DataCrc::Match || s.corrected.is_some());

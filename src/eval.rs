@@ -25,6 +25,8 @@
 
 use serde::Serialize;
 
+pub mod policy;
+
 use crate::agent::Agent;
 use crate::agent::expert::{Expert, JOINTS, Noise, UNITS, to_delta};
 use crate::error::{Error, Result};

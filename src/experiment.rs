@@ -382,6 +382,13 @@ impl std::fmt::Debug for Experiment {
 impl Experiment {
     /// A fresh experiment at trial 0. Validates the config.
     pub fn new(spec: &RunSpec) -> crate::Result<Self> {
+        if spec.system == crate::agent::System::Outside {
+            return Err(crate::Error::Invalid(
+                "an outside agent's recording holds what that agent did, not an agent cgrail \
+                 can run: replay re-simulates its world from the recorded commands"
+                    .into(),
+            ));
+        }
         spec.config.validate()?;
         let world = SimEnv::new(&spec.config.world)?;
         let agent = Agent::new(

@@ -35,9 +35,7 @@ use crate::percept::ChangeMap;
 use crate::rng::{Stream, StreamId};
 use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, Touch, World};
 
-/// Both arms' joint commands: `[left, right]`, each shoulder pitch, roll,
-/// yaw, elbow.
-pub type Commands = [[f64; 4]; 2];
+pub use crate::record::outside::Commands;
 
 /// What [`OpenEnded::reset`] may fix for one episode.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -94,8 +92,10 @@ pub struct OpenEnded {
     goal: Option<u8>,
     steps: u32,
     episodes: u64,
+    draws: u64,
     running: bool,
     digest: u64,
+    seed: u64,
 }
 
 impl OpenEnded {
@@ -116,8 +116,10 @@ impl OpenEnded {
             goal: None,
             steps: 0,
             episodes: 0,
+            draws: 0,
             running: false,
             digest: 0,
+            seed,
         })
     }
 
@@ -140,7 +142,10 @@ impl OpenEnded {
         }
         let context = match opts.context {
             Some(c) => c,
-            None => crate::sim::draw_context_as(self.draw, &mut self.contexts),
+            None => {
+                self.draws += 1;
+                crate::sim::draw_context_as(self.draw, &mut self.contexts)
+            }
         };
         self.world.reset(context);
         self.goal = opts.goal;
@@ -235,6 +240,30 @@ impl OpenEnded {
         self.episodes
     }
 
+    /// Contexts drawn from the seed's stream so far.
+    pub fn draws(&self) -> u64 {
+        self.draws
+    }
+
+    /// Put the world where an episode `episodes` starts after `draws`
+    /// contexts were drawn, the chained digest at `digest` (no episode
+    /// running): so one recorded episode can be re-simulated on its own.
+    pub fn seek(&mut self, episodes: u64, draws: u64, digest: u64) {
+        if draws < self.draws {
+            self.contexts = Stream::new(self.seed, StreamId::Contexts);
+            self.draws = 0;
+        }
+        while self.draws < draws {
+            crate::sim::draw_context_as(self.draw, &mut self.contexts);
+            self.draws += 1;
+        }
+        self.episodes = episodes;
+        self.digest = digest;
+        self.running = false;
+        self.steps = 0;
+        self.goal = None;
+    }
+
     /// The step limit of an episode (`world.max_steps`).
     pub fn max_steps(&self) -> u32 {
         self.max_steps
@@ -321,150 +350,8 @@ pub fn run(env: &mut OpenEnded, policy: &mut dyn Policy, episodes: u64) -> Resul
     Ok(out)
 }
 
-/// The episodes of an evaluation batch as its policy sees them, one entry
-/// per episode in each field: the goal it pursues (a sphere), its context,
-/// the steps taken, both arms' joint angles, which spheres are lit.
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct Batch {
-    /// The sphere each episode pursues (0 left, 1 centre, 2 right).
-    pub goal: Vec<u8>,
-    /// Its context.
-    pub context: Vec<u16>,
-    /// Steps taken so far.
-    pub steps: Vec<u32>,
-    /// Both arms' joint angles, radians.
-    pub joints: Vec<[[f64; 4]; 2]>,
-    /// Which spheres are lit.
-    pub lit: Vec<[bool; N_SPHERES]>,
-}
-
-/// Evaluate a goal-conditioned policy on the paper's ground truth, as
-/// `cgrail eval` evaluates a recorded agent: every goal (sphere) in every
-/// one of the 512 contexts, `episodes` times, with the episode's goal
-/// declared. Success is touching the goal's sphere (what its change map
-/// shows); a touch of another sphere or an obstacle, or the step limit,
-/// fails. `policy` is called with up to `batch` running episodes at a time
-/// and returns each one's commands (in `[-1, 1]`), in order; a wrong
-/// number of commands or a command that is not finite is an error naming
-/// the episode's goal, context and step. The result is an
-/// [`crate::eval::Evaluation`] after `trials` (what the caller's agent had
-/// learned from), its goals in sphere order with `rcf` 0 and no unseen
-/// contexts (a policy has no goal-contexts). The world draws nothing: the
-/// result is a function of the policy's answers.
-pub fn evaluate(
-    config: &Config,
-    episodes: u32,
-    batch: usize,
-    trials: u64,
-    policy: &mut dyn FnMut(&Batch) -> Result<Vec<Commands>>,
-) -> Result<crate::eval::Evaluation> {
-    if episodes == 0 || episodes > 100_000 {
-        return Err(Error::Invalid(format!(
-            "episodes={episodes}: give 1..=100000 episodes per goal and context"
-        )));
-    }
-    if batch == 0 {
-        return Err(Error::Invalid("batch=0: give a positive batch size".into()));
-    }
-    let template = OpenEnded::new(config, 0)?;
-    let jobs = N_SPHERES * N_CONTEXTS * episodes as usize;
-    let job_of = |i: usize| {
-        let pair = i / episodes as usize;
-        ((pair / N_CONTEXTS) as u8, (pair % N_CONTEXTS) as u16)
-    };
-    let mut counts = vec![crate::eval::Counts::default(); N_SPHERES * N_CONTEXTS];
-    let mut next = 0usize;
-    let mut slots: Vec<(usize, OpenEnded)> = Vec::new();
-    let start = |i: usize| -> Result<(usize, OpenEnded)> {
-        let (goal, context) = job_of(i);
-        let mut env = template.clone();
-        env.reset(Reset {
-            context: Some(context),
-            goal: Some(goal),
-        })?;
-        Ok((i, env))
-    };
-    while next < jobs && slots.len() < batch {
-        slots.push(start(next)?);
-        next += 1;
-    }
-    let mut b = Batch::default();
-    while !slots.is_empty() {
-        b.goal.clear();
-        b.context.clear();
-        b.steps.clear();
-        b.joints.clear();
-        b.lit.clear();
-        for (i, env) in &slots {
-            let (goal, context) = job_of(*i);
-            b.goal.push(goal);
-            b.context.push(context);
-            b.steps.push(env.steps());
-            let w = env.world();
-            b.joints.push([w.joints(Arm::Left), w.joints(Arm::Right)]);
-            b.lit.push(w.lit());
-        }
-        let commands = policy(&b)?;
-        if commands.len() != slots.len() {
-            let (goal, context) = job_of(slots[0].0);
-            return Err(Error::Invalid(format!(
-                "the policy gave {} commands for {} episodes (the first: goal {goal}, context \
-                 {context}, step {}): give one (2, 4) command per episode",
-                commands.len(),
-                slots.len(),
-                slots[0].1.steps() + 1
-            )));
-        }
-        let mut finished = vec![false; slots.len()];
-        for (k, c) in commands.iter().enumerate() {
-            let (i, env) = &mut slots[k];
-            let (goal, context) = job_of(*i);
-            if c.iter().flatten().any(|v| !v.is_finite()) {
-                return Err(Error::Invalid(format!(
-                    "the policy gave a command that is not finite for goal {goal}, context \
-                     {context}, step {}: {c:?}",
-                    env.steps() + 1
-                )));
-            }
-            let step = env.step(c)?;
-            let Some(end) = step.end else {
-                continue;
-            };
-            let n = &mut counts[usize::from(goal) * N_CONTEXTS + usize::from(context)];
-            match end {
-                End::Touch(_, Touch::Sphere(s)) if s == goal => {
-                    n.success += 1;
-                    n.steps_success += u64::from(step.steps);
-                }
-                End::Touch(_, Touch::Sphere(_)) => n.other += 1,
-                End::Touch(_, Touch::Obstacle(o)) => n.plates[usize::from(o)] += 1,
-                End::Timeout => n.timeouts += 1,
-            }
-            if next < jobs {
-                slots[k] = start(next)?;
-                next += 1;
-            } else {
-                finished[k] = true;
-            }
-        }
-        let mut k = 0;
-        slots.retain(|_| {
-            k += 1;
-            !finished[k - 1]
-        });
-    }
-    let goals = (0..N_SPHERES)
-        .map(|g| {
-            let pairs: Vec<(crate::eval::Counts, bool)> = counts
-                [g * N_CONTEXTS..(g + 1) * N_CONTEXTS]
-                .iter()
-                .map(|&c| (c, false))
-                .collect();
-            crate::eval::goal_eval(g, Some(g as u8), 0, &pairs, episodes)
-        })
-        .collect();
-    Ok(crate::eval::Evaluation { trials, goals })
-}
+pub mod record;
+pub mod resimulate;
 
 #[cfg(test)]
 mod tests;

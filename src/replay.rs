@@ -45,6 +45,8 @@ use crate::record::{Checkpoint, Damage, Recording, TrialRange};
 
 pub use crate::compare::{CONTEXT_TRIALS, describe};
 
+mod outside;
+
 /// What `cgrail replay` should do.
 #[derive(Debug, Clone, Default)]
 pub struct ReplayPlan {
@@ -149,12 +151,17 @@ pub struct EarlierVersion {
 impl EarlierVersion {
     /// The recording's versions, when they are not this build's.
     pub fn of(h: &crate::record::RecordingHeader) -> Option<Self> {
-        (h.cgrail_version != env!("CARGO_PKG_VERSION")
-            || h.format_version != crate::record::FORMAT_VERSION)
-            .then(|| EarlierVersion {
+        let current = if h.is_open() {
+            crate::record::schema::OPEN_FORMAT_VERSION
+        } else {
+            crate::record::FORMAT_VERSION
+        };
+        (h.cgrail_version != env!("CARGO_PKG_VERSION") || h.format_version != current).then(|| {
+            EarlierVersion {
                 cgrail_version: h.cgrail_version.clone(),
                 format_version: h.format_version,
-            })
+            }
+        })
     }
 }
 
@@ -197,8 +204,39 @@ pub const CHECKPOINT_FOUND: &str = "its CRC matches but";
 
 /// Replay `plan`; `progress(done, total)` is called after every trial.
 pub fn replay(plan: &ReplayPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<ReplayReport> {
-    let rec = crate::record::read(&plan.path)?;
+    let bytes = std::fs::read(&plan.path).map_err(|e| Error::io(&plan.path, e))?;
+    let rec = crate::record::read_bytes(&plan.path, &bytes)?;
+    if rec.header.is_open() {
+        // An outside agent's: re-simulate the world from its commands.
+        drop(rec);
+        return outside::replay_open_file(plan, &plan.path, &bytes, progress);
+    }
     replay_recording(&rec, plan, progress)
+}
+
+/// The trial range `from..to` that `plan` asks of a recording of `total`
+/// trials at `path`, checked.
+pub(crate) fn range_of(plan: &ReplayPlan, path: &Path, total: u64) -> Result<(u64, u64)> {
+    let to = plan.to.unwrap_or(total);
+    let from = plan.from.unwrap_or(0);
+    if to > total {
+        return Err(Error::Invalid(format!(
+            "--to {to}: {} records only {total} trials (0..{total})",
+            path.display()
+        )));
+    }
+    if from >= total && total > 0 {
+        return Err(Error::Invalid(format!(
+            "--from {from}: {} records only {total} trials (0..{total})",
+            path.display()
+        )));
+    }
+    if from >= to && !(from == 0 && to == 0) {
+        return Err(Error::Invalid(format!(
+            "--from {from} is not before --to {to}: nothing to replay"
+        )));
+    }
+    Ok((from, to))
 }
 
 /// [`replay`] of a recording already read.
@@ -208,25 +246,7 @@ pub fn replay_recording(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<ReplayReport> {
     let total = rec.header.spec.trials;
-    let to = plan.to.unwrap_or(total);
-    let from = plan.from.unwrap_or(0);
-    if to > total {
-        return Err(Error::Invalid(format!(
-            "--to {to}: {} records only {total} trials (0..{total})",
-            plan.path.display()
-        )));
-    }
-    if from >= total && total > 0 {
-        return Err(Error::Invalid(format!(
-            "--from {from}: {} records only {total} trials (0..{total})",
-            plan.path.display()
-        )));
-    }
-    if from >= to && !(from == 0 && to == 0) {
-        return Err(Error::Invalid(format!(
-            "--from {from} is not before --to {to}: nothing to replay"
-        )));
-    }
+    let (from, to) = range_of(plan, &plan.path, total)?;
     // Re-execute up to the last intact trial of the range.
     let last = rec
         .records

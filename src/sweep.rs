@@ -158,6 +158,7 @@ pub fn work_estimate(system: System) -> u32 {
         System::SmartCBandit => 14,
         System::CGrail => 5,
         System::Bandit => 5,
+        System::Outside => 1,
     }
 }
 

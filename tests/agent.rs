@@ -113,6 +113,7 @@ fn systems_share_the_context_sequence_and_differ_in_contexts_kept() {
                 assert!(recs.iter().all(|r| r.transfer.is_none()));
             }
             System::CGrail => {}
+            System::Outside => unreachable!("System::ALL holds cgrail's own four"),
         }
         assert_eq!(last.experts_total, 2 * last.contexts_total, "{sys}");
     }

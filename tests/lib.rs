@@ -50,3 +50,5 @@ mod stdout;
 mod modules;
 // Every relative link in README.md and docs/ resolves; README.md stays short.
 mod docs;
+// An outside agent's recording (format 5): every command on it.
+mod outside;

@@ -200,7 +200,7 @@ fn bad_input_is_a_one_line_error() {
     // A newer format version.
     let p = dir.path("newer.mcap");
     let mut h = record::RecordingHeader::new(&spec(0), policy());
-    h.format_version = record::FORMAT_VERSION + 1;
+    h.format_version = record::schema::NEWEST_READABLE + 1;
     record::write_recording(&p, &h, &[], &[]).unwrap();
     let e = record::read(&p).unwrap_err().to_string();
     assert!(e.contains("upgrade cgrail"), "{e}");

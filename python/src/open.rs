@@ -254,7 +254,7 @@ pub fn open_reference(
     Ok(out)
 }
 
-/// `cgrail.evaluate`'s engine: [`cgrail::open::evaluate`] with a Python
+/// `cgrail.evaluate`'s engine: [`cgrail::eval::policy::evaluate`] with a Python
 /// policy, called with a dict of numpy arrays per batch (`joints` (B, 2, 4),
 /// `obstacles` (B, 9), `lit` (B, 3), `goal`, `context`, `steps` (B,)) and
 /// returning float64 (B, 2, 4) (`python/cgrail/__init__.py` makes sure of
@@ -277,55 +277,56 @@ pub fn evaluate_policy(
     use pyo3::types::PyDict;
     let config = crate::config(config_file, config_json).map_err(crate::py_err)?;
     let mut raised: Option<PyErr> = None;
-    let mut call = |b: &cgrail::open::Batch| -> cgrail::Result<Vec<cgrail::open::Commands>> {
-        let n = b.goal.len();
-        let result = (|| -> PyResult<Vec<cgrail::open::Commands>> {
-            let q: Vec<f64> = b.joints.iter().flatten().flatten().copied().collect();
-            let joints = Array3::from_shape_vec((n, 2, 4), q)
-                .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
-            let mut obstacles = Array2::<i8>::zeros((n, 9));
-            let mut lit = Array2::<i8>::zeros((n, 3));
-            for i in 0..n {
-                for k in 0..9 {
-                    obstacles[[i, k]] = ((b.context[i] >> k) & 1) as i8;
+    let mut call =
+        |b: &cgrail::eval::policy::Batch| -> cgrail::Result<Vec<cgrail::open::Commands>> {
+            let n = b.goal.len();
+            let result = (|| -> PyResult<Vec<cgrail::open::Commands>> {
+                let q: Vec<f64> = b.joints.iter().flatten().flatten().copied().collect();
+                let joints = Array3::from_shape_vec((n, 2, 4), q)
+                    .map_err(|e| PyRuntimeError::new_err(e.to_string()))?;
+                let mut obstacles = Array2::<i8>::zeros((n, 9));
+                let mut lit = Array2::<i8>::zeros((n, 3));
+                for i in 0..n {
+                    for k in 0..9 {
+                        obstacles[[i, k]] = ((b.context[i] >> k) & 1) as i8;
+                    }
+                    for s in 0..3 {
+                        lit[[i, s]] = i8::from(b.lit[i][s]);
+                    }
                 }
-                for s in 0..3 {
-                    lit[[i, s]] = i8::from(b.lit[i][s]);
+                let d = PyDict::new(py);
+                d.set_item("joints", PyArray3::from_owned_array(py, joints))?;
+                d.set_item("obstacles", PyArray2::from_owned_array(py, obstacles))?;
+                d.set_item("lit", PyArray2::from_owned_array(py, lit))?;
+                let col = |v: Vec<i64>| PyArray1::from_owned_array(py, Array1::from_vec(v));
+                d.set_item("goal", col(b.goal.iter().map(|&g| i64::from(g)).collect()))?;
+                d.set_item(
+                    "context",
+                    col(b.context.iter().map(|&c| i64::from(c)).collect()),
+                )?;
+                d.set_item(
+                    "steps",
+                    col(b.steps.iter().map(|&s| i64::from(s)).collect()),
+                )?;
+                let out = policy.call1((d,))?;
+                let a: PyReadonlyArray3<'_, f64> = out.extract()?;
+                let a = a.as_array();
+                if a.shape() != [n, 2, 4] {
+                    return Err(PyValueError::new_err(format!(
+                        "the policy returned shape {:?} for {n} episodes: give ({n}, 2, 4)",
+                        a.shape()
+                    )));
                 }
-            }
-            let d = PyDict::new(py);
-            d.set_item("joints", PyArray3::from_owned_array(py, joints))?;
-            d.set_item("obstacles", PyArray2::from_owned_array(py, obstacles))?;
-            d.set_item("lit", PyArray2::from_owned_array(py, lit))?;
-            let col = |v: Vec<i64>| PyArray1::from_owned_array(py, Array1::from_vec(v));
-            d.set_item("goal", col(b.goal.iter().map(|&g| i64::from(g)).collect()))?;
-            d.set_item(
-                "context",
-                col(b.context.iter().map(|&c| i64::from(c)).collect()),
-            )?;
-            d.set_item(
-                "steps",
-                col(b.steps.iter().map(|&s| i64::from(s)).collect()),
-            )?;
-            let out = policy.call1((d,))?;
-            let a: PyReadonlyArray3<'_, f64> = out.extract()?;
-            let a = a.as_array();
-            if a.shape() != [n, 2, 4] {
-                return Err(PyValueError::new_err(format!(
-                    "the policy returned shape {:?} for {n} episodes: give ({n}, 2, 4)",
-                    a.shape()
-                )));
-            }
-            Ok((0..n)
-                .map(|i| std::array::from_fn(|r| std::array::from_fn(|j| a[[i, r, j]])))
-                .collect())
-        })();
-        result.map_err(|e| {
-            raised = Some(e);
-            cgrail::Error::Invalid("the policy raised".into())
-        })
-    };
-    let ev = cgrail::open::evaluate(&config, episodes, batch, trials, &mut call);
+                Ok((0..n)
+                    .map(|i| std::array::from_fn(|r| std::array::from_fn(|j| a[[i, r, j]])))
+                    .collect())
+            })();
+            result.map_err(|e| {
+                raised = Some(e);
+                cgrail::Error::Invalid("the policy raised".into())
+            })
+        };
+    let ev = cgrail::eval::policy::evaluate(&config, episodes, batch, trials, &mut call);
     if let Some(e) = raised {
         return Err(e);
     }

@@ -507,7 +507,7 @@ fn run_metadata(index: &Index, path: &str) -> std::collections::HashMap<String, 
     let h = &index.header;
     let mut m = std::collections::HashMap::new();
     let mut put = |k: &str, v: String| m.insert(format!("cgrail.{k}"), v);
-    put("system", h.spec.system.name().to_string());
+    put("system", h.system_name().to_string());
     put("seed", h.spec.seed.to_string());
     put("trials", h.spec.trials.to_string());
     put("config_fingerprint", h.spec.config.fingerprint());

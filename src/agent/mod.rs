@@ -97,6 +97,12 @@ pub enum System {
     SmartCBandit,
     /// The full architecture.
     CGrail,
+    /// An agent cgrail does not know, recorded in the open-ended
+    /// experiment ([`crate::open`]); its own name is the recording's
+    /// [`crate::record::RecordingHeader::agent`]. Not a system cgrail can
+    /// run: [`crate::experiment::Experiment::new`] refuses it, and it is
+    /// not in [`System::ALL`].
+    Outside,
 }
 
 impl System {
@@ -115,6 +121,7 @@ impl System {
             System::CTransfer => "c-transfer",
             System::SmartCBandit => "smart-c-bandit",
             System::CGrail => "c-grail",
+            System::Outside => "outside",
         }
     }
 

@@ -216,8 +216,8 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
     }
     if let Some(out) = &args.detail_plot {
         let sphere = args.goal as usize;
-        let spec = &recs[0].header.spec;
-        let run = format!("{}, seed {}", spec.system.name(), spec.seed);
+        let h = &recs[0].header;
+        let run = format!("{}, seed {}", h.system_name(), h.spec.seed);
         let svg = cgrail::plot::goal_detail_svg(&recs[0].records, sphere, s.every, &run, &opts)?;
         super::policy::write(out, svg.as_bytes())?;
     }

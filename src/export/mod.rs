@@ -333,6 +333,9 @@ pub fn retrace_with_progress(
     wanted: &[u64],
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<(u64, Vec<TraceStep>)>> {
+    if rec.header.is_open() {
+        return crate::open::resimulate::retrace_open(rec, wanted, progress);
+    }
     let path = &rec.path;
     let mut out = Vec::new();
     let mut exp: Option<Experiment> = None;
@@ -427,11 +430,15 @@ pub fn write_traces<W: Write + Seek>(
             continue; // retrace only returns intact trials
         };
         world.reset(r.context);
-        let n = steps.len();
-        for (s, st) in steps.iter().enumerate() {
+        // An outside agent moves both arms each step: two trace entries.
+        let per = if rec.header.is_open() { 2 } else { 1 };
+        let n = steps.len() / per;
+        for (s, st) in steps.chunks(per).enumerate() {
             let ns = timeline.step_time(*t, s as u64);
-            let arm = if st.arm == 0 { Arm::Left } else { Arm::Right };
-            world.set_joints(arm, st.joints);
+            for st in st {
+                let arm = if st.arm == 0 { Arm::Left } else { Arm::Right };
+                world.set_joints(arm, st.joints);
+            }
             let mut lit = [false; N_SPHERES];
             if s + 1 == n
                 && let Outcome::Sphere(i) = r.outcome

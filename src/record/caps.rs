@@ -32,6 +32,17 @@
 //!   that states more is damaged, before anything is decompressed. So
 //!   decompressing all the chunks of a file costs at most about 1,170
 //!   times its size (a real recording decompresses to a few times its size).
+//! - **An outside agent's recording** (format 5, [`Kind::Outside`]): its
+//!   trial records hold every step's commands (64 bytes a step) and up to
+//!   [`super::outside::MAX_FIELDS_BYTES`] of the agent's own fields; an
+//!   episode takes at most [`super::outside::MAX_RECORDED_STEPS`]
+//!   steps. The writer closes a chunk after 1,024 trials or once its trials
+//!   took 262,144 steps, so a chunk holds at most 1,024 records without
+//!   their commands and 262,144 + 10,000 steps of commands:
+//!   [`max_chunk_bytes_of`] (about 22 MB). An agent's commands can be as
+//!   compressible as it likes (a policy that outputs zeros), so no ratio
+//!   holds for them: such a chunk is capped by that size alone, and
+//!   decompressing a file of outside trials costs at most 22 MB per chunk.
 //! - **A checkpoint's state** ([`max_state_bytes`]) is the postcard
 //!   encoding of the experiment: the run and its streams, the agent's
 //!   config and switches (under 1 kB together), one change image per goal
@@ -66,7 +77,7 @@
 use std::sync::OnceLock;
 
 use super::schema;
-use super::writer::FLUSH_TRIALS;
+use super::writer::{FLUSH_STEPS, FLUSH_TRIALS};
 use crate::experiment::{NewContext, Outcome, Transfer, TrialRecord};
 
 /// Goals a run can have: goal indices are `u8`.
@@ -136,6 +147,85 @@ pub fn max_trial_record_bytes() -> u64 {
         };
         schema::encode_trial(&record).len() as u64
     })
+}
+
+/// Which records a file's chunks hold: cgrail's own trial records or an
+/// outside agent's (the caps differ, see the module doc).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Kind {
+    /// [`TrialRecord`]s (formats 3 and 4).
+    #[default]
+    Own,
+    /// [`super::outside::OpenTrial`]s (format 5).
+    Outside,
+}
+
+impl Kind {
+    /// The kind a file's metadata record `m` says, if it is cgrail's.
+    pub fn of_metadata(m: &mcap::records::Metadata) -> Option<Kind> {
+        (m.name == schema::METADATA_NAME).then(|| match m.metadata.get(schema::AGENT_KEY.0) {
+            Some(v) if v == schema::AGENT_KEY.1 => Kind::Outside,
+            _ => Kind::Own,
+        })
+    }
+}
+
+/// Bytes of an outside agent's largest trial record without its commands
+/// (with the most fields it may carry).
+pub fn max_open_trial_fixed_bytes() -> u64 {
+    use super::outside::{MAX_FIELDS_BYTES, OpenEnd, OpenTrial};
+    let t = OpenTrial {
+        trial: u64::MAX,
+        context: u16::MAX,
+        draw: Some(u64::MAX),
+        start_digest: u64::MAX,
+        goal: Some(u8::MAX),
+        first_declared: true,
+        end: Some(OpenEnd {
+            outcome: Outcome::Obstacle(u8::MAX),
+            arm: u8::MAX,
+        }),
+        steps: u32::MAX,
+        reward: f64::MAX,
+        commands: Vec::new(),
+        digest: u64::MAX,
+        fields: vec![u8::MAX; MAX_FIELDS_BYTES],
+    };
+    // The commands' length prefix: a varint of at most 10,000 (2 bytes).
+    schema::encode_open_trial(&t).len() as u64 + 2
+}
+
+/// Bytes of one step's commands in an outside agent's trial record.
+pub const COMMAND_BYTES: u64 = 64;
+
+/// The largest uncompressed chunk of `kind` cgrail can write.
+pub fn max_chunk_bytes_of(kind: Kind) -> u64 {
+    match kind {
+        Kind::Own => max_chunk_bytes(),
+        Kind::Outside => {
+            let steps = FLUSH_STEPS + u64::from(super::outside::MAX_RECORDED_STEPS);
+            open_chunk_head_bytes()
+                + FLUSH_TRIALS * (MESSAGE_FRAMING + max_open_trial_fixed_bytes())
+                + steps * COMMAND_BYTES
+        }
+    }
+}
+
+/// The largest uncompressed size a chunk of `kind` and `compressed` zstd
+/// bytes can have (see the module doc).
+pub fn max_uncompressed_of(kind: Kind, compressed: u64) -> u64 {
+    match kind {
+        Kind::Own => max_uncompressed(compressed),
+        Kind::Outside => max_chunk_bytes_of(kind),
+    }
+}
+
+/// [`chunk_head_bytes`] of an outside agent's recording.
+pub fn open_chunk_head_bytes() -> u64 {
+    let s = |x: &str| 4 + x.len() as u64;
+    chunk_head_bytes() - s(schema::TRIAL_SCHEMA_NAME) - schema::trial_schema().len() as u64
+        + s(schema::OPEN_TRIAL_SCHEMA_NAME)
+        + schema::open_trial_schema_of(schema::OPEN_FORMAT_VERSION).len() as u64
 }
 
 /// Bytes of the `/trial` schema and channel records, which open a
@@ -218,5 +308,8 @@ mod tests {
         let m = max_chunk_bytes();
         assert!((9_500_000..10_000_000).contains(&m), "{m}");
         assert!(max_uncompressed(1000) > 1000 * 1000);
+        let open = max_chunk_bytes_of(Kind::Outside);
+        assert!((20_000_000..24_000_000).contains(&open), "{open}");
+        assert_eq!(max_uncompressed_of(Kind::Outside, 10), open);
     }
 }

@@ -18,6 +18,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::Record;
 
 use super::damage::{Damage, TrialRange, is_cut, warning};
+use super::outside::OpenTrial;
 use super::reader::{assemble, no_trial, not_empty};
 use super::scan::{self, Flip, Keep};
 use super::schema::{self, RecordingHeader};
@@ -101,33 +102,99 @@ impl Index {
     /// and decoded again from `bytes`, the file the index was read from.
     /// Other bytes than those give an error.
     pub fn chunk_trials(&self, bytes: &[u8], i: usize) -> Result<Vec<TrialRecord>> {
-        let changed = |why: String| Error::Format {
+        let changed = |why: String| self.changed(i, why);
+        let u = self.used(i)?;
+        let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
+        let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected, self.kind())
+            .map_err(&changed)?;
+        let got = chunk_trials(
+            &records,
+            self.channel,
+            next,
+            self.requested(),
+            self.header.is_open(),
+        )
+        .map_err(&changed)?;
+        self.check_chunk(
+            i,
+            got.first().map(|r| r.trial),
+            got.last().map(|r| r.trial + 1),
+            got.len(),
+        )?;
+        Ok(got)
+    }
+
+    /// Which records its chunks hold.
+    fn kind(&self) -> super::caps::Kind {
+        if self.header.is_open() {
+            super::caps::Kind::Outside
+        } else {
+            super::caps::Kind::Own
+        }
+    }
+
+    /// The trial count below which trials are accepted.
+    fn requested(&self) -> u64 {
+        if self.header.is_open() {
+            u64::MAX
+        } else {
+            self.header.spec.trials
+        }
+    }
+
+    /// The trials of [`Index::chunks`]`[i]` of an outside agent's recording,
+    /// with every command (for re-simulating them), read again from `bytes`.
+    pub fn chunk_open_trials(&self, bytes: &[u8], i: usize) -> Result<Vec<OpenTrial>> {
+        if !self.header.is_open() {
+            return Err(Error::Invalid(format!(
+                "{}: a recording of cgrail's own {}, not of an outside agent",
+                self.path.display(),
+                self.header.spec.system
+            )));
+        }
+        let u = self.used(i)?;
+        let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
+        let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected, self.kind())
+            .map_err(|w| self.changed(i, w))?;
+        let got =
+            chunk_open_trials(&records, self.channel, next).map_err(|w| self.changed(i, w))?;
+        self.check_chunk(
+            i,
+            got.first().map(|r| r.trial),
+            got.last().map(|r| r.trial + 1),
+            got.len(),
+        )?;
+        Ok(got)
+    }
+
+    fn changed(&self, i: usize, why: String) -> Error {
+        Error::Format {
             path: self.path.clone(),
             message: format!(
                 "its chunk {i} no longer reads as it did when the file was indexed ({why}): \
                  the bytes are not the file's"
             ),
-        };
-        let u = self
-            .chunks
-            .get(i)
-            .ok_or_else(|| changed(format!("the index has {} chunks", self.chunks.len())))?;
-        let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
-        let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected).map_err(&changed)?;
-        let got = chunk_trials(&records, self.channel, next, self.header.spec.trials)
-            .map_err(&changed)?;
-        let first = got.first().map(|r| r.trial);
-        let end = got.last().map(|r| r.trial + 1);
-        if got.len() as u64 != u.count || first != Some(u.trials.start) || end != Some(u.trials.end)
-        {
-            return Err(changed(format!(
-                "{} trials from {first:?}, not {} from {}",
-                got.len(),
-                u.count,
-                u.trials.start
-            )));
         }
-        Ok(got)
+    }
+
+    fn used(&self, i: usize) -> Result<&UsedChunk> {
+        self.chunks
+            .get(i)
+            .ok_or_else(|| self.changed(i, format!("the index has {} chunks", self.chunks.len())))
+    }
+
+    fn check_chunk(&self, i: usize, first: Option<u64>, end: Option<u64>, n: usize) -> Result<()> {
+        let u = self.used(i)?;
+        if n as u64 != u.count || first != Some(u.trials.start) || end != Some(u.trials.end) {
+            return Err(self.changed(
+                i,
+                format!(
+                    "{n} trials from {first:?}, not {} from {}",
+                    u.count, u.trials.start
+                ),
+            ));
+        }
+        Ok(())
     }
 
     /// Every intact trial, one chunk's trials at a time ([`Index::chunk_trials`]).
@@ -152,14 +219,47 @@ pub fn read_index(path: &Path, bytes: &[u8]) -> Result<Index> {
 /// The trials of one intact chunk's `records`, or why the chunk is not
 /// used: every message on `channel` must decode as a trial record whose
 /// trial is its log time, after the previous one (the first at `next` or
-/// later) and below the `requested` trial count.
+/// later) and below the `requested` trial count. An outside agent's
+/// recording (`open`) holds [`super::outside::OpenTrial`]s: their
+/// views ([`super::outside::OpenTrial::view`]).
 pub(super) fn chunk_trials(
     records: &[Record<'_>],
     channel: Option<u16>,
     next: u64,
     requested: u64,
+    open: bool,
 ) -> std::result::Result<Vec<TrialRecord>, String> {
-    let mut got: Vec<TrialRecord> = Vec::new();
+    if open {
+        let got = chunk_messages(records, channel, next, requested, |d| {
+            schema::decode_open_trial(d).map(|t| (t.trial, t))
+        })?;
+        return Ok(got.iter().map(|t| t.view()).collect());
+    }
+    chunk_messages(records, channel, next, requested, |d| {
+        schema::decode_trial(d).map(|t| (t.trial, t))
+    })
+}
+
+/// [`chunk_trials`] of an outside agent's recording, with every command.
+pub(super) fn chunk_open_trials(
+    records: &[Record<'_>],
+    channel: Option<u16>,
+    next: u64,
+) -> std::result::Result<Vec<OpenTrial>, String> {
+    chunk_messages(records, channel, next, u64::MAX, |d| {
+        schema::decode_open_trial(d).map(|t| (t.trial, t))
+    })
+}
+
+fn chunk_messages<T>(
+    records: &[Record<'_>],
+    channel: Option<u16>,
+    next: u64,
+    requested: u64,
+    decode: impl Fn(&[u8]) -> std::result::Result<(u64, T), postcard::Error>,
+) -> std::result::Result<Vec<T>, String> {
+    let mut got: Vec<T> = Vec::new();
+    let mut last: Option<u64> = None;
     for rec in records {
         let Record::Message { header: mh, data } = rec else {
             continue;
@@ -167,16 +267,24 @@ pub(super) fn chunk_trials(
         if Some(mh.channel_id) != channel {
             continue;
         }
-        let due = got.last().map_or(next, |r| r.trial + 1);
-        match schema::decode_trial(data) {
+        let due = last.map_or(next, |t| t + 1);
+        match decode(data) {
             Err(e) => return Err(format!("trial {} does not decode: {e}", mh.log_time)),
-            Ok(r) if r.trial != mh.log_time || r.trial < due || r.trial >= requested => {
+            Ok((t, _)) if t != mh.log_time || t < due || t >= requested => {
                 return Err(format!(
-                    "found trial {} (log time {}) where one of trials {due}..{requested} was due",
-                    r.trial, mh.log_time
+                    "found trial {t} (log time {}) where one of trials {due}..{} was due",
+                    mh.log_time,
+                    if requested == u64::MAX {
+                        "".to_string()
+                    } else {
+                        requested.to_string()
+                    }
                 ));
             }
-            Ok(r) => got.push(r),
+            Ok((t, r)) => {
+                last = Some(t);
+                got.push(r);
+            }
         }
     }
     Ok(got)

@@ -60,6 +60,7 @@ pub mod caps;
 pub mod checkpoint;
 pub mod damage;
 pub mod index;
+pub mod outside;
 pub mod reader;
 pub mod recorder;
 pub mod repair;

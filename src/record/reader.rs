@@ -326,8 +326,12 @@ pub(super) fn assemble(
         .iter()
         .find(|(_, m)| m.name == schema::PROVENANCE_NAME)
         .map(|(_, m)| &m.metadata);
-    let header = RecordingHeader::from_metadata(&meta, provenance)
+    let mut header = RecordingHeader::from_metadata(&meta, provenance)
         .map_err(|m| fail(format!("{m}{damaged_hint}")))?;
+    let open = header.is_open();
+    let (schema_name, _) = schema::schema_of(&header);
+    // An outside agent's recording says nothing of its length in advance.
+    let requested = if open { u64::MAX } else { header.spec.trials };
 
     // The /trial schema and channel: from the intact chunks, else the summary.
     let mut schema_id = None;
@@ -347,7 +351,7 @@ pub(super) fn assemble(
     });
     for (sch, ch) in chunk_records.chain(summary_records) {
         if let Some((h, data)) = sch
-            && h.name == schema::TRIAL_SCHEMA_NAME
+            && h.name == schema_name
             && schema_id.is_none()
         {
             check_schema(&header, &h.encoding, data).map_err(fail)?;
@@ -394,11 +398,11 @@ pub(super) fn assemble(
     let mut lost: Vec<TrialRange> = Vec::new();
     for c in &s.chunks {
         let range = s.regions[c.region].range();
-        let opened = bytes.map(|b| scan::open_chunk(b, range.clone(), s.corrected));
+        let opened = bytes.map(|b| scan::open_chunk(b, range.clone(), s.corrected, s.kind));
         let next = chunks.last().map_or(0, |u| u.trials.end);
         let got = match &opened {
-            None => chunk_trials(&c.records, channel, next, header.spec.trials),
-            Some(Ok(records)) => chunk_trials(records, channel, next, header.spec.trials),
+            None => chunk_trials(&c.records, channel, next, requested, open),
+            Some(Ok(records)) => chunk_trials(records, channel, next, requested, open),
             Some(Err(why)) => Err(why.clone()),
         };
         drop(opened);
@@ -486,9 +490,16 @@ pub(super) fn assemble(
     let expected = match counted {
         Some(n) => n,
         None if s.data_end.is_some() && !data_damaged && rejected.is_empty() => end,
+        // An outside agent's cut recording: nothing says how many trials
+        // came after the last intact one.
+        None if open => end,
         None => stop.filter(|&k| k >= end).unwrap_or(header.spec.trials),
     }
     .max(end);
+    if open {
+        // Its trial count is what it holds (see `schema::OPEN_FORMAT_VERSION`).
+        header.spec.trials = expected;
+    }
     if expected > header.spec.trials {
         return Err(fail(format!(
             "it holds {expected} trials but says it records {}: damaged{damaged_hint}",
@@ -672,9 +683,7 @@ pub(super) fn assemble(
 }
 
 fn check_schema(header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<(), String> {
-    if encoding == schema::TRIAL_SCHEMA_ENCODING
-        && data == schema::trial_schema_of(header.format_version).as_slice()
-    {
+    if encoding == schema::TRIAL_SCHEMA_ENCODING && data == schema::schema_of(header).1.as_slice() {
         return Ok(());
     }
     Err(format!(

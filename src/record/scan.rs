@@ -63,14 +63,14 @@ use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
+mod cursor;
 mod flip;
 mod parse;
 pub use flip::locate_flip;
-pub use parse::MessageIndexPrint;
-pub use parse::open_chunk;
-use parse::{
-    Content, Meter, guess, message_index_status, read_u32, read_u64, record_at, resync, tail,
-};
+use flip::undo_flip;
+use parse::{Content, Meter, guess, message_index_status, read_u32, read_u64, record_at};
+pub use parse::{MessageIndexPrint, open_chunk};
+use parse::{resync, tail};
 
 /// Bytes of a damaged region's start that may hold a located flipped bit.
 const FRAMING_CANDIDATES: u64 = 64;
@@ -259,21 +259,13 @@ pub struct Flip {
     pub bit: u8,
 }
 
-/// `part`, the file's bytes from offset `start`, with `flip` undone when it
-/// lies in them.
-fn undo_flip(part: &[u8], start: u64, flip: Option<Flip>) -> Cow<'_, [u8]> {
-    let mut out = Cow::Borrowed(part);
-    if let Some(f) = flip.filter(|f| (start..start + part.len() as u64).contains(&f.offset)) {
-        out.to_mut()[(f.offset - start) as usize] ^= 1 << f.bit;
-    }
-    out
-}
-
 /// The result of [`scan`].
 #[derive(Debug)]
 pub struct Scan {
     /// File length in bytes.
     pub len: u64,
+    /// Which records its chunks hold (the caps they were checked with).
+    pub kind: super::caps::Kind,
     /// The whole file, in order, as regions.
     pub regions: Vec<Region>,
     /// The MCAP header record, when readable.
@@ -453,6 +445,7 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
         corrected: None,
         refused: None,
         kept: keep,
+        kind: super::caps::Kind::Own,
     };
     let mut meter = Meter::new(b.len());
     if b.len() < 8 {
@@ -503,6 +496,7 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
                             Part::Metadata(m.name.clone()),
                             Status::Unchecked,
                         ));
+                        meter.kind = super::caps::Kind::of_metadata(&m).unwrap_or(meter.kind);
                         s.metadata.push((region, m));
                     }
                     Content::Attachment(header, data_range) => {
@@ -683,6 +677,7 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
             None => DataCrc::Unavailable("the data end record is cut".into()),
         };
     }
+    s.kind = meter.kind;
     s
 }
 

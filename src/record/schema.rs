@@ -34,6 +34,25 @@ use crate::experiment::{Outcome, RunSpec, TrialRecord};
 /// - 2: the first published layout.
 pub const FORMAT_VERSION: u32 = 4;
 
+/// The format version of an outside agent's recording ([`crate::open::record`]):
+/// format 4's file with `cgrail.OpenTrial` records on `/trial` and the
+/// metadata key `agent = outside` (the `system` key then holds the agent's
+/// own name). cgrail's own systems are still written in format
+/// [`FORMAT_VERSION`], which holds everything they record, so their
+/// recordings are byte for byte what cgrail 0.2.0 wrote.
+///
+/// - 5 (cgrail 0.2.0 on, after #29): the first layout of `OpenTrial`.
+pub const OPEN_FORMAT_VERSION: u32 = 5;
+
+/// The newest format version this build reads.
+pub const NEWEST_READABLE: u32 = OPEN_FORMAT_VERSION;
+
+/// The schema name of the `/trial` channel of an outside agent's recording.
+pub const OPEN_TRIAL_SCHEMA_NAME: &str = "cgrail.OpenTrial";
+
+/// The metadata key (and its value) that marks an outside agent's recording.
+pub const AGENT_KEY: (&str, &str) = ("agent", "outside");
+
 /// The oldest format version this build reads. Files of older versions
 /// are refused with the version that wrote them.
 pub const OLDEST_READABLE: u32 = 3;
@@ -97,6 +116,58 @@ pub fn library_of(version: &str) -> String {
 /// sorted keys).
 pub fn trial_schema() -> Vec<u8> {
     trial_schema_of(FORMAT_VERSION)
+}
+
+/// The `/trial` schema record of an outside agent's recording of
+/// `format_version`: the serde layout of [`super::outside::OpenTrial`].
+pub fn open_trial_schema_of(format_version: u32) -> Vec<u8> {
+    #[derive(Serialize)]
+    struct Description {
+        format_version: u32,
+        encoding: &'static str,
+        root: &'static str,
+        note: &'static str,
+        layout: serde_reflection::Registry,
+    }
+    let d = Description {
+        format_version,
+        encoding: "postcard 1 (https://postcard.jamesmunns.com/wire-format): one OpenTrial per message",
+        root: "OpenTrial",
+        note: "layout traced by serde-reflection; structs list fields in wire order; an outside \
+               agent's episode: its commands re-simulate the world (docs/agents.md)",
+        layout: open_trial_layout(),
+    };
+    serde_json::to_vec_pretty(&d).expect("the schema description serialises")
+}
+
+/// The serde layout of [`super::outside::OpenTrial`].
+pub fn open_trial_layout() -> serde_reflection::Registry {
+    use super::outside::OpenTrial;
+    use serde_reflection::{Tracer, TracerConfig};
+    let mut tracer = Tracer::new(TracerConfig::default());
+    let traced = tracer
+        .trace_simple_type::<OpenTrial>()
+        .and_then(|_| tracer.trace_simple_type::<Outcome>());
+    if let Err(e) = traced {
+        panic!("record schema: cannot trace OpenTrial: {e}");
+    }
+    match tracer.registry() {
+        Ok(r) => r,
+        Err(e) => panic!("record schema: {e}: trace every enum inside OpenTrial"),
+    }
+}
+
+/// The `/trial` schema record of `header`'s file: an outside agent's or
+/// cgrail's own.
+pub fn schema_of(header: &RecordingHeader) -> (&'static str, Vec<u8>) {
+    if header.agent.is_some() {
+        (
+            OPEN_TRIAL_SCHEMA_NAME,
+            open_trial_schema_of(header.format_version),
+        )
+    } else {
+        (TRIAL_SCHEMA_NAME, trial_schema_of(header.format_version))
+    }
 }
 
 /// The `/trial` schema record of a file of `format_version` (the layout of
@@ -199,9 +270,26 @@ pub struct RecordingHeader {
     /// the dump (e.g. with the shared plate layout beside the per-sphere
     /// one, before `Config` said each thing one way) byte for byte.
     pub recorded_config: Option<String>,
+    /// An outside agent's own name (`spec.system` is then
+    /// [`System::Outside`]); `None` for cgrail's own systems.
+    pub agent: Option<String>,
 }
 
 impl RecordingHeader {
+    /// The system's name as every output shows it: cgrail's own
+    /// (`c-grail`) or the outside agent's.
+    pub fn system_name(&self) -> &str {
+        match &self.agent {
+            Some(a) => a,
+            None => self.spec.system.name(),
+        }
+    }
+
+    /// Is it an outside agent's recording?
+    pub fn is_open(&self) -> bool {
+        self.agent.is_some()
+    }
+
     /// The header of a new recording of `spec` by this build.
     pub fn new(spec: &RunSpec, checkpoints: CheckpointPolicy) -> Self {
         let mut provenance = BTreeMap::new();
@@ -216,6 +304,7 @@ impl RecordingHeader {
             checkpoints,
             provenance,
             recorded_config: None,
+            agent: None,
         }
     }
 
@@ -241,9 +330,19 @@ impl RecordingHeader {
         let mut m = BTreeMap::new();
         m.insert("format_version".into(), self.format_version.to_string());
         m.insert("cgrail_version".into(), self.cgrail_version.clone());
-        m.insert("system".into(), self.spec.system.to_string());
+        m.insert("system".into(), self.system_name().to_string());
+        if self.agent.is_some() {
+            m.insert(AGENT_KEY.0.into(), AGENT_KEY.1.into());
+        }
         m.insert("seed".into(), self.spec.seed.to_string());
-        m.insert("trials".into(), self.spec.trials.to_string());
+        // An outside agent's recording does not know its length when it
+        // starts: `trials` is 0 there, and a reader counts what it holds.
+        let trials = if self.agent.is_some() {
+            0
+        } else {
+            self.spec.trials
+        };
+        m.insert("trials".into(), trials.to_string());
         m.insert(
             "checkpoint_every".into(),
             self.checkpoints.every.to_string(),
@@ -269,17 +368,17 @@ impl RecordingHeader {
         let format_version: u32 = get("format_version")?
             .parse()
             .map_err(|_| "the cgrail metadata has a malformed format_version".to_string())?;
-        if format_version > FORMAT_VERSION {
+        if format_version > NEWEST_READABLE {
             return Err(format!(
                 "recorded in format version {format_version}, but this cgrail ({}) reads up to \
-                 version {FORMAT_VERSION}: upgrade cgrail to read it",
+                 version {NEWEST_READABLE}: upgrade cgrail to read it",
                 env!("CARGO_PKG_VERSION")
             ));
         }
         if format_version < OLDEST_READABLE {
             return Err(format!(
                 "recorded in old format version {format_version} (this cgrail reads versions \
-                 {OLDEST_READABLE} to {FORMAT_VERSION}): read it with the cgrail version that \
+                 {OLDEST_READABLE} to {NEWEST_READABLE}): read it with the cgrail version that \
                  wrote it ({}), or record it again",
                 m.get("cgrail_version").map_or("unknown", |s| s.as_str())
             ));
@@ -289,9 +388,36 @@ impl RecordingHeader {
                 .parse()
                 .map_err(|_| format!("the cgrail metadata has a malformed '{k}'"))
         };
-        let system: System = get("system")?
-            .parse()
-            .map_err(|e: crate::Error| e.to_string())?;
+        let outside = match m.get(AGENT_KEY.0) {
+            None => false,
+            Some(v) if v == AGENT_KEY.1 => true,
+            Some(v) => {
+                return Err(format!(
+                    "the cgrail metadata says agent = '{v}'; this cgrail knows only '{}'",
+                    AGENT_KEY.1
+                ));
+            }
+        };
+        if outside != (format_version >= OPEN_FORMAT_VERSION) {
+            return Err(if outside {
+                format!("an outside agent's recording in format version {format_version}: damaged")
+            } else {
+                format!(
+                    "format version {format_version} holds outside agents' recordings, but this \
+                     one has no agent = outside: damaged"
+                )
+            });
+        }
+        let (system, agent) = if outside {
+            let name = get("system")?;
+            super::outside::check_agent_name(name).map_err(|e| e.to_string())?;
+            (System::Outside, Some(name.clone()))
+        } else {
+            let system: System = get("system")?
+                .parse()
+                .map_err(|e: crate::Error| e.to_string())?;
+            (system, None)
+        };
         // A recording keeps the config it ran with, also one written before
         // the one-way rule (`Config::from_recorded_toml`).
         let config = crate::config::Config::from_recorded_toml(
@@ -314,6 +440,7 @@ impl RecordingHeader {
             },
             provenance: provenance.cloned().unwrap_or_default(),
             recorded_config: Some(get("config")?.clone()),
+            agent,
         })
     }
 }
@@ -325,6 +452,16 @@ pub fn encode_trial(record: &TrialRecord) -> Vec<u8> {
 
 /// Decode one `/trial` message.
 pub fn decode_trial(data: &[u8]) -> Result<TrialRecord, postcard::Error> {
+    postcard::from_bytes(data)
+}
+
+/// Encode one outside agent's trial for the `/trial` channel.
+pub fn encode_open_trial(record: &super::outside::OpenTrial) -> Vec<u8> {
+    postcard::to_stdvec(record).expect("an OpenTrial always serialises")
+}
+
+/// Decode one `/trial` message of an outside agent's recording.
+pub fn decode_open_trial(data: &[u8]) -> Result<super::outside::OpenTrial, postcard::Error> {
     postcard::from_bytes(data)
 }
 
@@ -376,7 +513,7 @@ mod tests {
             config: Default::default(),
         };
         let mut m = RecordingHeader::new(&spec, CheckpointPolicy::default()).metadata();
-        m.insert("format_version".into(), (FORMAT_VERSION + 1).to_string());
+        m.insert("format_version".into(), (NEWEST_READABLE + 1).to_string());
         let e = RecordingHeader::from_metadata(&m, None).unwrap_err();
         assert!(e.contains("upgrade cgrail"), "{e}");
     }

@@ -39,6 +39,7 @@ pub fn compress_checkpoint(state: &[u8]) -> std::io::Result<Vec<u8>> {
 /// Writes one recording to `W`.
 pub struct RecordingWriter<W: Write + Seek> {
     mcap: mcap::Writer<W>,
+    open: bool,
     path: PathBuf,
     channel: u16,
     next_trial: u64,
@@ -104,12 +105,9 @@ impl<W: Write + Seek> RecordingWriter<W> {
             data: header.config_text().into_bytes().into(),
         })
         .map_err(err)?;
+        let (schema_name, schema_data) = schema::schema_of(header);
         let schema_id = mcap
-            .add_schema(
-                schema::TRIAL_SCHEMA_NAME,
-                schema::TRIAL_SCHEMA_ENCODING,
-                &schema::trial_schema_of(header.format_version),
-            )
+            .add_schema(schema_name, schema::TRIAL_SCHEMA_ENCODING, &schema_data)
             .map_err(err)?;
         let mut meta = std::collections::BTreeMap::new();
         meta.insert(
@@ -126,6 +124,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             .map_err(err)?;
         Ok(RecordingWriter {
             mcap,
+            open: header.is_open(),
             path: path.to_path_buf(),
             channel,
             next_trial: 0,
@@ -147,28 +146,52 @@ impl<W: Write + Seek> RecordingWriter<W> {
 
     /// Append one trial's record (trial indices must run 0, 1, 2, ...).
     pub fn write_trial(&mut self, record: &TrialRecord) -> Result<()> {
-        if record.trial != self.next_trial {
+        if self.open {
             return Err(Error::Invalid(format!(
-                "{}: trial {} written where trial {} was due",
+                "{}: an outside agent's recording holds OpenTrial records, not TrialRecords",
+                self.path.display()
+            )));
+        }
+        self.write_message(record.trial, record.steps, &schema::encode_trial(record))
+    }
+
+    /// Append one trial of an outside agent's recording (trial indices must
+    /// run 0, 1, 2, ...).
+    pub fn write_open_trial(&mut self, record: &super::outside::OpenTrial) -> Result<()> {
+        if !self.open {
+            return Err(Error::Invalid(format!(
+                "{}: a recording of cgrail's own system holds TrialRecords, not OpenTrials",
+                self.path.display()
+            )));
+        }
+        self.write_message(
+            record.trial,
+            record.steps,
+            &schema::encode_open_trial(record),
+        )
+    }
+
+    fn write_message(&mut self, trial: u64, steps: u32, data: &[u8]) -> Result<()> {
+        if trial != self.next_trial {
+            return Err(Error::Invalid(format!(
+                "{}: trial {trial} written where trial {} was due",
                 self.path.display(),
-                record.trial,
                 self.next_trial
             )));
         }
-        let data = schema::encode_trial(record);
         let header = MessageHeader {
             channel_id: self.channel,
-            sequence: record.trial as u32,
-            log_time: record.trial,
-            publish_time: record.trial,
+            sequence: trial as u32,
+            log_time: trial,
+            publish_time: trial,
         };
         self.mcap
-            .write_to_known_channel(&header, &data)
+            .write_to_known_channel(&header, data)
             .map_err(|e| mcap_err(&self.path, e))?;
         self.next_trial += 1;
-        self.steps += u64::from(record.steps);
+        self.steps += u64::from(steps);
         self.pending_trials += 1;
-        self.pending_steps += u64::from(record.steps);
+        self.pending_steps += u64::from(steps);
         if self.pending_trials >= FLUSH_TRIALS || self.pending_steps >= FLUSH_STEPS {
             self.flush()?;
         }

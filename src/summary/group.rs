@@ -63,14 +63,18 @@ pub fn group(recs: &[Recording]) -> Result<(Vec<Group>, Vec<usize>)> {
     let mut of = Vec::with_capacity(recs.len());
     for r in recs {
         let spec = &r.header.spec;
-        let key = (spec.system.to_string(), spec.trials, spec.config.to_toml());
+        let key = (
+            r.header.system_name().to_string(),
+            spec.trials,
+            spec.config.to_toml(),
+        );
         let g = match keys.iter().position(|k| *k == key) {
             Some(g) => g,
             None => {
                 keys.push(key);
                 leaves.push(settings(r));
                 groups.push(Group {
-                    system: spec.system.to_string(),
+                    system: r.header.system_name().to_string(),
                     trials: spec.trials,
                     fingerprint: spec.config.fingerprint(),
                     label: String::new(),
@@ -97,7 +101,7 @@ pub fn group(recs: &[Recording]) -> Result<(Vec<Group>, Vec<usize>)> {
                      diff {} {}` compares the two files)",
                     first.display(),
                     r.path.display(),
-                    spec.system,
+                    r.header.system_name(),
                     spec.seed,
                     first.display(),
                     r.path.display()

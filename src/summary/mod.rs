@@ -383,7 +383,7 @@ fn run_summary(rec: &Recording, group: usize, every: u64) -> RunSummary {
         .sum();
     RunSummary {
         file: rec.path.clone(),
-        system: rec.header.spec.system.to_string(),
+        system: rec.header.system_name().to_string(),
         seed: rec.header.spec.seed,
         group,
         trials: rec.trials(),

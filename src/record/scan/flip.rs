@@ -2,6 +2,7 @@
 //! [`super::scan`]: see its module doc, "One flipped bit where no other CRC
 //! looks").
 
+use std::borrow::Cow;
 use std::ops::Range;
 
 use super::Flip;
@@ -83,4 +84,14 @@ pub fn locate_flip(
         k -= 1;
     }
     found
+}
+
+/// `part`, the file's bytes from offset `start`, with `flip` undone when it
+/// lies in them.
+pub(super) fn undo_flip(part: &[u8], start: u64, flip: Option<Flip>) -> Cow<'_, [u8]> {
+    let mut out = Cow::Borrowed(part);
+    if let Some(f) = flip.filter(|f| (start..start + part.len() as u64).contains(&f.offset)) {
+        out.to_mut()[(f.offset - start) as usize] ^= 1 << f.bit;
+    }
+    out
 }

@@ -12,8 +12,10 @@ use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
+use super::cursor::Cur;
+pub(super) use super::cursor::{read_u32, read_u64};
 use super::{Status, Summary};
-use crate::record::caps;
+use crate::record::caps::{self, Kind};
 
 /// What failed checks have cost a walk (see [`caps::failed_work_budget`]).
 pub(super) struct Meter {
@@ -24,6 +26,8 @@ pub(super) struct Meter {
     pub(super) budget: u64,
     /// End of the furthest-reaching failed record so far.
     failed_until: usize,
+    /// Which records the file's chunks hold (known from its metadata).
+    pub(super) kind: caps::Kind,
 }
 
 impl Meter {
@@ -32,6 +36,7 @@ impl Meter {
             spent: 0,
             budget: caps::failed_work_budget(len as u64),
             failed_until: 0,
+            kind: caps::Kind::Own,
         }
     }
 
@@ -147,7 +152,7 @@ pub(super) fn record_at(
     head: bool,
     meter: &mut Meter,
 ) -> Result<Found, String> {
-    match check_record(b, pos, limit, head) {
+    match check_record(b, pos, limit, head, meter.kind) {
         Ok(f) => Ok(f),
         Err(Failed { why, cost }) => {
             let end = read_u64(b, pos + 1)
@@ -165,7 +170,13 @@ pub(super) fn record_at(
     }
 }
 
-fn check_record(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found, Failed> {
+fn check_record(
+    b: &[u8],
+    pos: usize,
+    limit: usize,
+    head: bool,
+    kind: Kind,
+) -> Result<Found, Failed> {
     let opcode = *b.get(pos).ok_or("the file ends here")?;
     let rlen = read_u64(b, pos + 1).ok_or("a record's opcode and length are cut off")?;
     let end = (pos as u64 + 9)
@@ -193,7 +204,7 @@ fn check_record(b: &[u8], pos: usize, limit: usize, head: bool) -> Result<Found,
             let (h, data) = parse_attachment(body)?;
             Content::Attachment(h, pos + 9 + data.start..pos + 9 + data.end)
         }
-        op::CHUNK => Content::Chunk(check_chunk(body)?),
+        op::CHUNK => Content::Chunk(check_chunk(body, kind)?),
         op::MESSAGE_INDEX if !head => {
             if rlen > caps::max_message_index_bytes() {
                 return Err(format!(
@@ -358,54 +369,6 @@ pub(super) fn tail(b: &[u8]) -> Result<Tail, String> {
     })
 }
 
-pub(super) fn read_u64(b: &[u8], at: usize) -> Option<u64> {
-    let s = b.get(at..at.checked_add(8)?)?;
-    Some(u64::from_le_bytes(s.try_into().ok()?))
-}
-
-pub(super) fn read_u32(b: &[u8], at: usize) -> Option<u32> {
-    let s = b.get(at..at.checked_add(4)?)?;
-    Some(u32::from_le_bytes(s.try_into().ok()?))
-}
-
-/// A bounds-checked little-endian cursor (no allocation from unchecked lengths).
-struct Cur<'a> {
-    pub(super) b: &'a [u8],
-    pub(super) p: usize,
-}
-
-impl<'a> Cur<'a> {
-    fn new(b: &'a [u8]) -> Self {
-        Cur { b, p: 0 }
-    }
-    fn bytes(&mut self, n: usize) -> Option<&'a [u8]> {
-        let s = self.b.get(self.p..self.p.checked_add(n)?)?;
-        self.p += n;
-        Some(s)
-    }
-    fn u32(&mut self) -> Option<u32> {
-        Some(u32::from_le_bytes(self.bytes(4)?.try_into().ok()?))
-    }
-    fn u64(&mut self) -> Option<u64> {
-        Some(u64::from_le_bytes(self.bytes(8)?.try_into().ok()?))
-    }
-    fn string(&mut self) -> Option<String> {
-        let n = self.u32()? as usize;
-        String::from_utf8(self.bytes(n)?.to_vec()).ok()
-    }
-    /// A string of at most [`caps::MAX_NAME_BYTES`] (longer: `None`, nothing copied).
-    fn short_string(&mut self) -> Option<String> {
-        let n = self.u32()? as usize;
-        if n > caps::MAX_NAME_BYTES {
-            return None;
-        }
-        String::from_utf8(self.bytes(n)?.to_vec()).ok()
-    }
-    fn done(&self) -> bool {
-        self.p == self.b.len()
-    }
-}
-
 fn parse_header(body: &[u8]) -> Option<records::Header> {
     let mut c = Cur::new(body);
     let profile = c.string()?;
@@ -476,11 +439,12 @@ pub fn open_chunk(
     bytes: &[u8],
     range: Range<u64>,
     corrected: Option<super::Flip>,
+    kind: Kind,
 ) -> Result<Vec<Record<'static>>, String> {
     let outside = || format!("no chunk at bytes {}..{}", range.start, range.end);
     let start = usize::try_from(range.start).map_err(|_| outside())?;
     let end = usize::try_from(range.end).map_err(|_| outside())?;
-    let record = super::undo_flip(
+    let record = super::flip::undo_flip(
         bytes.get(start..end).ok_or_else(outside)?,
         range.start,
         corrected,
@@ -489,7 +453,7 @@ pub fn open_chunk(
     if record[0] != op::CHUNK || rlen != range.end - range.start - 9 {
         return Err(outside());
     }
-    check_chunk(&record[9..])
+    check_chunk(&record[9..], kind)
         .map(|c| c.records)
         .map_err(|f| f.why)
 }
@@ -559,7 +523,7 @@ fn expected_message_indexes(records: &[Record<'_>], starts: &[usize]) -> Vec<Mes
 
 /// Decompress and check a chunk; the note says which header field disagrees
 /// with its (CRC-checked) content.
-fn check_chunk(body: &[u8]) -> Result<CheckedChunk, Failed> {
+fn check_chunk(body: &[u8], kind: Kind) -> Result<CheckedChunk, Failed> {
     let bad = || Failed::from("a malformed chunk header");
     let mut c = Cur::new(body);
     let message_start_time = c.u64().ok_or_else(bad)?;
@@ -583,15 +547,15 @@ fn check_chunk(body: &[u8]) -> Result<CheckedChunk, Failed> {
         )
         .into());
     }
-    let max = caps::max_chunk_bytes();
+    let max = caps::max_chunk_bytes_of(kind);
     if uncompressed_size > max {
         return Err(format!(
             "a chunk claims {uncompressed_size} uncompressed bytes, more than the {max} of \
-             the largest chunk cgrail writes (1,024 trials of the largest trial record)"
+             the largest chunk cgrail writes ({kind:?} trial records)"
         )
         .into());
     }
-    let ratio_max = caps::max_uncompressed(compressed_size);
+    let ratio_max = caps::max_uncompressed_of(kind, compressed_size);
     if uncompressed_size > ratio_max {
         return Err(format!(
             "a chunk of {compressed_size} compressed bytes claims {uncompressed_size} \

@@ -1,0 +1,270 @@
+//! The record of an agent cgrail does not know: every episode of
+//! [`OpenEnded`] as one trial of a cgrail recording (format version
+//! [`OPEN_FORMAT_VERSION`](crate::record::schema::OPEN_FORMAT_VERSION)).
+//!
+//! An [`OpenTrial`] holds what the world needs to be re-simulated and what
+//! the paper's metrics need: the context (and whether it was drawn from the
+//! seed's stream or fixed by the agent), the declared goal, every step's
+//! commands to the bit, how the episode ended, its reward, the chained
+//! world-state digest after it, and an optional blob of the agent's own
+//! fields (at most [`MAX_FIELDS_BYTES`]). `cgrail replay` re-simulates the
+//! world from the commands and verifies every end, reward and digest.
+//!
+//! [`Recorder`] is the way in from Rust: it drives an [`OpenEnded`] and
+//! writes each episode when the next one starts or the recording finishes
+//! (the Python `cgrail.RecordTrials` wrapper is the same recorder). An
+//! episode that is reset before it ended (the agent gave up on it) is a
+//! trial whose `end` is `None`: it counts as a failed attempt at its
+//! declared goal, and replay re-simulates it like any other.
+
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
+pub use crate::record::outside::{
+    MAX_FIELDS_BYTES, MAX_RECORDED_STEPS, OpenEnd, OpenTrial, check_agent_name,
+};
+
+use super::{Commands, End, OpenEnded, Reset, Step};
+use crate::config::Config;
+use crate::error::{Error, Result};
+use crate::experiment::{Outcome, RunSpec};
+use crate::record::schema::{CheckpointPolicy, RecordingHeader};
+use crate::record::writer::RecordingWriter;
+use crate::sim::{Arm, Touch};
+
+/// The [`OpenEnd`] of an [`End`].
+pub fn open_end(end: End) -> OpenEnd {
+    match end {
+        End::Timeout => OpenEnd {
+            outcome: Outcome::Timeout,
+            arm: 0,
+        },
+        End::Touch(arm, t) => OpenEnd {
+            outcome: match t {
+                Touch::Sphere(s) => Outcome::Sphere(s),
+                Touch::Obstacle(o) => Outcome::Obstacle(o),
+            },
+            arm: arm.index() as u8,
+        },
+    }
+}
+
+/// The header of a new recording of outside agent `agent` in the world of
+/// `config`, contexts from `seed`.
+pub fn header(agent: &str, config: &Config, seed: u64) -> Result<RecordingHeader> {
+    check_agent_name(agent)?;
+    if config.world.max_steps > MAX_RECORDED_STEPS {
+        return Err(Error::Invalid(format!(
+            "world.max_steps = {}: an outside agent's recording holds episodes of at most \
+             {MAX_RECORDED_STEPS} steps",
+            config.world.max_steps
+        )));
+    }
+    let spec = RunSpec {
+        system: crate::agent::System::Outside,
+        seed,
+        trials: 0,
+        config: config.clone(),
+    };
+    let mut h = RecordingHeader::new(
+        &spec,
+        CheckpointPolicy {
+            every: 0,
+            budget_bytes: 0,
+        },
+    );
+    h.format_version = crate::record::schema::OPEN_FORMAT_VERSION;
+    h.agent = Some(agent.to_string());
+    Ok(h)
+}
+
+/// Records an outside agent: drives an [`OpenEnded`] (use it as you would
+/// the world itself) and writes every episode as one trial.
+pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
+    env: OpenEnded,
+    writer: Option<RecordingWriter<W>>,
+    path: PathBuf,
+    current: Option<OpenTrial>,
+    fields: Vec<u8>,
+    pending_fields: bool,
+    declared: [bool; crate::sim::N_SPHERES],
+}
+
+impl Recorder {
+    /// Create `path` (refused when it exists, unless `force`) and record
+    /// agent `agent` in the world of `config`, contexts from `seed`.
+    pub fn create(
+        path: &Path,
+        agent: &str,
+        config: &Config,
+        seed: u64,
+        force: bool,
+    ) -> Result<Self> {
+        let h = header(agent, config, seed)?;
+        let env = OpenEnded::new(config, seed)?;
+        let file = if force {
+            std::fs::File::create(path)
+        } else {
+            std::fs::File::create_new(path)
+        };
+        let file = file.map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => Error::Invalid(format!(
+                "{} exists: choose another path, or overwrite it on purpose",
+                path.display()
+            )),
+            _ => Error::io(path, e),
+        })?;
+        Recorder::on(BufWriter::new(file), path, h, env)
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Record on `w` (named `path` in errors) with header `h` (from
+    /// [`header`]) in `env`, a fresh [`OpenEnded`] of the same config and seed.
+    pub fn on(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
+        Ok(Recorder {
+            writer: Some(RecordingWriter::new(w, path, &h)?),
+            env,
+            path: path.to_path_buf(),
+            current: None,
+            fields: Vec::new(),
+            pending_fields: false,
+            declared: [false; crate::sim::N_SPHERES],
+        })
+    }
+
+    /// The world being recorded.
+    pub fn env(&self) -> &OpenEnded {
+        &self.env
+    }
+
+    /// Start the next episode (the one before, ended or not, is written).
+    pub fn reset(&mut self, opts: Reset) -> Result<u16> {
+        self.write_current()?;
+        let (draws, start_digest) = (self.env.draws(), self.env.digest());
+        let context = self.env.reset(opts)?;
+        let first_declared = opts
+            .goal
+            .is_some_and(|g| !std::mem::replace(&mut self.declared[usize::from(g)], true));
+        self.current = Some(OpenTrial {
+            trial: self.env.episodes() - 1,
+            context,
+            draw: opts.context.is_none().then_some(draws),
+            start_digest,
+            goal: opts.goal,
+            first_declared,
+            end: None,
+            steps: 0,
+            reward: 0.0,
+            commands: Vec::new(),
+            digest: self.env.digest(),
+            fields: Vec::new(),
+        });
+        Ok(context)
+    }
+
+    /// One step with both arms' commands in `[-1, 1]` ([`OpenEnded::step`]).
+    pub fn step(&mut self, commands: &Commands) -> Result<Step> {
+        let step = self.env.step(commands)?;
+        let t = self
+            .current
+            .as_mut()
+            .expect("OpenEnded::step succeeded, so an episode is running");
+        t.commands.push(*commands);
+        t.steps = step.steps;
+        t.reward = step.reward;
+        t.end = step.end.map(open_end);
+        t.digest = self.env.digest();
+        Ok(step)
+    }
+
+    /// The agent's own fields for the current episode (replacing any set
+    /// before); written with it.
+    pub fn set_fields(&mut self, fields: &[u8]) -> Result<()> {
+        if fields.len() > MAX_FIELDS_BYTES {
+            return Err(Error::Invalid(format!(
+                "{} bytes of the agent's own fields: a trial holds at most {MAX_FIELDS_BYTES}",
+                fields.len()
+            )));
+        }
+        if self.current.is_none() {
+            return Err(Error::Invalid(
+                "no episode to attach fields to: reset first".into(),
+            ));
+        }
+        self.fields.clear();
+        self.fields.extend_from_slice(fields);
+        self.pending_fields = true;
+        Ok(())
+    }
+
+    /// Trials written so far.
+    pub fn trials_written(&self) -> u64 {
+        self.writer.as_ref().map_or(0, |w| w.trials_written())
+    }
+
+    fn write_current(&mut self) -> Result<()> {
+        let Some(mut t) = self.current.take() else {
+            return Ok(());
+        };
+        if std::mem::take(&mut self.pending_fields) {
+            t.fields = std::mem::take(&mut self.fields);
+        }
+        match self.writer.as_mut() {
+            Some(w) => w.write_open_trial(&t),
+            None => Err(Error::Invalid(format!(
+                "{}: the recording is finished",
+                self.path.display()
+            ))),
+        }
+    }
+
+    /// Write the episode under way (if any) and close the file: summary,
+    /// indexes, footer. Returns the trials written.
+    pub fn finish(&mut self) -> Result<u64> {
+        self.write_current()?;
+        let Some(w) = self.writer.take() else {
+            return Ok(0);
+        };
+        let n = w.trials_written();
+        let mut out = w.finish()?;
+        out.flush().map_err(|e| Error::io(&self.path, e))?;
+        Ok(n)
+    }
+
+    /// Is the file still open for trials?
+    pub fn is_open(&self) -> bool {
+        self.writer.is_some()
+    }
+}
+
+/// Run `episodes` episodes of `policy` and record them to `path` as
+/// outside agent `agent` (see [`super::run`]).
+pub fn record(
+    path: &Path,
+    agent: &str,
+    config: &Config,
+    seed: u64,
+    policy: &mut dyn super::Policy,
+    episodes: u64,
+) -> Result<u64> {
+    let mut r = Recorder::create(path, agent, config, seed, true)?;
+    for k in 0..episodes {
+        let opts = policy.begin(k);
+        r.reset(opts)?;
+        loop {
+            let commands = policy.act(r.env().world(), r.env().steps());
+            let step = r.step(&commands)?;
+            policy.observe(&step);
+            if step.end.is_some() {
+                break;
+            }
+        }
+    }
+    r.finish()
+}
+
+/// Which arm an [`OpenEnd`] names.
+pub fn arm_of(end: &OpenEnd) -> Arm {
+    Arm::ALL[usize::from(end.arm.min(1))]
+}
