@@ -12,10 +12,10 @@
 //! seeded random command held for 20 steps at a time, and keeps the
 //! command that last touched each sphere as its own field (written to the
 //! recording with the trial). It implements [`cgrail::open::Policy`];
-//! [`cgrail::open::record::record`] runs and records it.
+//! [`cgrail::record::outside::record`] runs and records it.
 use cgrail::config::Config;
-use cgrail::open::record::record;
 use cgrail::open::{Commands, End, Policy, Reset, Step};
+use cgrail::record::outside::record;
 use cgrail::sim::{Touch, World};
 use rand_chacha::ChaCha8Rng;
 use rand_core::{Rng, SeedableRng};

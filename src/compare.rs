@@ -42,7 +42,7 @@ pub fn first_field_difference(a: &TrialRecord, b: &TrialRecord) -> Option<FieldD
 }
 
 /// [`first_field_difference`] of any two records of one serde type (an
-/// outside agent's [`crate::open::record::OpenTrial`]s among them).
+/// outside agent's [`crate::record::outside::OpenTrial`]s among them).
 pub fn first_difference<T: Serialize>(a: &T, b: &T) -> Option<FieldDifference> {
     let ea = encode(a);
     let eb = encode(b);

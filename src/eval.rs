@@ -501,6 +501,15 @@ pub fn run_with_progress(
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<EvalReport> {
     let rec = crate::record::read(&plan.path)?;
+    if rec.header.is_open() {
+        return Err(Error::Invalid(format!(
+            "{} is the recording of an outside agent ('{}'): `cgrail eval` evaluates cgrail's \
+             own agents from their checkpoints; evaluate your policy on the same ground truth \
+             with cgrail.evaluate (Python) or cgrail::eval::policy::evaluate (Rust)",
+            plan.path.display(),
+            rec.header.system_name()
+        )));
+    }
     let p = plan.path.display();
     // `what` names the file and the damage.
     let damaged = |what: &str| {

@@ -35,7 +35,9 @@ use crate::percept::ChangeMap;
 use crate::rng::{Stream, StreamId};
 use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, Touch, World};
 
-pub use crate::record::outside::Commands;
+/// Both arms' joint commands: `[left, right]`, each shoulder pitch, roll,
+/// yaw, elbow.
+pub type Commands = [[f64; 4]; 2];
 
 /// What [`OpenEnded::reset`] may fix for one episode.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -349,9 +351,6 @@ pub fn run(env: &mut OpenEnded, policy: &mut dyn Policy, episodes: u64) -> Resul
     }
     Ok(out)
 }
-
-pub mod record;
-pub mod resimulate;
 
 #[cfg(test)]
 mod tests;

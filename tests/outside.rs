@@ -1,11 +1,11 @@
 //! An outside agent's recording (format 5): written through the Rust API
-//! (`cgrail::open::record`), then every command on it, as a user runs them.
+//! (`cgrail::record::outside`), then every command on it, as a user runs them.
 
 use std::path::{Path, PathBuf};
 
 use cgrail::config::Config;
-use cgrail::open::record::{OpenTrial, Recorder, record};
 use cgrail::open::{Commands, Policy, Reset, Step};
+use cgrail::record::outside::{OpenTrial, Recorder, record};
 use cgrail::record::schema::{self, OPEN_FORMAT_VERSION};
 use cgrail::sim::World;
 
@@ -151,7 +151,7 @@ fn replay_verifies_every_trial_and_catches_a_changed_command_or_outcome() {
             Some(Outcome::Timeout) => Outcome::Sphere(0),
             _ => Outcome::Timeout,
         };
-        t.end = Some(cgrail::open::record::OpenEnd { outcome, arm: 0 })
+        t.end = Some(cgrail::record::outside::OpenEnd { outcome, arm: 0 })
     });
     let (code, json, _) = out(cgrail().args(["replay", "--format", "json"]).arg(&o));
     assert_eq!(code, 1, "{json}");
@@ -238,4 +238,136 @@ fn the_format_is_what_the_schema_says() {
     let v: serde_json::Value = serde_json::from_slice(data).unwrap();
     assert_eq!(v["root"], "OpenTrial");
     assert!(v["layout"]["OpenTrial"]["STRUCT"].is_array());
+}
+
+#[test]
+fn damaged_and_cut_recordings_keep_what_is_intact() {
+    let d = TempDir::new("outside-damage");
+    let p = d.path("long.mcap");
+    const LONG: u64 = 1000;
+    record_sweep_n(&p, LONG);
+    let bytes = std::fs::read(&p).unwrap();
+    let index = cgrail::record::read_index(&p, &bytes).unwrap();
+    assert!(index.chunks.len() >= 2, "{:?}", index.chunks);
+
+    // A damaged summary: every trial verified; repair gives the original bytes.
+    let mut b = bytes.clone();
+    let at = b.len() - 100;
+    b[at] ^= 4;
+    let s = d.path("summary.mcap");
+    std::fs::write(&s, &b).unwrap();
+    let (code, _, _) = out(cgrail().arg("doctor").arg(&s));
+    assert_eq!(code, 2);
+    let (code, _, stderr) = out(cgrail().arg("replay").arg(&s));
+    assert_eq!(code, 2, "{stderr}");
+    let fixed = d.path("summary-fixed.mcap");
+    let (code, _, stderr) = out(cgrail().arg("repair").arg(&s).arg("-o").arg(&fixed));
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(std::fs::read(&fixed).unwrap(), bytes);
+
+    // A damaged chunk: its trials are lost with their commands; every
+    // other trial is verified on its own (after the gap too), and repair
+    // refuses, saying why.
+    let u = &index.chunks[0];
+    let mut b = bytes.clone();
+    b[(u.bytes.start + u.bytes.end) as usize / 2] ^= 0x10;
+    let m = d.path("chunk.mcap");
+    std::fs::write(&m, &b).unwrap();
+    let (code, json, _) = out(cgrail()
+        .args(["replay", "--partial", "--format", "json"])
+        .arg(&m));
+    assert_eq!(code, 0, "{json}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    assert_eq!(v["status"], "partial");
+    assert_eq!(v["checked"], LONG - u.count);
+    assert_eq!(v["missing"][0]["to"], u.trials.end);
+    let (code, _, stderr) = out(cgrail()
+        .arg("repair")
+        .arg(&m)
+        .arg("-o")
+        .arg(d.path("x.mcap")));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("lost with their commands"), "{stderr}");
+    assert!(!d.path("x.mcap").exists());
+
+    // A cut file (a killed recorder): the intact chunks verify; repair
+    // closes it after its last intact trial.
+    let cut = d.path("cut.mcap");
+    std::fs::write(&cut, &bytes[..(index.chunks[1].bytes.end as usize + 10)]).unwrap();
+    let (code, json, _) = out(cgrail()
+        .args(["replay", "--partial", "--format", "json"])
+        .arg(&cut));
+    assert_eq!(code, 0, "{json}");
+    let closed = d.path("closed.mcap");
+    let (code, _, stderr) = out(cgrail().arg("repair").arg(&cut).arg("-o").arg(&closed));
+    assert_eq!(code, 0, "{stderr}");
+    assert!(stderr.contains("cut"), "{stderr}");
+    let (code, stdout, _) = out(cgrail().arg("replay").arg(&closed));
+    assert_eq!(code, 0, "{stdout}");
+    let rec = cgrail::record::read(&closed).unwrap();
+    assert_eq!(rec.header.spec.trials, index.chunks[1].trials.end);
+    assert!(rec.is_complete());
+}
+
+#[test]
+fn summarize_diff_export_and_eval_say_what_they_can_do() {
+    let d = TempDir::new("outside-commands");
+    let p = fixture(&d);
+    let cg = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/c-grail-seed0.mcap");
+    // One table beside a C-GRAIL run.
+    let (code, json, stderr) = out(cgrail()
+        .args(["summarize", "--format", "json"])
+        .arg(&p)
+        .arg(&cg));
+    assert_eq!(code, 0, "{stderr}");
+    let v: serde_json::Value = serde_json::from_str(&json).unwrap();
+    let runs = v["runs"].as_array().unwrap();
+    assert_eq!(runs[0]["system"], "sweep");
+    assert_eq!(runs[0]["outside"], true);
+    assert_eq!(runs[1]["system"], "c-grail");
+    assert!(runs[1].get("outside").is_none());
+    assert_eq!(v["groups"].as_array().unwrap().len(), 2);
+    let (code, text, _) = out(cgrail().arg("summarize").arg(&p));
+    assert_eq!(code, 0);
+    assert!(
+        text.contains("declared") && text.contains("an outside agent"),
+        "{text}"
+    );
+    // diff: the first trial that differs.
+    let c = d.path("other.mcap");
+    forge(&p, &c, 60, |t| t.digest ^= 2);
+    let (code, text, _) = out(cgrail().arg("diff").arg(&p).arg(&c));
+    assert_eq!(code, 1, "{text}");
+    assert!(text.contains("60"), "{text}");
+    // export: CSV rows and Foxglove trajectories re-simulated from the commands.
+    let (code, csv, _) = out(cgrail()
+        .args(["export", "--format", "csv", "-o", "-"])
+        .arg(&p));
+    assert_eq!(code, 0);
+    assert_eq!(csv.lines().count() as u64, EPISODES + 1);
+    let fox = d.path("fox.mcap");
+    let (code, _, stderr) = out(cgrail()
+        .arg("export")
+        .arg(&p)
+        .arg("-o")
+        .arg(&fox)
+        .args(["--trajectories", "1,5"]));
+    assert_eq!(code, 0, "{stderr}");
+    let bytes = std::fs::read(&fox).unwrap();
+    let summary = mcap::Summary::read(&bytes).unwrap().unwrap();
+    let topics: Vec<&str> = summary
+        .channels
+        .values()
+        .map(|c| c.topic.as_str())
+        .collect();
+    assert!(topics.contains(&"/scene"), "{topics:?}");
+    // eval: refused, naming what evaluates a policy.
+    let (code, _, stderr) = out(cgrail().arg("eval").arg(&p));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("cgrail.evaluate"), "{stderr}");
+}
+
+/// Record `n` episodes of [`Sweep`] to `path`.
+pub fn record_sweep_n(path: &Path, n: u64) -> u64 {
+    record(path, "sweep", &Config::default(), 0, &mut Sweep::new(), n).unwrap()
 }

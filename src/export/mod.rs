@@ -334,7 +334,7 @@ pub fn retrace_with_progress(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<Vec<(u64, Vec<TraceStep>)>> {
     if rec.header.is_open() {
-        return crate::open::resimulate::retrace_open(rec, wanted, progress);
+        return crate::record::outside::retrace_open(rec, wanted, progress);
     }
     let path = &rec.path;
     let mut out = Vec::new();

@@ -1,7 +1,10 @@
 //! The record of an agent cgrail does not know (format version
 //! [`OPEN_FORMAT_VERSION`](super::schema::OPEN_FORMAT_VERSION)): one
 //! [`OpenTrial`] per episode of the open-ended experiment
-//! ([`crate::open`], whose [`crate::open::record::Recorder`] writes them).
+//! ([`crate::open`]), and the ways in and back: [`Recorder`] (an agent in
+//! Rust, or Python's `cgrail.RecordTrials`) writes them, [`resimulate`]
+//! re-simulates one from its commands (for `cgrail replay`, `repair` and
+//! `export`'s trajectories).
 //!
 //! An [`OpenTrial`] holds what the world needs to be re-simulated and what
 //! the paper's metrics need: the context (and whether it was drawn from the
@@ -12,14 +15,19 @@
 //! reset before it ended (the agent gave up on it) is a trial whose `end` is
 //! `None`: it counts as a failed attempt at its declared goal.
 
+use std::io::{BufWriter, Seek, Write};
+use std::path::{Path, PathBuf};
+
 use serde::{Deserialize, Serialize};
 
+use super::schema::{CheckpointPolicy, RecordingHeader};
+use super::writer::RecordingWriter;
+use crate::compare::first_difference;
+use crate::config::Config;
 use crate::error::{Error, Result};
-use crate::experiment::{Outcome, TrialRecord};
-
-/// Both arms' joint commands: `[left, right]`, each shoulder pitch, roll,
-/// yaw, elbow (what `cgrail::open::Commands` is).
-pub type Commands = [[f64; 4]; 2];
+use crate::experiment::{Outcome, RunSpec, TraceStep, TrialRecord};
+use crate::open::{Commands, End, OpenEnded, Policy, Reset, Step};
+use crate::sim::{Arm, N_SPHERES, Touch};
 
 /// Largest blob of the agent's own fields one trial may carry.
 pub const MAX_FIELDS_BYTES: usize = 4096;
@@ -66,10 +74,10 @@ pub struct OpenTrial {
     /// without one).
     pub reward: f64,
     /// Both arms' commands at every step, exactly as given to
-    /// `cgrail::open::OpenEnded::step` (`[left, right]`, each pitch, roll, yaw, elbow).
+    /// [`OpenEnded::step`] (`[left, right]`, each pitch, roll, yaw, elbow).
     pub commands: Vec<Commands>,
     /// The chained world-state digest after its last step
-    /// (`cgrail::open::OpenEnded::digest`).
+    /// ([`OpenEnded::digest`]).
     pub digest: u64,
     /// The agent's own fields, opaque to cgrail (at most
     /// [`MAX_FIELDS_BYTES`]).
@@ -132,4 +140,363 @@ pub fn check_agent_name(name: &str) -> Result<()> {
         )));
     }
     Ok(())
+}
+/// The [`OpenEnd`] of an [`End`].
+pub fn open_end(end: End) -> OpenEnd {
+    match end {
+        End::Timeout => OpenEnd {
+            outcome: Outcome::Timeout,
+            arm: 0,
+        },
+        End::Touch(arm, t) => OpenEnd {
+            outcome: match t {
+                Touch::Sphere(s) => Outcome::Sphere(s),
+                Touch::Obstacle(o) => Outcome::Obstacle(o),
+            },
+            arm: arm.index() as u8,
+        },
+    }
+}
+
+/// The header of a new recording of outside agent `agent` in the world of
+/// `config`, contexts from `seed`.
+pub fn header(agent: &str, config: &Config, seed: u64) -> Result<RecordingHeader> {
+    check_agent_name(agent)?;
+    if config.world.max_steps > MAX_RECORDED_STEPS {
+        return Err(Error::Invalid(format!(
+            "world.max_steps = {}: an outside agent's recording holds episodes of at most \
+             {MAX_RECORDED_STEPS} steps",
+            config.world.max_steps
+        )));
+    }
+    let spec = RunSpec {
+        system: crate::agent::System::Outside,
+        seed,
+        trials: 0,
+        config: config.clone(),
+    };
+    let mut h = RecordingHeader::new(
+        &spec,
+        CheckpointPolicy {
+            every: 0,
+            budget_bytes: 0,
+        },
+    );
+    h.format_version = crate::record::schema::OPEN_FORMAT_VERSION;
+    h.agent = Some(agent.to_string());
+    Ok(h)
+}
+
+/// Records an outside agent: drives an [`OpenEnded`] (use it as you would
+/// the world itself) and writes every episode as one trial.
+pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
+    env: OpenEnded,
+    writer: Option<RecordingWriter<W>>,
+    path: PathBuf,
+    current: Option<OpenTrial>,
+    fields: Vec<u8>,
+    pending_fields: bool,
+    declared: [bool; N_SPHERES],
+}
+
+impl Recorder {
+    /// Create `path` (refused when it exists, unless `force`) and record
+    /// agent `agent` in the world of `config`, contexts from `seed`.
+    pub fn create(
+        path: &Path,
+        agent: &str,
+        config: &Config,
+        seed: u64,
+        force: bool,
+    ) -> Result<Self> {
+        let h = header(agent, config, seed)?;
+        let env = OpenEnded::new(config, seed)?;
+        let file = if force {
+            std::fs::File::create(path)
+        } else {
+            std::fs::File::create_new(path)
+        };
+        let file = file.map_err(|e| match e.kind() {
+            std::io::ErrorKind::AlreadyExists => Error::Invalid(format!(
+                "{} exists: choose another path, or overwrite it on purpose",
+                path.display()
+            )),
+            _ => Error::io(path, e),
+        })?;
+        Recorder::on(BufWriter::new(file), path, h, env)
+    }
+}
+
+impl<W: Write + Seek> Recorder<W> {
+    /// Record on `w` (named `path` in errors) with header `h` (from
+    /// [`header`]) in `env`, a fresh [`OpenEnded`] of the same config and seed.
+    pub fn on(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
+        Ok(Recorder {
+            writer: Some(RecordingWriter::new(w, path, &h)?),
+            env,
+            path: path.to_path_buf(),
+            current: None,
+            fields: Vec::new(),
+            pending_fields: false,
+            declared: [false; N_SPHERES],
+        })
+    }
+
+    /// The world being recorded.
+    pub fn env(&self) -> &OpenEnded {
+        &self.env
+    }
+
+    /// Start the next episode (the one before, ended or not, is written).
+    pub fn reset(&mut self, opts: Reset) -> Result<u16> {
+        self.write_current()?;
+        let (draws, start_digest) = (self.env.draws(), self.env.digest());
+        let context = self.env.reset(opts)?;
+        let first_declared = opts
+            .goal
+            .is_some_and(|g| !std::mem::replace(&mut self.declared[usize::from(g)], true));
+        self.current = Some(OpenTrial {
+            trial: self.env.episodes() - 1,
+            context,
+            draw: opts.context.is_none().then_some(draws),
+            start_digest,
+            goal: opts.goal,
+            first_declared,
+            end: None,
+            steps: 0,
+            reward: 0.0,
+            commands: Vec::new(),
+            digest: self.env.digest(),
+            fields: Vec::new(),
+        });
+        Ok(context)
+    }
+
+    /// One step with both arms' commands in `[-1, 1]` ([`OpenEnded::step`]).
+    pub fn step(&mut self, commands: &Commands) -> Result<Step> {
+        let step = self.env.step(commands)?;
+        let t = self
+            .current
+            .as_mut()
+            .expect("OpenEnded::step succeeded, so an episode is running");
+        t.commands.push(*commands);
+        t.steps = step.steps;
+        t.reward = step.reward;
+        t.end = step.end.map(open_end);
+        t.digest = self.env.digest();
+        Ok(step)
+    }
+
+    /// The agent's own fields for the current episode (replacing any set
+    /// before); written with it.
+    pub fn set_fields(&mut self, fields: &[u8]) -> Result<()> {
+        if fields.len() > MAX_FIELDS_BYTES {
+            return Err(Error::Invalid(format!(
+                "{} bytes of the agent's own fields: a trial holds at most {MAX_FIELDS_BYTES}",
+                fields.len()
+            )));
+        }
+        if self.current.is_none() {
+            return Err(Error::Invalid(
+                "no episode to attach fields to: reset first".into(),
+            ));
+        }
+        self.fields.clear();
+        self.fields.extend_from_slice(fields);
+        self.pending_fields = true;
+        Ok(())
+    }
+
+    /// Trials written so far.
+    pub fn trials_written(&self) -> u64 {
+        self.writer.as_ref().map_or(0, |w| w.trials_written())
+    }
+
+    fn write_current(&mut self) -> Result<()> {
+        let Some(mut t) = self.current.take() else {
+            return Ok(());
+        };
+        if std::mem::take(&mut self.pending_fields) {
+            t.fields = std::mem::take(&mut self.fields);
+        }
+        match self.writer.as_mut() {
+            Some(w) => w.write_open_trial(&t),
+            None => Err(Error::Invalid(format!(
+                "{}: the recording is finished",
+                self.path.display()
+            ))),
+        }
+    }
+
+    /// Write the episode under way (if any) and close the file: summary,
+    /// indexes, footer. Returns the trials written.
+    pub fn finish(&mut self) -> Result<u64> {
+        self.write_current()?;
+        let Some(w) = self.writer.take() else {
+            return Ok(0);
+        };
+        let n = w.trials_written();
+        let mut out = w.finish()?;
+        out.flush().map_err(|e| Error::io(&self.path, e))?;
+        Ok(n)
+    }
+
+    /// Is the file still open for trials?
+    pub fn is_open(&self) -> bool {
+        self.writer.is_some()
+    }
+}
+
+/// Run `episodes` episodes of `policy` and record them to `path` as
+/// outside agent `agent` (see [`crate::open::run`]).
+pub fn record(
+    path: &Path,
+    agent: &str,
+    config: &Config,
+    seed: u64,
+    policy: &mut dyn Policy,
+    episodes: u64,
+) -> Result<u64> {
+    let mut r = Recorder::create(path, agent, config, seed, true)?;
+    for k in 0..episodes {
+        let opts = policy.begin(k);
+        r.reset(opts)?;
+        loop {
+            let commands = policy.act(r.env().world(), r.env().steps());
+            let step = r.step(&commands)?;
+            policy.observe(&step);
+            if step.end.is_some() {
+                break;
+            }
+        }
+    }
+    r.finish()
+}
+
+/// Which arm an [`OpenEnd`] names.
+pub fn arm_of(end: &OpenEnd) -> Arm {
+    Arm::ALL[usize::from(end.arm.min(1))]
+}
+
+/// Re-simulate `t` in `env` (a world of the recording's config and seed)
+/// from its commands: the trial the world makes of them. `declared` (the
+/// goals declared before it, `None` when that is not known) says whether it
+/// is the first to declare its goal.
+pub fn resimulate(
+    env: &mut OpenEnded,
+    t: &OpenTrial,
+    declared: Option<&[bool; N_SPHERES]>,
+) -> Result<OpenTrial> {
+    resimulate_traced(env, t, declared, None)
+}
+
+/// [`resimulate`], pushing to `trace` both arms' joints after every step
+/// (two entries a step, the left arm's first).
+pub fn resimulate_traced(
+    env: &mut OpenEnded,
+    t: &OpenTrial,
+    declared: Option<&[bool; N_SPHERES]>,
+    mut trace: Option<&mut Vec<TraceStep>>,
+) -> Result<OpenTrial> {
+    env.seek(t.trial, t.draw.unwrap_or(env.draws()), t.start_digest);
+    let context = env.reset(Reset {
+        context: if t.draw.is_some() {
+            None
+        } else {
+            Some(t.context)
+        },
+        goal: t.goal,
+    })?;
+    let mut out = OpenTrial {
+        trial: t.trial,
+        context,
+        draw: t.draw,
+        start_digest: t.start_digest,
+        goal: t.goal,
+        first_declared: match (t.goal, declared) {
+            (None, _) => false,
+            (Some(g), Some(d)) => !d[usize::from(g)],
+            (Some(_), None) => t.first_declared,
+        },
+        end: None,
+        steps: 0,
+        reward: 0.0,
+        commands: Vec::with_capacity(t.commands.len()),
+        digest: env.digest(),
+        fields: t.fields.clone(),
+    };
+    for c in &t.commands {
+        if out.end.is_some() {
+            break;
+        }
+        let step = env.step(c)?;
+        if let Some(trace) = trace.as_deref_mut() {
+            let m = env.world().max_delta();
+            for arm in Arm::ALL {
+                let i = arm.index();
+                trace.push(TraceStep {
+                    arm: i as u8,
+                    delta: std::array::from_fn(|j| c[i][j] * m[j]),
+                    joints: env.world().joints(arm),
+                });
+            }
+        }
+        out.commands.push(*c);
+        out.steps = step.steps;
+        out.reward = step.reward;
+        out.end = step.end.map(open_end);
+        out.digest = env.digest();
+    }
+    if out.end.is_some() && out.commands.len() < t.commands.len() {
+        // The world ended the episode before the recorded commands did:
+        // keep them all, so the difference shows where the ends part.
+        out.commands = t.commands.clone();
+    }
+    Ok(out)
+}
+
+/// Re-simulate the trials `wanted` (ascending) of the outside agent's
+/// recording `rec` from its file, checking each against the recording, and
+/// return their step traces (two entries a step: [`resimulate_traced`]).
+pub fn retrace_open(
+    rec: &crate::record::Recording,
+    wanted: &[u64],
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<Vec<(u64, Vec<TraceStep>)>> {
+    let path = &rec.path;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let index = crate::record::read_index(path, &bytes)?;
+    let mut env = OpenEnded::new(&index.header.spec.config, index.header.spec.seed)?;
+    let mut out = Vec::new();
+    for &t in wanted {
+        let Some(i) = index.chunks.iter().position(|u| u.trials.contains(&t)) else {
+            return Err(Error::Invalid(format!(
+                "{}: trial {t} is not in the recording (it holds trials {})",
+                path.display(),
+                crate::record::reader::ranges_text(&rec.intact())
+            )));
+        };
+        let trials = index.chunk_open_trials(&bytes, i)?;
+        let Some(recorded) = trials.iter().find(|r| r.trial == t) else {
+            return Err(Error::Invalid(format!(
+                "{}: trial {t} is not in the recording",
+                path.display()
+            )));
+        };
+        let mut trace = Vec::new();
+        let again = resimulate_traced(&mut env, recorded, None, Some(&mut trace))?;
+        if first_difference(recorded, &again).is_some() {
+            return Err(Error::Format {
+                path: path.clone(),
+                message: format!(
+                    "re-simulating trial {t} from its commands does not give the recorded \
+                     trial: `cgrail replay {}` shows where they part",
+                    path.display()
+                ),
+            });
+        }
+        out.push((t, trace));
+        progress(out.len() as u64, wanted.len() as u64);
+    }
+    Ok(out)
 }

@@ -164,8 +164,19 @@ pub fn repair_bytes(
     if let Some(f) = s.corrected {
         fixed[f.offset as usize] ^= 1 << f.bit;
     }
-    let (candidate, stats) = rebuild(&rec, progress)?;
-    report.header_check = verify(&fixed, &s, &candidate).map_err(refuse)?;
+    let (candidate, stats) = if rec.header.is_open() {
+        rebuild_outside(&rec, &fixed, progress).map_err(|e| match e {
+            Error::Invalid(m) => refuse(m),
+            other => other,
+        })?
+    } else {
+        rebuild(&rec, progress)?
+    };
+    report.header_check = if rec.header.is_open() && rec.is_cut() {
+        verify_cut_outside(&fixed, &s, &candidate, rec.end()).map_err(refuse)?
+    } else {
+        verify(&fixed, &s, &candidate).map_err(refuse)?
+    };
     report.rebuilt_checkpoints = stats.checkpoints;
     report.reexecuted = stats.reexecuted;
     report.checked = stats.checked;
@@ -240,6 +251,49 @@ fn rebuild(rec: &Recording, progress: &mut dyn FnMut(u64, u64)) -> Result<(Vec<u
     }
     let bytes = w.finish()?.into_inner();
     Ok((bytes, eng.stats))
+}
+
+/// The bytes of the outside agent's recording `rec` (read from `bytes`)
+/// was cut or damaged from: every intact trial re-simulated from its
+/// commands, checked, and written again. Its lost trials cannot be rebuilt
+/// (cgrail does not have the agent, and their commands are lost with them):
+/// then it refuses. A cut file is rebuilt closed after its last intact trial.
+fn rebuild_outside(
+    rec: &Recording,
+    bytes: &[u8],
+    progress: &mut dyn FnMut(u64, u64),
+) -> Result<(Vec<u8>, Stats)> {
+    if !rec.lost.is_empty() {
+        return Err(Error::Invalid(format!(
+            "trials {} of this outside agent's recording are lost with their commands, and \
+             cgrail does not have the agent to run them again; `cgrail replay --partial` \
+             verifies the {} intact trials",
+            reader::ranges_text(&rec.lost),
+            rec.trials()
+        )));
+    }
+    let index = super::read_index(&rec.path, bytes)?;
+    let config = &rec.header.spec.config;
+    let mut env = crate::open::OpenEnded::new(config, rec.header.spec.seed)?;
+    let mut w = RecordingWriter::new(Cursor::new(Vec::new()), &rec.path, &rec.header)?;
+    let mut stats = Stats::default();
+    for i in 0..index.chunks.len() {
+        for t in index.chunk_open_trials(bytes, i)? {
+            let again = super::outside::resimulate(&mut env, &t, None)?;
+            if let Some(d) = crate::compare::first_difference(&t, &again) {
+                return Err(Error::Invalid(format!(
+                    "trial {} does not re-simulate to its record ({}: recorded {}, re-simulated \
+                     {}): `cgrail replay` shows where they part",
+                    t.trial, d.path, d.a, d.b
+                )));
+            }
+            w.write_open_trial(&t)?;
+            stats.checked += 1;
+            stats.reexecuted += 1;
+            progress(stats.checked, rec.expected);
+        }
+    }
+    Ok((w.finish()?.into_inner(), stats))
 }
 
 /// Re-execution on demand, checked against the intact records.
@@ -381,6 +435,38 @@ impl Engine<'_> {
 /// Check the rebuilt `candidate` against the damaged file (`fixed`: its
 /// bytes with a located flipped bit undone; `s`: its scan). Returns how the
 /// header and metadata were checked.
+/// [`verify`] of a cut outside agent's recording rebuilt closed after its
+/// last intact trial `end - 1`: every intact part before the cut is in the
+/// rebuilt file with the same bytes at the same offset. What the agent did
+/// after the cut is not in the file, and cgrail cannot run it again.
+fn verify_cut_outside(
+    fixed: &[u8],
+    s: &scan::Scan,
+    candidate: &[u8],
+    end: u64,
+) -> Result<String, String> {
+    let c = scan::scan(candidate);
+    let de = c.data_end.filter(|_| c.is_intact()).ok_or_else(|| {
+        "the rebuilt file does not check (a bug in cgrail: please report it)".to_string()
+    })?;
+    for r in s.regions.iter().filter(|r| r.status == Status::Intact) {
+        let range = r.offset as usize..(r.offset + r.len) as usize;
+        if r.offset + r.len <= de && candidate.get(range.clone()) != fixed.get(range) {
+            return Err(format!(
+                "the rebuilt file differs from the intact {} at byte {}",
+                r.part, r.offset
+            ));
+        }
+    }
+    Ok(format!(
+        "the file was cut at byte {}: rebuilt closed after its last intact trial, {}; \
+         whatever the agent did after it is not in the file, and cgrail cannot run the agent \
+         again (the header and metadata are used as read)",
+        s.len,
+        end.saturating_sub(1)
+    ))
+}
+
 fn verify(fixed: &[u8], s: &scan::Scan, candidate: &[u8]) -> Result<String, String> {
     let c = scan::scan(candidate);
     if !c.is_intact() {

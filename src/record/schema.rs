@@ -34,7 +34,7 @@ use crate::experiment::{Outcome, RunSpec, TrialRecord};
 /// - 2: the first published layout.
 pub const FORMAT_VERSION: u32 = 4;
 
-/// The format version of an outside agent's recording ([`crate::open::record`]):
+/// The format version of an outside agent's recording ([`crate::record::outside`]):
 /// format 4's file with `cgrail.OpenTrial` records on `/trial` and the
 /// metadata key `agent = outside` (the `system` key then holds the agent's
 /// own name). cgrail's own systems are still written in format

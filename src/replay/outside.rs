@@ -1,6 +1,6 @@
 //! `cgrail replay` of an outside agent's recording: re-simulate the world
 //! from every trial's recorded commands
-//! ([`crate::open::resimulate::resimulate`]) and verify everything the world
+//! ([`crate::record::outside::resimulate`]) and verify everything the world
 //! decided, bit for bit. Every intact trial is re-simulated on its own, also
 //! after a lost one; trials lost to damage cannot be re-simulated (their
 //! commands are lost) and are reported missing.
@@ -21,8 +21,7 @@ use crate::compare::{CONTEXT_TRIALS, first_difference};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 use crate::open::OpenEnded;
-use crate::open::record::OpenTrial;
-use crate::open::resimulate::resimulate;
+use crate::record::outside::{OpenTrial, resimulate};
 use crate::record::{Index, TrialRange};
 use crate::sim::N_SPHERES;
 

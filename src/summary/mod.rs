@@ -114,8 +114,13 @@ pub struct GoalSummary {
 pub struct RunSummary {
     /// The file.
     pub file: PathBuf,
-    /// The system.
+    /// The system (an outside agent's own name when [`RunSummary::outside`]).
     pub system: String,
+    /// An outside agent's recording ([`crate::record::outside`]): a goal is
+    /// "discovered" by the first episode that declares it, and it has no
+    /// contexts, experts or transfers of cgrail's. Only written when true.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub outside: bool,
     /// The seed.
     pub seed: u64,
     /// Index of its group in [`Summary::groups`].
@@ -384,6 +389,7 @@ fn run_summary(rec: &Recording, group: usize, every: u64) -> RunSummary {
     RunSummary {
         file: rec.path.clone(),
         system: rec.header.system_name().to_string(),
+        outside: rec.header.is_open(),
         seed: rec.header.spec.seed,
         group,
         trials: rec.trials(),

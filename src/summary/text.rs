@@ -40,15 +40,27 @@ pub fn to_text(s: &Summary) -> String {
             }
             o += "\n";
         }
-        o += &format!(
-            "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
-            r.learning_steps,
-            r.contexts_created,
-            r.experts_created,
-            r.transfers,
-            r.transfers_copied
-        );
-        o += "  goal    discovered  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
+        if r.outside {
+            o += &format!(
+                "  steps {}; an outside agent: a goal counts from the first episode that declares it\n",
+                r.learning_steps
+            );
+        } else {
+            o += &format!(
+                "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
+                r.learning_steps,
+                r.contexts_created,
+                r.experts_created,
+                r.transfers,
+                r.transfers_copied
+            );
+        }
+        o += if r.outside {
+            "  goal    declared  "
+        } else {
+            "  goal    discovered"
+        };
+        o += "  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
         for g in &r.goals {
             let feats = if g.relevant_features.is_empty() {
                 "-".to_string()
