@@ -41,6 +41,11 @@ pub const SPHERES: usize = 3;
 /// The target spheres' names, in index order: how every output names a goal.
 pub const SPHERE_NAMES: [&str; SPHERES] = ["left", "centre", "right"];
 
+/// The settings of a target sphere's own three obstacles (bit `k`: plate
+/// `k` present): its local contexts, the contexts of Fig. 5 and the
+/// probe's settings.
+pub const LOCAL_SETTINGS: usize = 1 << 3;
+
 /// How attempts are grouped into contexts for the metric.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
@@ -56,7 +61,7 @@ impl Grouping {
     /// Number of contexts in this grouping.
     pub fn groups(self) -> usize {
         match self {
-            Grouping::Local => 8,
+            Grouping::Local => LOCAL_SETTINGS,
             Grouping::Full => 512,
         }
     }

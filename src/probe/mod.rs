@@ -82,11 +82,15 @@ pub use report::{
 use trace::EndCounts;
 pub use trace::{End, Ends, Trace, local_setting, rollout};
 
+use std::sync::atomic::{AtomicU64, Ordering};
+
+use rayon::prelude::*;
 use serde::Serialize;
 
 use crate::agent::AgentConfig;
 use crate::agent::expert::JOINTS;
 use crate::error::{Error, Result};
+use crate::metrics::LOCAL_SETTINGS;
 use crate::rng::{Stream, StreamId};
 use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, World, WorldConfig};
 
@@ -94,7 +98,7 @@ use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, World, WorldConfig};
 pub const FORMAT: &str = "cgrail-probe/1";
 /// P2: a setting is easy when some reach succeeds at least this often.
 pub const EASY: f64 = 0.9;
-/// P2: easy settings needed out of 8, per sphere.
+/// P2: easy settings needed out of [`LOCAL_SETTINGS`], per sphere.
 pub const EASY_SETTINGS: usize = 7;
 /// P3: the best single reach may succeed at most this often.
 pub const ONE_REACH_BOUND: f64 = 0.6;
@@ -178,10 +182,6 @@ fn arm_name(arm: Arm) -> &'static str {
     }
 }
 
-fn job_stream(seed: u64, job: u64) -> Stream {
-    Stream::for_job(seed, StreamId::Probe, job)
-}
-
 fn grid_command(grid: u32, index: u32) -> [f64; JOINTS] {
     let mut c = [0.0; JOINTS];
     let mut k = index;
@@ -196,11 +196,11 @@ fn grid_command(grid: u32, index: u32) -> [f64; JOINTS] {
 struct Graded {
     arm: Arm,
     command: [f64; JOINTS],
-    success: [[f64; 8]; N_SPHERES],
+    success: [[f64; LOCAL_SETTINGS]; N_SPHERES],
 }
 
-fn grade(traces: &[Trace], draw: ContextDraw) -> [[f64; 8]; N_SPHERES] {
-    let mut hits = [[0u64; 8]; N_SPHERES];
+fn grade(traces: &[Trace], draw: ContextDraw) -> [[f64; LOCAL_SETTINGS]; N_SPHERES] {
+    let mut hits = [[0u64; LOCAL_SETTINGS]; N_SPHERES];
     for t in traces {
         let Some(s) = t.sphere else { continue };
         let s = s as usize;
@@ -213,7 +213,7 @@ fn grade(traces: &[Trace], draw: ContextDraw) -> [[f64; 8]; N_SPHERES] {
     }
     // Each setting's weight: the probability of the sphere's own plates
     // being set so, under the draw (the same for every sphere by symmetry).
-    let mut per_setting = [[0u64; 8]; N_SPHERES];
+    let mut per_setting = [[0u64; LOCAL_SETTINGS]; N_SPHERES];
     for (s, row) in per_setting.iter_mut().enumerate() {
         for ctx in 0..N_CONTEXTS as u16 {
             row[local_setting(ctx, s)] += draw.weight(ctx);
@@ -282,204 +282,223 @@ pub fn probe(
 
 /// [`probe`], calling `progress(done, total)` as its jobs (exploration
 /// chunks, reaches, threshold-expert levels) finish, from worker threads.
+///
+/// The stages, in order: (a) untrained exploration per arm
+/// ([`Probe::explore`]), (b) the constant-command reaches, graded in every
+/// local setting ([`Probe::reaches`]), then per sphere what those give
+/// ([`Probe::sphere`]: b(c), B, the threshold expert), and the verdicts.
 pub fn probe_with_progress(
     world_cfg: &WorldConfig,
     agent: &AgentConfig,
     opts: &ProbeOptions,
     progress: &(dyn Fn(u64, u64) + Sync),
 ) -> Result<ProbeReport> {
-    use rayon::prelude::*;
     opts.validate()?;
-    let done = std::sync::atomic::AtomicU64::new(0);
-    let total = (Arm::ALL.len() as u64)
+    let probe = Probe {
+        world: World::new(world_cfg)?,
+        max_steps: world_cfg.max_steps,
+        draw: world_cfg.context_draw,
+        agent,
+        opts,
+        progress,
+        done: AtomicU64::new(0),
+        total: jobs_total(opts),
+    };
+    let exploration = probe.explore();
+    let graded = probe.reaches();
+    let spheres: Vec<SphereReport> = (0..N_SPHERES)
+        .map(|s| probe.sphere(s, &graded, &exploration))
+        .collect();
+    let properties = judge(&exploration, &spheres, agent.scd_expert_level > 0.0);
+    Ok(ProbeReport {
+        format: FORMAT,
+        options: opts.clone(),
+        explore_sd: agent.noise_sd,
+        noise_ema: agent.noise_ema,
+        properties,
+        exploration,
+        spheres,
+    })
+}
+
+/// The stream tag of an exploration chunk's job (bits 60.. of its index).
+const EXPLORE_TAG: u64 = 0;
+/// The stream tag of a constant-command reach's job.
+const REACH_TAG: u64 = 1 << 60;
+/// The stream tag of a threshold-expert level's job.
+const LEVEL_TAG: u64 = 2 << 60;
+/// Where a job's arm (or sphere) sits in its index: `tag | owner << 40 | n`.
+const OWNER_SHIFT: u32 = 40;
+/// The threshold expert's levels are `lambda = l / LEVEL_STEPS`, `l` in
+/// `0..=LEVEL_STEPS`.
+const LEVEL_STEPS: u32 = 10;
+/// Threshold-expert levels per sphere (`0..=LEVEL_STEPS`), one job each.
+const LEVELS: u64 = LEVEL_STEPS as u64 + 1;
+
+/// The stream of job `n` of kind `tag` for `owner` (an arm or a sphere).
+fn job_stream(seed: u64, tag: u64, owner: usize, n: u32) -> Stream {
+    Stream::for_job(
+        seed,
+        StreamId::Probe,
+        tag | (owner as u64) << OWNER_SHIFT | u64::from(n),
+    )
+}
+
+/// The probe's jobs, the `total` of its progress: exploration chunks and
+/// reaches per arm, threshold-expert levels per sphere.
+fn jobs_total(opts: &ProbeOptions) -> u64 {
+    (Arm::ALL.len() as u64)
         * (u64::from(opts.explore_rollouts.div_ceil(EXPLORE_CHUNK))
             + u64::from(opts.grid.pow(JOINTS as u32)))
-        + N_SPHERES as u64 * 11;
-    let tick = || {
-        progress(
-            done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1,
-            total,
+        + N_SPHERES as u64 * LEVELS
+}
+
+/// One probe run: the world, the noise model and the progress counter
+/// its stages share.
+struct Probe<'a> {
+    world: World,
+    max_steps: u32,
+    draw: ContextDraw,
+    agent: &'a AgentConfig,
+    opts: &'a ProbeOptions,
+    progress: &'a (dyn Fn(u64, u64) + Sync),
+    done: AtomicU64,
+    total: u64,
+}
+
+impl Probe<'_> {
+    /// One job finished.
+    fn tick(&self) {
+        (self.progress)(self.done.fetch_add(1, Ordering::Relaxed) + 1, self.total);
+    }
+
+    /// One rollout of `arm` around constant output `o` with noise `sd`.
+    fn rollout(&self, arm: Arm, o: [f64; JOINTS], sd: f64, rng: &mut Stream) -> Trace {
+        rollout(
+            &self.world,
+            self.max_steps,
+            arm,
+            o,
+            sd,
+            self.agent.noise_ema,
+            rng,
         )
-    };
-    let world = World::new(world_cfg)?;
-    let max_steps = world_cfg.max_steps;
-    let draw = world_cfg.context_draw;
-    // A context's weight when sphere `s`'s own plates must be set as `c`.
-    let in_setting = |ctx: u16, s: usize, c: usize| {
+    }
+
+    /// Where `traces` end, each context weighted by the draw.
+    fn counts(&self, traces: impl Iterator<Item = Trace>) -> EndCounts {
+        let mut counts = EndCounts::default();
+        for t in traces {
+            counts.add(&t, |ctx| self.draw.weight(ctx));
+        }
+        counts
+    }
+
+    /// A context's weight when sphere `s`'s own plates must be set as `c`.
+    fn in_setting(&self, ctx: u16, s: usize, c: usize) -> u64 {
         if local_setting(ctx, s) == c {
-            draw.weight(ctx)
+            self.draw.weight(ctx)
         } else {
             0
         }
-    };
-    let ema = agent.noise_ema;
+    }
 
-    // (a) Random exploration: chunks of rollouts per arm, in parallel.
-    let chunks = opts.explore_rollouts.div_ceil(EXPLORE_CHUNK);
-    let jobs: Vec<(Arm, u32)> = Arm::ALL
-        .iter()
-        .flat_map(|&a| (0..chunks).map(move |c| (a, c)))
-        .collect();
-    let counts: Vec<EndCounts> = jobs
-        .par_iter()
-        .map(|&(arm, c)| {
-            let mut rng = job_stream(opts.seed, (arm.index() as u64) << 40 | c as u64);
-            let n = EXPLORE_CHUNK.min(opts.explore_rollouts - c * EXPLORE_CHUNK);
-            let mut counts = EndCounts::default();
-            for _ in 0..n {
-                let t = rollout(
-                    &world,
-                    max_steps,
-                    arm,
-                    [0.5; JOINTS],
-                    agent.noise_sd,
-                    ema,
-                    &mut rng,
+    /// (a) Random exploration: chunks of rollouts per arm, in parallel.
+    fn explore(&self) -> Vec<Exploration> {
+        let opts = self.opts;
+        let chunks = opts.explore_rollouts.div_ceil(EXPLORE_CHUNK);
+        let jobs: Vec<(Arm, u32)> = Arm::ALL
+            .iter()
+            .flat_map(|&a| (0..chunks).map(move |c| (a, c)))
+            .collect();
+        let counts: Vec<EndCounts> = jobs
+            .par_iter()
+            .map(|&(arm, c)| {
+                let mut rng = job_stream(opts.seed, EXPLORE_TAG, arm.index(), c);
+                let n = EXPLORE_CHUNK.min(opts.explore_rollouts - c * EXPLORE_CHUNK);
+                let counts = self.counts(
+                    (0..n).map(|_| self.rollout(arm, [0.5; JOINTS], self.agent.noise_sd, &mut rng)),
                 );
-                counts.add(&t, |ctx| draw.weight(ctx));
-            }
-            tick();
-            counts
-        })
-        .collect();
-    let exploration: Vec<Exploration> = Arm::ALL
-        .iter()
-        .map(|&arm| {
-            let mut sum = EndCounts::default();
-            for ((a, _), c) in jobs.iter().zip(&counts) {
-                if *a == arm {
-                    sum.merge(c);
+                self.tick();
+                counts
+            })
+            .collect();
+        Arm::ALL
+            .iter()
+            .map(|&arm| {
+                let mut sum = EndCounts::default();
+                for ((a, _), c) in jobs.iter().zip(&counts) {
+                    if *a == arm {
+                        sum.merge(c);
+                    }
                 }
-            }
-            Exploration {
-                arm: arm_name(arm),
-                ends: sum.ends(),
-            }
-        })
-        .collect();
+                Exploration {
+                    arm: arm_name(arm),
+                    ends: sum.ends(),
+                }
+            })
+            .collect()
+    }
 
-    // (b) Constant-command reaches.
-    let per_arm = opts.grid.pow(JOINTS as u32);
-    let reach_jobs: Vec<(Arm, u32)> = Arm::ALL
-        .iter()
-        .flat_map(|&a| (0..per_arm).map(move |i| (a, i)))
-        .collect();
-    let graded: Vec<(Graded, Vec<Trace>)> = reach_jobs
-        .par_iter()
-        .map(|&(arm, i)| {
-            let command = grid_command(opts.grid, i);
-            let mut rng = job_stream(opts.seed, 1 << 60 | (arm.index() as u64) << 40 | i as u64);
-            let traces: Vec<Trace> = (0..opts.reach_rollouts)
-                .map(|_| {
-                    rollout(
-                        &world,
-                        max_steps,
-                        arm,
-                        command,
-                        opts.reach_sd,
-                        ema,
-                        &mut rng,
-                    )
-                })
-                .collect();
-            let success = grade(&traces, draw);
-            tick();
-            (
-                Graded {
+    /// (b) Constant-command reaches: every grid command of every arm,
+    /// graded in each local setting of each sphere, with its traces.
+    fn reaches(&self) -> Vec<(Graded, Vec<Trace>)> {
+        let opts = self.opts;
+        let per_arm = opts.grid.pow(JOINTS as u32);
+        let reach_jobs: Vec<(Arm, u32)> = Arm::ALL
+            .iter()
+            .flat_map(|&a| (0..per_arm).map(move |i| (a, i)))
+            .collect();
+        reach_jobs
+            .par_iter()
+            .map(|&(arm, i)| {
+                let command = grid_command(opts.grid, i);
+                let mut rng = job_stream(opts.seed, REACH_TAG, arm.index(), i);
+                let traces: Vec<Trace> = (0..opts.reach_rollouts)
+                    .map(|_| self.rollout(arm, command, opts.reach_sd, &mut rng))
+                    .collect();
+                let success = grade(&traces, self.draw);
+                self.tick();
+                let graded = Graded {
                     arm,
                     command,
                     success,
-                },
-                traces,
-            )
-        })
-        .collect();
+                };
+                (graded, traces)
+            })
+            .collect()
+    }
 
-    let reach_of = |g: &Graded, s: usize| Reach {
-        arm: arm_name(g.arm),
-        command: g.command,
-        success: g.success[s],
-    };
-    let mut spheres = Vec::new();
-    for s in 0..N_SPHERES {
-        // b(c) and its reach; ties go to the first in (arm, command) order.
-        let mut best_idx = [0usize; 8];
-        for c in 0..8 {
-            for (k, (g, _)) in graded.iter().enumerate() {
-                if g.success[s][c] > graded[best_idx[c]].0.success[s][c] {
-                    best_idx[c] = k;
-                }
-            }
-        }
-        let mean8 = |g: &Graded| g.success[s].iter().sum::<f64>() / 8.0;
-        let mut one = 0usize;
-        for (k, (g, _)) in graded.iter().enumerate() {
-            if mean8(g) > mean8(&graded[one].0) {
-                one = k;
-            }
-        }
-        let b: [f64; 8] = std::array::from_fn(|c| graded[best_idx[c]].0.success[s][c]);
+    /// What the reaches and the exploration give for sphere `s`: b(c) and
+    /// its reaches (P2), B and its reach (P3), the misses and the threshold
+    /// expert (P4).
+    fn sphere(
+        &self,
+        s: usize,
+        graded: &[(Graded, Vec<Trace>)],
+        exploration: &[Exploration],
+    ) -> SphereReport {
+        let best_idx = best_per_setting(graded, s);
+        let one = best_single(graded, s);
+        let b: [f64; LOCAL_SETTINGS] = std::array::from_fn(|c| graded[best_idx[c]].0.success[s][c]);
         let mut free_by_arm = [0.0f64; 2];
-        for (g, _) in &graded {
+        for (g, _) in graded {
             let a = g.arm.index();
             free_by_arm[a] = free_by_arm[a].max(g.success[s][0]);
         }
-        let one_reach_misses = (0..8)
-            .map(|c| misses(&graded[one].1, s, |ctx| in_setting(ctx, s, c)))
+        let one_reach_misses = (0..LOCAL_SETTINGS)
+            .map(|c| misses(&graded[one].1, s, |ctx| self.in_setting(ctx, s, c)))
             .collect();
         // Misses of each setting's best reach, in that setting.
         let mut miss_counts = EndCounts::default();
         for (c, &k) in best_idx.iter().enumerate() {
             for t in &graded[k].1 {
-                miss_counts.add(t, |ctx| in_setting(ctx, s, c));
+                miss_counts.add(t, |ctx| self.in_setting(ctx, s, c));
             }
         }
-        // The expert at the detector's threshold: B's reach scaled toward
-        // the untrained output 0.5 until, with the initial noise, it
-        // succeeds above the competence threshold in the average context.
-        let one_cmd = graded[one].0.command;
-        let one_arm = graded[one].0.arm;
-        let early_sd = threshold_sd(agent);
-        let levels: Vec<(f64, EndCounts)> = (0..=10u32)
-            .into_par_iter()
-            .map(|l| {
-                let lambda = l as f64 / 10.0;
-                let o = one_cmd.map(|x| 0.5 + lambda * (x - 0.5));
-                let mut rng = job_stream(opts.seed, 2 << 60 | (s as u64) << 40 | l as u64);
-                let mut counts = EndCounts::default();
-                for _ in 0..opts.early_rollouts {
-                    let t = rollout(&world, max_steps, one_arm, o, early_sd, ema, &mut rng);
-                    counts.add(&t, |ctx| draw.weight(ctx));
-                }
-                tick();
-                (lambda, counts)
-            })
-            .collect();
-        let success_of = |c: &EndCounts| {
-            let e = c.ends();
-            e.spheres[s]
-        };
-        let (lambda, early) = levels
-            .iter()
-            .find(|(_, c)| success_of(c) > agent.competence_threshold)
-            .unwrap_or(levels.last().expect("eleven levels"));
-        let early = ThresholdExpert {
-            arm: arm_name(one_arm),
-            lambda: *lambda,
-            noise_sd: early_sd,
-            success: success_of(early),
-            misses: misses_of(early, s),
-        };
-        let serving = if exploration[1].ends.spheres[s] > exploration[0].ends.spheres[s] {
-            1
-        } else {
-            0
-        };
-        let plates = &exploration[serving].ends.plates;
-        let all: f64 = plates.iter().sum();
-        let own: f64 = (0..3).map(|k| plates[3 * s + k]).sum();
-        let exploration_other_plate_share = if all > 0.0 { (all - own) / all } else { 0.0 };
-        spheres.push(SphereReport {
+        let early = self.threshold_expert(s, &graded[one].0);
+        let (serving, exploration_other_plate_share) = exploring_arm(exploration, s);
+        SphereReport {
             sphere: s,
             name: SPHERE_NAMES[s],
             b,
@@ -488,7 +507,7 @@ pub fn probe_with_progress(
                 .map(|&k| reach_of(&graded[k].0, s))
                 .collect(),
             easy_settings: b.iter().filter(|&&x| x >= EASY).count(),
-            one_reach: mean8(&graded[one].0),
+            one_reach: mean_success(&graded[one].0, s),
             one_reach_best: reach_of(&graded[one].0, s),
             one_reach_misses,
             misses: misses_of(&miss_counts, s),
@@ -496,19 +515,97 @@ pub fn probe_with_progress(
             free_by_arm,
             exploring_arm: exploration[serving].arm,
             exploration_other_plate_share,
-        });
+        }
     }
 
-    let properties = judge(&exploration, &spheres, agent.scd_expert_level > 0.0);
-    Ok(ProbeReport {
-        format: FORMAT,
-        options: opts.clone(),
-        explore_sd: agent.noise_sd,
-        noise_ema: ema,
-        properties,
-        exploration,
-        spheres,
-    })
+    /// The expert at the detector's threshold: B's reach (`one`) scaled
+    /// toward the untrained output 0.5 until, with the initial noise, it
+    /// succeeds above the competence threshold in the average context.
+    fn threshold_expert(&self, s: usize, one: &Graded) -> ThresholdExpert {
+        let early_sd = threshold_sd(self.agent);
+        let levels: Vec<(f64, EndCounts)> = (0..=LEVEL_STEPS)
+            .into_par_iter()
+            .map(|l| {
+                let lambda = l as f64 / LEVEL_STEPS as f64;
+                let o = one.command.map(|x| 0.5 + lambda * (x - 0.5));
+                let mut rng = job_stream(self.opts.seed, LEVEL_TAG, s, l);
+                let counts = self.counts(
+                    (0..self.opts.early_rollouts)
+                        .map(|_| self.rollout(one.arm, o, early_sd, &mut rng)),
+                );
+                self.tick();
+                (lambda, counts)
+            })
+            .collect();
+        let success_of = |c: &EndCounts| c.ends().spheres[s];
+        let (lambda, early) = levels
+            .iter()
+            .find(|(_, c)| success_of(c) > self.agent.competence_threshold)
+            .unwrap_or(levels.last().expect("LEVELS levels"));
+        ThresholdExpert {
+            arm: arm_name(one.arm),
+            lambda: *lambda,
+            noise_sd: early_sd,
+            success: success_of(early),
+            misses: misses_of(early, s),
+        }
+    }
+}
+
+/// A reach as reported for sphere `s`.
+fn reach_of(g: &Graded, s: usize) -> Reach {
+    Reach {
+        arm: arm_name(g.arm),
+        command: g.command,
+        success: g.success[s],
+    }
+}
+
+/// b(c)'s reach per local setting `c` of sphere `s`: the index of the
+/// most successful; ties go to the first in (arm, command) order.
+fn best_per_setting(graded: &[(Graded, Vec<Trace>)], s: usize) -> [usize; LOCAL_SETTINGS] {
+    let mut best_idx = [0usize; LOCAL_SETTINGS];
+    for (c, best) in best_idx.iter_mut().enumerate() {
+        for (k, (g, _)) in graded.iter().enumerate() {
+            if g.success[s][c] > graded[*best].0.success[s][c] {
+                *best = k;
+            }
+        }
+    }
+    best_idx
+}
+
+/// A reach's success on sphere `s`, averaged over its local settings.
+fn mean_success(g: &Graded, s: usize) -> f64 {
+    g.success[s].iter().sum::<f64>() / LOCAL_SETTINGS as f64
+}
+
+/// B's reach for sphere `s`: the index of the best single reach averaged
+/// over the settings; ties go to the first.
+fn best_single(graded: &[(Graded, Vec<Trace>)], s: usize) -> usize {
+    let mut one = 0usize;
+    for (k, (g, _)) in graded.iter().enumerate() {
+        if mean_success(g, s) > mean_success(&graded[one].0, s) {
+            one = k;
+        }
+    }
+    one
+}
+
+/// The arm whose untrained exploration touches sphere `s` most (the right
+/// only when strictly more), and the share of its plate touches on other
+/// spheres' plates.
+fn exploring_arm(exploration: &[Exploration], s: usize) -> (usize, f64) {
+    let serving = if exploration[1].ends.spheres[s] > exploration[0].ends.spheres[s] {
+        1
+    } else {
+        0
+    };
+    let plates = &exploration[serving].ends.plates;
+    let all: f64 = plates.iter().sum();
+    let own: f64 = (0..3).map(|k| plates[3 * s + k]).sum();
+    let share = if all > 0.0 { (all - own) / all } else { 0.0 };
+    (serving, share)
 }
 
 #[cfg(test)]

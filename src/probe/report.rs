@@ -7,6 +7,7 @@ use serde::Serialize;
 use super::trace::Ends;
 use super::{EASY, EASY_SETTINGS, ONE_REACH_BOUND, OTHER_PLATES_BOUND, ProbeOptions};
 use crate::agent::expert::JOINTS;
+use crate::metrics::LOCAL_SETTINGS;
 
 /// Random exploration of one arm.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -25,7 +26,7 @@ pub struct Reach {
     /// The actor outputs (shoulder pitch, roll, yaw, elbow), in `[0, 1]`.
     pub command: [f64; JOINTS],
     /// Its success on the sphere in each of the 8 settings of its own plates.
-    pub success: [f64; 8],
+    pub success: [f64; LOCAL_SETTINGS],
 }
 
 /// Where the failures of some reaches of one sphere end.
@@ -117,7 +118,7 @@ pub struct SphereReport {
     pub name: &'static str,
     /// `b(c)`: the best success over (arm, command) per setting `c` of its
     /// own plates (bit k = plate k present: 1 left, 2 middle, 4 right).
-    pub b: [f64; 8],
+    pub b: [f64; LOCAL_SETTINGS],
     /// The reach behind each `b(c)`.
     pub best: Vec<Reach>,
     /// Settings with `b(c) >= 0.9`.
