@@ -292,9 +292,23 @@ impl WorldConfig {
     }
 
     /// Check every field; the error names the first bad field and its range.
+    ///
+    /// In order: the step and the joints, the objects' sizes and places,
+    /// the camera (and the arms' radii), then what they must not do
+    /// together: overlap, or touch at the start posture.
     pub fn validate(&self) -> Result<()> {
         check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)?;
         check_range("world.max_delta_deg", self.max_delta_deg, 1e-6, 45.0)?;
+        self.validate_joints()?;
+        self.validate_objects()?;
+        self.validate_camera()?;
+        let scene = Scene::new(self);
+        self.validate_clear(&scene)?;
+        self.validate_start_posture(&scene)
+    }
+
+    /// Each joint's movement scale, range and start angle.
+    fn validate_joints(&self) -> Result<()> {
         for j in 0..4 {
             check_range(
                 &format!("world.joint_delta_scale[{j}]"),
@@ -321,6 +335,11 @@ impl WorldConfig {
                 self.joint_max_deg[j],
             )?;
         }
+        Ok(())
+    }
+
+    /// The scoop, the sensor, the spheres and every sphere's plates.
+    fn validate_objects(&self) -> Result<()> {
         check_range("world.scoop_length", self.scoop_length, 0.0, 0.3)?;
         check_range("world.sensor_radius", self.sensor_radius, 1e-4, 0.1)?;
         check_range("world.sphere_radius", self.sphere_radius, 1e-3, 0.2)?;
@@ -351,6 +370,12 @@ impl WorldConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The camera's position, target and field of view (and the arms'
+    /// radii, checked axis by axis with them).
+    fn validate_camera(&self) -> Result<()> {
         for a in 0..3 {
             check_range(
                 &format!("world.camera_position[{a}]"),
@@ -382,8 +407,11 @@ impl WorldConfig {
                 "a point not straight above or below world.camera_position",
             ));
         }
-        // Objects must not overlap: a sphere inside a box would make touch ambiguous.
-        let scene = Scene::new(self);
+        Ok(())
+    }
+
+    /// Objects must not overlap: a sphere inside a box would make touch ambiguous.
+    fn validate_clear(&self, scene: &Scene) -> Result<()> {
         for (i, o) in scene.obstacles.iter().enumerate() {
             for (s, c) in scene.spheres.iter().enumerate() {
                 let rel = c - o.centre;
@@ -402,7 +430,11 @@ impl WorldConfig {
                 }
             }
         }
-        // The start posture must not touch anything, or every trial ends at once.
+        Ok(())
+    }
+
+    /// The start posture must not touch anything, or every trial ends at once.
+    fn validate_start_posture(&self, scene: &Scene) -> Result<()> {
         for arm in Arm::ALL {
             let model = ArmModel::new(arm, self.scoop_length);
             let q = self.start_posture_deg.map(f64::to_radians);
