@@ -118,38 +118,95 @@ pub(super) fn draw_symbol(svg: &mut Svg, sym: LegendSymbol, x: f64, y: f64) {
 
 // Fig. 3
 
+/// Plot area of a panel.
+const PW: f64 = 400.0;
+const PH: f64 = 250.0;
+/// Margins of a panel: y ticks and title, right, panel title, x ticks and title.
+const ML: f64 = 78.0;
+const MR: f64 = 26.0;
+const MT: f64 = 34.0;
+const MB: f64 = 56.0;
+/// A panel's cell: its plot area and margins.
+const CELL_W: f64 = ML + PW + MR;
+const CELL_H: f64 = MT + PH + MB;
+/// The title and caption above the legend.
+const HEADER: f64 = 62.0;
+
 /// Fig. 3: one panel per group of runs (system and settings), each goal's
 /// performance over trials: the mean over the group's seeds as a line with
 /// the goal's marker, the min..max over them shaded, and the mean eval
 /// curve dashed where the panel has eval curves. One legend above the
 /// panels names the goals and the band ("min..max over N seeds").
 pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Result<String> {
-    const PW: f64 = 400.0; // plot area
-    const PH: f64 = 250.0;
-    const ML: f64 = 78.0; // y ticks and title
-    const MR: f64 = 26.0;
-    const MT: f64 = 34.0; // panel title
-    const MB: f64 = 56.0; // x ticks and title
     let cols = if panels.len() > 1 { 2 } else { 1 };
     let rows = panels.len().div_ceil(cols).max(1);
-    let cell_w = ML + PW + MR;
-    let cell_h = MT + PH + MB;
-    let width = cols as f64 * cell_w + 20.0;
+    let width = cols as f64 * CELL_W + 20.0;
+    let seeds = SeedsOf::panels(panels);
+    let legend = legend(panels, &seeds);
+    let (first_t, max_t) = trial_range(panels);
+    let title = figure_title(panels, &seeds, max_t, width);
 
-    // Seeds: one phrase for the whole figure when every panel has the same.
-    let counts: Vec<usize> = panels.iter().map(|p| p.curves.len()).collect();
-    let same_count = counts.windows(2).all(|w| w[0] == w[1]);
-    let sets: Vec<Vec<u64>> = panels
-        .iter()
-        .map(|p| {
-            let mut s = p.seeds.clone();
-            s.sort_unstable();
-            s
-        })
-        .collect();
-    let same_seeds = sets.windows(2).all(|w| w[0] == w[1]) && !sets.is_empty();
-    let n_seeds = counts.first().copied().unwrap_or(0);
+    let legend_h = legend.height(width - 40.0);
+    let top0 = HEADER + legend_h + 6.0;
+    let height = top0 + rows as f64 * CELL_H + 6.0;
+    let mut svg = Svg::new(width, height);
+    svg.title(
+        width / 2.0,
+        26.0,
+        fit(18.0, &title, width - 20.0),
+        "middle",
+        &title,
+    );
+    svg.text(width / 2.0, 48.0, 13.0, "middle", &performance_caption());
+    legend.draw(&mut svg, 20.0, HEADER, width - 40.0);
+    if panels.is_empty() {
+        svg.text(width / 2.0, top0 + 40.0, 14.0, "middle", "no runs to draw");
+    }
+    for (k, panel) in panels.iter().enumerate() {
+        let cx = 10.0 + (k % cols) as f64 * CELL_W;
+        let cy = top0 + (k / cols) as f64 * CELL_H;
+        let x = trial_axis(first_t, max_t, opts.log_trials, cx + ML, cx + ML + PW);
+        draw_panel(&mut svg, panel, (cx, cy), &x, seeds.same_seeds);
+    }
+    Ok(svg.finish())
+}
 
+/// The panels' seeds: one phrase for the whole figure when every panel has the same.
+struct SeedsOf {
+    /// Runs per panel.
+    counts: Vec<usize>,
+    /// Every panel has as many runs.
+    same_count: bool,
+    /// Every panel has the same seeds (`sets`, each sorted).
+    same_seeds: bool,
+    sets: Vec<Vec<u64>>,
+}
+
+impl SeedsOf {
+    fn panels(panels: &[Panel]) -> SeedsOf {
+        let counts: Vec<usize> = panels.iter().map(|p| p.curves.len()).collect();
+        let same_count = counts.windows(2).all(|w| w[0] == w[1]);
+        let sets: Vec<Vec<u64>> = panels
+            .iter()
+            .map(|p| {
+                let mut s = p.seeds.clone();
+                s.sort_unstable();
+                s
+            })
+            .collect();
+        let same_seeds = sets.windows(2).all(|w| w[0] == w[1]) && !sets.is_empty();
+        SeedsOf {
+            counts,
+            same_count,
+            same_seeds,
+            sets,
+        }
+    }
+}
+
+/// The legend above the panels: the goals, then the mean line and the
+/// band when a panel has several runs, and the eval line when one has evals.
+fn legend(panels: &[Panel], seeds: &SeedsOf) -> LegendRow {
     let mut legend = LegendRow {
         entries: Vec::new(),
     };
@@ -158,9 +215,10 @@ pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Resul
             .entries
             .push((LegendSymbol::Goal(s), name.to_string()));
     }
-    let max_count = counts.iter().copied().max().unwrap_or(0);
+    let n_seeds = seeds.counts.first().copied().unwrap_or(0);
+    let max_count = seeds.counts.iter().copied().max().unwrap_or(0);
     if max_count > 1 {
-        let (mean, band) = if same_count {
+        let (mean, band) = if seeds.same_count {
             (
                 format!("line: mean over {n_seeds} seeds"),
                 format!("band: min..max over {n_seeds} seeds"),
@@ -180,7 +238,11 @@ pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Resul
             "dashed: eval, all 512 contexts (mean over seeds)".to_string(),
         ));
     }
+    legend
+}
 
+/// The first trial after 0 and the last trial of any curve (1 when none).
+fn trial_range(panels: &[Panel]) -> (u64, u64) {
     let max_t = panels
         .iter()
         .flat_map(|p| p.curves.iter().chain(&p.evals))
@@ -195,120 +257,111 @@ pub fn learning_curves_svg(panels: &[Panel], opts: &PlotOptions) -> crate::Resul
         .filter_map(|c| c.iter().map(|p| p.trials).find(|&t| t > 0))
         .min()
         .unwrap_or(1);
+    (first_t, max_t)
+}
 
+/// "Performance per goal", the panels' labels when they fit, the seeds
+/// when every panel has the same, and the trials.
+fn figure_title(panels: &[Panel], seeds: &SeedsOf, max_t: u64, width: f64) -> String {
     let mut title = String::from("Performance per goal");
     let labels: Vec<&str> = panels.iter().map(|p| p.label.as_str()).collect();
     let joined = labels.join(", ");
     if !joined.is_empty() && text_width(&joined, 18.0) < width * 0.55 {
         title.push_str(&format!(": {joined}"));
     }
-    if same_seeds && let Some(s) = sets.first() {
+    if seeds.same_seeds
+        && let Some(s) = seeds.sets.first()
+    {
         title.push_str(&format!(" · {}", seeds_phrase(s)));
     }
     title.push_str(&format!(" · {} trials", thousands(max_t)));
+    title
+}
 
-    let header = 62.0;
-    let legend_h = legend.height(width - 40.0);
-    let top0 = header + legend_h + 6.0;
-    let height = top0 + rows as f64 * cell_h + 6.0;
-    let mut svg = Svg::new(width, height);
-    svg.title(
-        width / 2.0,
-        26.0,
-        fit(18.0, &title, width - 20.0),
-        "middle",
-        &title,
-    );
-    svg.text(width / 2.0, 48.0, 13.0, "middle", &performance_caption());
-    legend.draw(&mut svg, 20.0, header, width - 40.0);
-    if panels.is_empty() {
-        svg.text(width / 2.0, top0 + 40.0, 14.0, "middle", "no runs to draw");
+/// One panel in the cell at `(cx, cy)`: its title, axes, then bands first
+/// (so that no band hides a line), the mean and eval lines, the markers.
+fn draw_panel(svg: &mut Svg, panel: &Panel, (cx, cy): (f64, f64), x: &Axis, same_seeds: bool) {
+    let (left, top) = (cx + ML, cy + MT);
+    let y = unit_axis(top + PH, top);
+    let seeds = panel.curves.len();
+    let mut ptitle = match seeds {
+        1 => format!("{} (1 seed)", panel.label),
+        n => format!("{} ({n} seeds)", panel.label),
+    };
+    if !same_seeds && !panel.seeds.is_empty() {
+        ptitle.push_str(&format!(" · {}", seeds_phrase(&panel.seeds)));
     }
+    let size = fit(15.0, &ptitle, PW + 40.0);
+    svg.title(left + PW / 2.0, cy + 22.0, size, "middle", &ptitle);
+    let y_ticks = linear_ticks(0.0, 1.0, 5, false);
+    draw_axes(svg, x, &y, &y_ticks, Some(trial_title(x)), "performance");
+    svg.clip_begin(left, top, PW, PH);
+    let bands: Vec<Vec<(u64, f64, f64, f64)>> =
+        (0..SPHERES).map(|s| spread(&panel.curves, s)).collect();
+    if seeds > 1 {
+        draw_bands(svg, &bands, x, &y);
+    }
+    draw_lines(svg, panel, &bands, x, &y);
+    for (s, band) in bands.iter().enumerate() {
+        for p in markers_along(&means(band, x, &y), 12.0 + 16.0 * s as f64, 48.0) {
+            svg.marker(GOAL_MARKERS[s], p, 4.5, GOAL_COLOURS[s]);
+        }
+    }
+    svg.group_end();
+}
 
-    for (k, panel) in panels.iter().enumerate() {
-        let cx = 10.0 + (k % cols) as f64 * cell_w;
-        let cy = top0 + (k / cols) as f64 * cell_h;
-        let (left, top) = (cx + ML, cy + MT);
-        let x = trial_axis(first_t, max_t, opts.log_trials, left, left + PW);
-        let y = unit_axis(top + PH, top);
-        let seeds = panel.curves.len();
-        let mut ptitle = match seeds {
-            1 => format!("{} (1 seed)", panel.label),
-            n => format!("{} ({n} seeds)", panel.label),
-        };
-        if !same_seeds && !panel.seeds.is_empty() {
-            ptitle.push_str(&format!(" · {}", seeds_phrase(&panel.seeds)));
+/// A spread's means as points.
+fn means(band: &[(u64, f64, f64, f64)], x: &Axis, y: &Axis) -> Vec<(f64, f64)> {
+    band.iter()
+        .map(|&(t, m, _, _)| (x.px(t as f64), y.px(m)))
+        .collect()
+}
+
+/// Each goal's min..max band, shaded.
+fn draw_bands(svg: &mut Svg, bands: &[Vec<(u64, f64, f64, f64)>], x: &Axis, y: &Axis) {
+    for (s, band) in bands.iter().enumerate() {
+        if band.is_empty() {
+            continue;
         }
-        let size = fit(15.0, &ptitle, PW + 40.0);
-        svg.title(left + PW / 2.0, cy + 22.0, size, "middle", &ptitle);
-        let y_ticks = linear_ticks(0.0, 1.0, 5, false);
-        draw_axes(
-            &mut svg,
-            &x,
-            &y,
-            &y_ticks,
-            Some(trial_title(&x)),
-            "performance",
+        let mut poly: Vec<(f64, f64)> = band
+            .iter()
+            .map(|&(t, _, _, hi)| (x.px(t as f64), y.px(hi)))
+            .collect();
+        poly.extend(
+            band.iter()
+                .rev()
+                .map(|&(t, _, lo, _)| (x.px(t as f64), y.px(lo))),
         );
-        svg.clip_begin(left, top, PW, PH);
-        // Bands first, so that no band hides a line.
-        let bands: Vec<Vec<(u64, f64, f64, f64)>> =
-            (0..SPHERES).map(|s| spread(&panel.curves, s)).collect();
-        if seeds > 1 {
-            for (s, band) in bands.iter().enumerate() {
-                if band.is_empty() {
-                    continue;
-                }
-                let mut poly: Vec<(f64, f64)> = band
-                    .iter()
-                    .map(|&(t, _, _, hi)| (x.px(t as f64), y.px(hi)))
-                    .collect();
-                poly.extend(
-                    band.iter()
-                        .rev()
-                        .map(|&(t, _, lo, _)| (x.px(t as f64), y.px(lo))),
-                );
-                svg.polygon(&poly, GOAL_COLOURS[s], 0.16);
-            }
-        }
-        for (s, band) in bands.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = band
-                .iter()
-                .map(|&(t, m, _, _)| (x.px(t as f64), y.px(m)))
-                .collect();
+        svg.polygon(&poly, GOAL_COLOURS[s], 0.16);
+    }
+}
+
+/// Each goal's mean line, and its mean eval line dashed when the panel has evals.
+fn draw_lines(
+    svg: &mut Svg,
+    panel: &Panel,
+    bands: &[Vec<(u64, f64, f64, f64)>],
+    x: &Axis,
+    y: &Axis,
+) {
+    for (s, band) in bands.iter().enumerate() {
+        svg.polyline(
+            &means(band, x, y),
+            Stroke {
+                colour: GOAL_COLOURS[s],
+                width: 2.2,
+                dash: None,
+            },
+        );
+        if !panel.evals.is_empty() {
             svg.polyline(
-                &pts,
+                &means(&spread(&panel.evals, s), x, y),
                 Stroke {
                     colour: GOAL_COLOURS[s],
-                    width: 2.2,
-                    dash: None,
+                    width: 1.8,
+                    dash: Some("6 4"),
                 },
             );
-            if !panel.evals.is_empty() {
-                let ev: Vec<(f64, f64)> = spread(&panel.evals, s)
-                    .iter()
-                    .map(|&(t, m, _, _)| (x.px(t as f64), y.px(m)))
-                    .collect();
-                svg.polyline(
-                    &ev,
-                    Stroke {
-                        colour: GOAL_COLOURS[s],
-                        width: 1.8,
-                        dash: Some("6 4"),
-                    },
-                );
-            }
         }
-        for (s, band) in bands.iter().enumerate() {
-            let pts: Vec<(f64, f64)> = band
-                .iter()
-                .map(|&(t, m, _, _)| (x.px(t as f64), y.px(m)))
-                .collect();
-            for p in markers_along(&pts, 12.0 + 16.0 * s as f64, 48.0) {
-                svg.marker(GOAL_MARKERS[s], p, 4.5, GOAL_COLOURS[s]);
-            }
-        }
-        svg.group_end();
     }
-    Ok(svg.finish())
 }
