@@ -13,6 +13,11 @@
 //! recording (or fewer, each taking every N-th job), each running
 //! `cgrail sweep --shard I/N --skip-existing`, so submitting the same script
 //! again finishes a cut or cancelled sweep.
+//!
+//! [`batch`] decides which recordings of a sweep still need running
+//! (`--skip-existing`) and records or resumes them.
+
+pub mod batch;
 
 use std::path::{Path, PathBuf};
 

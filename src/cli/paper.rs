@@ -135,7 +135,7 @@ pub fn run(args: PaperArgs) -> anyhow::Result<ExitCode> {
         checkpoints: CheckpointPolicy::default(),
     };
     let all = sweep::jobs(&systems, seeds.clone(), None);
-    let (todo, resume_from, kept) = super::sweep::skip_complete(
+    let todo = sweep::batch::skip_complete(
         all,
         &plan_of,
         "give another -o DIR, or move it away (recordings are never replaced)",
@@ -143,14 +143,14 @@ pub fn run(args: PaperArgs) -> anyhow::Result<ExitCode> {
     eprintln!(
         "cgrail: paper in {}: {} recording(s) complete and kept, {} to record ({} of them resumed)",
         dir.display(),
-        kept,
-        todo.len(),
-        resume_from.len()
+        todo.kept,
+        todo.jobs.len(),
+        todo.resume_from.len()
     );
-    if !todo.is_empty() {
+    if !todo.jobs.is_empty() {
         let done = super::sweep::run_jobs(
-            &todo,
-            &resume_from,
+            &todo.jobs,
+            &todo.resume_from,
             &plan_of,
             args.threads,
             args.trials,
@@ -159,7 +159,8 @@ pub fn run(args: PaperArgs) -> anyhow::Result<ExitCode> {
         if done.stopped() {
             eprintln!(
                 "cgrail: {} recording(s) interrupted, {} not started: run the same `cgrail paper` command again to resume",
-                done.interrupted, done.not_started
+                done.interrupted(),
+                done.not_started
             );
             return Ok(ExitCode::from(130));
         }

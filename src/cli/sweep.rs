@@ -8,7 +8,8 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Instant;
 
 use cgrail::experiment::RunSpec;
-use cgrail::record::{self, CheckpointPolicy, RecordPlan};
+use cgrail::record::{CheckpointPolicy, RecordPlan};
+use cgrail::sweep::batch::Batch;
 use cgrail::sweep::{self, Shard};
 
 /// Record many runs at once: every system of --systems with every seed of
@@ -148,8 +149,12 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     };
     let mut resume_from = std::collections::BTreeMap::new();
     if args.skip_existing {
-        (jobs, resume_from, _) =
-            skip_complete(jobs, &plan_of, "remove it, or pass --force to replace it")?;
+        let todo = sweep::batch::skip_complete(
+            jobs,
+            &plan_of,
+            "remove it, or pass --force to replace it",
+        )?;
+        (jobs, resume_from) = (todo.jobs, todo.resume_from);
     } else if !args.force {
         let existing: Vec<String> = jobs
             .iter()
@@ -177,60 +182,18 @@ pub fn run(args: SweepArgs) -> anyhow::Result<ExitCode> {
     if done.stopped() {
         eprintln!(
             "cgrail: {} recording(s) interrupted, {} not started: `cgrail sweep ... --skip-existing` resumes the cut ones and runs the missing ones",
-            done.interrupted, done.not_started
+            done.interrupted(),
+            done.not_started
         );
         return Ok(ExitCode::from(130));
     }
     Ok(ExitCode::SUCCESS)
 }
 
-/// Keep the jobs whose recording is not complete yet: returns them, the
-/// cut files to resume (by job index) and how many complete ones were kept.
-///
-/// `what_to_do` ends the message that refuses a recording of another run.
-pub fn skip_complete(
-    jobs: Vec<sweep::Job>,
-    plan_of: &dyn Fn(&sweep::Job) -> RecordPlan,
-    what_to_do: &str,
-) -> cgrail::Result<(
-    Vec<sweep::Job>,
-    std::collections::BTreeMap<usize, PathBuf>,
-    usize,
-)> {
-    let mut todo = Vec::new();
-    let mut resume_from = std::collections::BTreeMap::new();
-    let mut kept = 0;
-    for j in jobs {
-        match existing(&plan_of(&j), what_to_do)? {
-            Existing::Complete => kept += 1,
-            Existing::Missing => todo.push(j),
-            Existing::Cut(p) => {
-                resume_from.insert(j.index, p);
-                todo.push(j);
-            }
-        }
-    }
-    Ok((todo, resume_from, kept))
-}
-
-/// How a batch of recordings ended.
-pub struct Done {
-    /// Recordings cut by Ctrl-C or SIGTERM (closed and resumable).
-    pub interrupted: usize,
-    /// Jobs not started because of a stop.
-    pub not_started: usize,
-}
-
-impl Done {
-    /// Was the batch stopped before every recording was complete?
-    pub fn stopped(&self) -> bool {
-        self.interrupted + self.not_started > 0
-    }
-}
-
-/// Record (or resume, per `resume_from`) every job in parallel, with a
-/// progress bar on a terminal, Ctrl-C / SIGTERM finishing the running
-/// trials, and one line per recording and a closing line on stderr.
+/// Record (or resume, per `resume_from`) every job in parallel
+/// ([`sweep::batch::record_all`]), with a progress bar on a terminal,
+/// Ctrl-C / SIGTERM finishing the running trials, and one line per
+/// recording and a closing line on stderr.
 pub fn run_jobs(
     jobs: &[sweep::Job],
     resume_from: &std::collections::BTreeMap<usize, PathBuf>,
@@ -238,7 +201,7 @@ pub fn run_jobs(
     threads: usize,
     trials: u64,
     output: &std::path::Path,
-) -> cgrail::Result<Done> {
+) -> cgrail::Result<Batch> {
     let _ = ctrlc::set_handler(|| {
         if STOP.swap(true, Ordering::SeqCst) {
             std::process::exit(130);
@@ -255,45 +218,33 @@ pub fn run_jobs(
         b
     });
     let started = Instant::now();
-    let reports = sweep::run_parallel(jobs, threads, |job| {
-        if STOP.load(Ordering::SeqCst) {
-            return Ok(None); // stopped before this job started
+    let trials_done = |d| {
+        done_trials.fetch_add(d, Ordering::Relaxed);
+        if let Some(b) = &bar {
+            b.inc(d);
         }
-        let plan = plan_of(job);
-        let mut last = 0;
-        let mut progress = |d, _| {
-            done_trials.fetch_add(d - last, Ordering::Relaxed);
-            if let Some(b) = &bar {
-                b.inc(d - last);
-            }
-            last = d;
-        };
-        let report = if let Some(input) = resume_from.get(&job.index) {
-            let resume = record::ResumePlan {
-                input: input.clone(),
-                output: Some(plan.output.clone()),
-                trials: None,
-                force: false,
-            };
-            record::resume(&resume, &STOP, &mut progress)?
-        } else {
-            record::record(&plan, &STOP, &mut progress)?
-        };
+    };
+    let job_done = || {
         let n = done_jobs.fetch_add(1, Ordering::Relaxed) + 1;
         if let Some(b) = &bar {
             b.set_message(format!("sweep {n}/{}", jobs.len()));
         }
-        Ok(Some(report))
-    })?;
-    let not_started = reports.iter().filter(|r| r.is_none()).count();
-    let reports: Vec<_> = reports.into_iter().flatten().collect();
+    };
+    let batch = sweep::batch::record_all(
+        jobs,
+        resume_from,
+        plan_of,
+        threads,
+        &STOP,
+        &trials_done,
+        &job_done,
+    )?;
     if let Some(b) = bar {
         b.finish_and_clear();
     }
     let secs = started.elapsed().as_secs_f64();
-    let steps: u64 = reports.iter().map(|r| r.steps).sum();
-    let interrupted = reports.iter().filter(|r| r.interrupted).count();
-    for r in &reports {
+    let steps: u64 = batch.reports.iter().map(|r| r.steps).sum();
+    for r in &batch.reports {
         let state = if r.interrupted {
             "interrupted at"
         } else {
@@ -308,67 +259,12 @@ pub fn run_jobs(
     }
     eprintln!(
         "cgrail: sweep of {} recording(s) in {}: {} trials, {steps} learning steps in {secs:.1} s ({:.0} steps/s)",
-        reports.len(),
+        batch.reports.len(),
         output.display(),
         done_trials.load(Ordering::Relaxed),
         steps as f64 / secs.max(1e-9)
     );
-    Ok(Done {
-        interrupted,
-        not_started,
-    })
-}
-
-/// What `--skip-existing` finds of one job's recording.
-enum Existing {
-    /// A complete recording: nothing to do.
-    Complete,
-    /// Nothing usable: record it.
-    Missing,
-    /// A cut or interrupted recording of this very run: resume this file.
-    Cut(PathBuf),
-}
-
-/// Look at `plan`'s output and its `.tmp` file. An interrupted recording
-/// (renamed into place by Ctrl-C or SIGTERM) or a cut `.tmp` (SIGKILL) of the
-/// same run is resumed; a `.tmp` with no readable header, or one complete but
-/// never renamed, is removed and the run starts over; a recording of another
-/// run (other trials, config or checkpoints) is an error.
-fn existing(plan: &RecordPlan, what_to_do: &str) -> cgrail::Result<Existing> {
-    let same = |old: &record::Recording, path: &std::path::Path| {
-        if old.header.spec == plan.spec && old.header.checkpoints == plan.checkpoints {
-            Ok(())
-        } else {
-            Err(cgrail::Error::Invalid(format!(
-                "{} is a recording of another run (other trials, config or checkpoints) \
-                 than this one: {what_to_do}",
-                path.display()
-            )))
-        }
-    };
-    if plan.output.exists() {
-        let old = record::read(&plan.output)?;
-        same(&old, &plan.output)?;
-        return Ok(if old.is_complete() {
-            Existing::Complete
-        } else {
-            Existing::Cut(plan.output.clone())
-        });
-    }
-    let tmp = record::recorder::temp_path(&plan.output);
-    if !tmp.exists() {
-        return Ok(Existing::Missing);
-    }
-    match record::read(&tmp) {
-        Ok(old) if !old.is_complete() => {
-            same(&old, &tmp)?;
-            Ok(Existing::Cut(tmp))
-        }
-        _ => {
-            std::fs::remove_file(&tmp).map_err(|e| cgrail::Error::io(&tmp, e))?;
-            Ok(Existing::Missing)
-        }
-    }
+    Ok(batch)
 }
 
 /// `--sbatch FILE`: write the array job of this sweep and run nothing.
