@@ -6,35 +6,19 @@ use std::process::Output;
 
 use cgrail::record;
 
-use crate::util::{TempDir, cgrail};
+use crate::util::{PYTHON_MCAP, TempDir, cgrail, code, json, run, stderr, stdout};
 
 const TRIALS: &str = "400";
 const EVERY: &str = "100";
 
-fn run(args: &[&str]) -> Output {
-    cgrail().args(args).output().unwrap()
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
 fn record_file(path: &Path, seed: u64, extra: &[&str]) {
-    let seed = seed.to_string();
-    let p = path.to_str().unwrap();
-    let mut args = vec!["record", "--seed", &seed, "--trials", TRIALS];
-    args.extend(["--checkpoint-every", EVERY, "-o", p]);
-    args.extend(extra);
-    let o = run(&args);
-    assert_eq!(code(&o), 0, "record failed: {}", stderr(&o));
+    let trials = TRIALS.parse().unwrap();
+    let o = crate::util::record(
+        path,
+        seed,
+        trials,
+        &[&["--checkpoint-every", EVERY], extra].concat(),
+    );
     // Off a terminal: no progress bar, one closing line.
     let e = stderr(&o);
     assert!(
@@ -42,10 +26,6 @@ fn record_file(path: &Path, seed: u64, extra: &[&str]) {
         "{e:?}"
     );
     assert!(!e.contains('\r') && !e.contains('\x1b'), "{e:?}");
-}
-
-fn json(o: &Output) -> serde_json::Value {
-    serde_json::from_str(&stdout(o)).unwrap_or_else(|e| panic!("{e}: {}", stdout(o)))
 }
 
 fn no_panic(o: &Output) {
@@ -372,7 +352,8 @@ fn ctrl_c_closes_a_valid_resumable_file() {
 
 /// The official Python reader (`pip install mcap`) reads every record and
 /// checks every CRC. `.ci/run` installs it and sets
-/// `CGRAIL_REQUIRE_PYTHON_MCAP=1`; elsewhere the test is skipped without it.
+/// `CGRAIL_REQUIRE_PYTHON_MCAP=1`; elsewhere the test is skipped without it
+/// ([`PYTHON_MCAP`]).
 #[test]
 fn the_python_mcap_reader_reads_a_recording() {
     let probe = std::process::Command::new("python3")
@@ -380,11 +361,7 @@ fn the_python_mcap_reader_reads_a_recording() {
         .output();
     let available = probe.as_ref().is_ok_and(|o| o.status.success());
     if !available {
-        assert!(
-            std::env::var_os("CGRAIL_REQUIRE_PYTHON_MCAP").is_none(),
-            "CGRAIL_REQUIRE_PYTHON_MCAP is set but `python3 -c 'import mcap'` fails"
-        );
-        eprintln!("skipped: python3 with the mcap package is not available");
+        PYTHON_MCAP.skip("`python3 -c 'import mcap'` fails");
         return;
     }
     let dir = TempDir::new("cli-python");

@@ -6,55 +6,19 @@
 use std::path::{Path, PathBuf};
 use std::process::Output;
 
-use crate::util::{SMALL_PROBE, TempDir, cgrail, succeed};
+use crate::util::{
+    SCRIPT, SMALL_PROBE, TempDir, cgrail, code, refused, run_in, s, stderr, stdout, succeed,
+};
 
 /// Run in the temporary folder, so that nothing lands in the checkout.
 fn run(args: &[&str]) -> Output {
-    cgrail()
-        .args(args)
-        .current_dir(std::env::temp_dir())
-        .output()
-        .unwrap()
-}
-
-fn code(o: &Output) -> i32 {
-    o.status.code().unwrap_or(-1)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
-/// Exit 2 with a message, no panic; returns stderr.
-fn refused(o: &Output) -> String {
-    let e = stderr(o);
-    assert_eq!(code(o), 2, "expected a refusal (exit 2): {e}");
-    assert!(!e.contains("panicked"), "{e}");
-    e
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
+    run_in(&std::env::temp_dir(), args)
 }
 
 /// A short recording with its checkpoint at 100 trials.
 fn record(dir: &TempDir, name: &str, seed: u64, trials: u64) -> PathBuf {
     let p = dir.path(name);
-    succeed(cgrail().args([
-        "record",
-        "--trials",
-        &trials.to_string(),
-        "--seed",
-        &seed.to_string(),
-        "--checkpoint-every",
-        "100",
-        "-o",
-        s(&p),
-    ]));
+    crate::util::record(&p, seed, trials, &["--checkpoint-every", "100"]);
     p
 }
 
@@ -468,7 +432,7 @@ fn errors_say_what_is_wrong_where_and_what_to_do() {
 // ---- item 9: progress --------------------------------------------------------
 
 /// Run the binary under a pseudo-terminal (`script`), returning what the
-/// terminal showed; `None` when `script` is not installed.
+/// terminal showed; `None` when `script` is not installed ([`SCRIPT`]).
 fn on_terminal(args: &[&str]) -> Option<String> {
     let quote = |a: &str| format!("'{}'", a.replace('\'', "'\\''"));
     let cmd = std::iter::once(env!("CARGO_BIN_EXE_cgrail"))
@@ -529,7 +493,7 @@ fn long_commands_show_progress_on_a_terminal_only() {
     ];
     for args in cases {
         let Some(screen) = on_terminal(&args) else {
-            eprintln!("`script` is not installed: progress on a terminal not checked");
+            SCRIPT.skip("progress on a terminal not checked");
             return;
         };
         assert!(

@@ -8,18 +8,7 @@ use crate::util::{TempDir, cgrail, succeed};
 
 fn record(t: &TempDir, trials: u32) -> std::path::PathBuf {
     let path = t.path("run.mcap");
-    succeed(
-        cgrail()
-            .args([
-                "record",
-                "--trials",
-                &trials.to_string(),
-                "--checkpoint-every",
-                "20",
-                "-o",
-            ])
-            .arg(&path),
-    );
+    crate::util::record(&path, 0, trials.into(), &["--checkpoint-every", "20"]);
     path
 }
 

@@ -2,11 +2,7 @@
 //! built from, and the shell completions and the manual page come from the
 //! same clap definitions as the parser (every subcommand is in them).
 
-use crate::util::{cgrail, succeed};
-
-fn stdout(o: &std::process::Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
+use crate::util::{cgrail, stdout, succeed};
 
 /// The subcommands `cgrail --help` lists.
 fn subcommands() -> Vec<String> {

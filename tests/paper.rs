@@ -13,7 +13,7 @@ use std::time::SystemTime;
 
 use cgrail::agent::System;
 
-use crate::util::{TempDir, cgrail, succeed};
+use crate::util::{TempDir, cgrail, s, stderr, stdout, succeed};
 
 const PRODUCTS: [&str; 6] = [
     "claims.txt",
@@ -24,23 +24,9 @@ const PRODUCTS: [&str; 6] = [
     "fig9.png",
 ];
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
-
-fn stdout(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stdout).into_owned()
-}
-
 /// Exit 2 with a message naming `what`, no panic.
 fn refused(o: &Output, what: &[&str]) {
-    let e = stderr(o);
-    assert_eq!(o.status.code(), Some(2), "expected exit 2: {e}");
-    assert!(!e.contains("panicked"), "{e}");
+    let e = crate::util::refused(o);
     for w in what {
         assert!(e.contains(w), "no {w:?} in {e}");
     }
@@ -265,12 +251,7 @@ fn paper_writes_every_file_resumes_and_its_claims_agree() {
 /// A recording of `trials` trials named as a sweep names it.
 fn record(dir: &Path, system: &str, seed: u64, trials: u64, extra: &[&str]) -> PathBuf {
     let p = dir.join(format!("{system}-seed{seed}.mcap"));
-    succeed(
-        cgrail()
-            .args(["record", "--system", system, "--seed", &seed.to_string()])
-            .args(["--trials", &trials.to_string(), "-o", s(&p)])
-            .args(extra),
-    );
+    crate::util::record(&p, seed, trials, &[&["--system", system], extra].concat());
     p
 }
 

@@ -4,13 +4,13 @@
 //! script again, with nothing lost, duplicated or left behind.
 //!
 //! Without `sbatch` the test is skipped with a message, unless `CI=true` or
-//! `CGRAIL_REQUIRE_SLURM=1`, where it fails.
+//! `CGRAIL_REQUIRE_SLURM=1`, where it fails ([`crate::util::SLURM`]).
 
 use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-use crate::util::{TempDir, cgrail, succeed};
+use crate::util::{SLURM, TempDir, cgrail, files, succeed};
 
 /// The longest any one Slurm step of this test may take.
 const WAIT: Duration = Duration::from_secs(90);
@@ -34,15 +34,7 @@ fn slurm_or_skip() -> Option<()> {
             Err(e) => format!("scontrol cannot be run ({e})"),
         },
     };
-    let required = std::env::var("CI").is_ok_and(|v| v == "true")
-        || std::env::var("CGRAIL_REQUIRE_SLURM").is_ok_and(|v| v == "1");
-    assert!(
-        !required,
-        "Slurm is required here (CI=true or CGRAIL_REQUIRE_SLURM=1) but {reason}: run `.ci/slurm-up` as root first"
-    );
-    eprintln!(
-        "skipping the Slurm test: {reason} (run `.ci/slurm-up` as root to start a one-node cluster)"
-    );
+    SLURM.skip(&reason);
     None
 }
 
@@ -58,21 +50,6 @@ const SWEEP: [&str; 9] = [
     "--checkpoint-every",
     "100",
 ];
-
-/// `(name, bytes)` of the files of `dir` whose names end with `ext`, sorted.
-fn files(dir: &Path, ext: &str) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.to_string_lossy().ends_with(ext))
-        .map(|p| {
-            let name = p.file_name().unwrap().to_string_lossy().into_owned();
-            (name, std::fs::read(&p).unwrap())
-        })
-        .collect();
-    v.sort();
-    v
-}
 
 fn names(v: &[(String, Vec<u8>)]) -> Vec<&str> {
     v.iter().map(|(n, _)| n.as_str()).collect()

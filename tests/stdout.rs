@@ -16,7 +16,7 @@ fn fixture(system: &str) -> PathBuf {
 
 /// `cgrail ARGS` run in `dir`.
 fn run_in(dir: &TempDir, args: &[&str]) -> std::process::Output {
-    cgrail().current_dir(&dir.0).args(args).output().unwrap()
+    crate::util::run_in(&dir.0, args)
 }
 
 fn no_dash(dir: &TempDir) {

@@ -10,17 +10,10 @@ use std::process::Output;
 
 use crate::util::{TempDir, cgrail};
 
-const TRIALS: &str = "60";
+const TRIALS: u64 = 60;
 
 fn record(out: &Path, seed: u64, extra: &[&str]) {
-    let o = cgrail()
-        .args(["record", "--trials", TRIALS, "--seed", &seed.to_string()])
-        .args(extra)
-        .arg("-o")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    crate::util::record(out, seed, TRIALS, extra);
 }
 
 fn summarize(files: &[&Path], extra: &[&str]) -> Output {
@@ -39,7 +32,7 @@ fn json(o: &Output) -> serde_json::Value {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    serde_json::from_slice(&o.stdout).unwrap()
+    crate::util::json(o)
 }
 
 fn text(o: &Output) -> String {

@@ -1,7 +1,7 @@
 //! `cgrail sweep`: recordings identical whatever the thread count or shard,
 //! and identical to `cgrail record` of the same job.
 
-use crate::util::{TempDir, cgrail, succeed};
+use crate::util::{TempDir, cgrail, files, succeed};
 
 fn sweep(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
     let mut args = vec![
@@ -20,21 +20,6 @@ fn sweep(dir: &std::path::Path, extra: &[&str]) -> std::process::Output {
     args.push(d);
     args.extend_from_slice(extra);
     cgrail().args(&args).output().unwrap()
-}
-
-fn files(dir: &std::path::Path) -> Vec<(String, Vec<u8>)> {
-    let mut v: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    v.sort();
-    v
 }
 
 #[test]
@@ -76,7 +61,7 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
             String::from_utf8_lossy(&out.stderr)
         );
     }
-    let a = files(&one);
+    let a = files(&one, "");
     assert_eq!(
         a.iter().map(|(n, _)| n.as_str()).collect::<Vec<_>>(),
         [
@@ -86,8 +71,11 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
             "c-grail-seed1.mcap"
         ]
     );
-    assert!(a == files(&two), "1 thread and 2 threads differ");
-    assert!(a == files(&sharded), "shards differ from the whole sweep");
+    assert!(a == files(&two, ""), "1 thread and 2 threads differ");
+    assert!(
+        a == files(&sharded, ""),
+        "shards differ from the whole sweep"
+    );
 
     // The same job through `cgrail record` gives the same bytes.
     let single = t.path("single.mcap");
@@ -192,7 +180,7 @@ fn sweep_refuses_to_overwrite_and_skips_existing_on_request() {
         "{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    assert_eq!(files(&dir).len(), 4);
+    assert_eq!(files(&dir, "").len(), 4);
 }
 
 #[test]
