@@ -320,8 +320,8 @@ fn a_recorded_config_from_before_the_one_way_rule_still_reads() {
 
 #[test]
 fn every_screen_config_in_docs_reads() {
-    // The screens in docs/screens say their plates one way too.
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens");
+    // The screens in docs/lab/screens say their plates one way too.
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens");
     let mut n = 0;
     for e in std::fs::read_dir(&dir).unwrap() {
         let p = e.unwrap().path();

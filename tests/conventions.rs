@@ -307,7 +307,7 @@ fn every_subcommand_help_ends_with_its_exit_codes() {
 #[test]
 fn eval_lists_goals_left_centre_right_whatever_the_discovery_order() {
     let dir = TempDir::new("conv-order");
-    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/w0-close.toml");
+    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/w0-close.toml");
     let mut out_of_order = 0;
     for seed in 0..10u64 {
         let f = dir.path(&format!("s{seed}.mcap"));
@@ -457,7 +457,7 @@ fn on_terminal(args: &[&str]) -> Option<String> {
 fn long_commands_show_progress_on_a_terminal_only() {
     let dir = TempDir::new("conv-progress");
     // A world where episodes end fast, and no checkpoints: seconds of work.
-    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/w0-close.toml");
+    let world = Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/w0-close.toml");
     let rec = dir.path("run.mcap");
     succeed(
         cgrail()

@@ -14,10 +14,10 @@ fn world() -> World {
     World::new(&WorldConfig::default()).unwrap()
 }
 
-/// The first default world (`docs/screens/legacy.toml`): plates across the
+/// The first default world (`docs/lab/screens/legacy.toml`): plates across the
 /// direct reaches, for the tests of blocking.
 fn legacy_config() -> WorldConfig {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/screens/legacy.toml");
+    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
     cgrail::Config::from_toml_file(&path).unwrap().world
 }
 

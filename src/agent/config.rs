@@ -72,7 +72,7 @@ pub struct AgentConfig {
     /// predictor chi passes 0.4 on lucky streaks while its expert is still
     /// exploring at nearly full noise, and those failures end on whatever
     /// the noise reaches, other spheres' plates included. Measured
-    /// (`docs/world.md`, "How the default world was designed"): ungated, C-GRAIL kept 38-48 goal-contexts and was at
+    /// (`docs/lab/world-design.md`): ungated, C-GRAIL kept 38-48 goal-contexts and was at
     /// 0.40-0.91 at 10k trials; at 0.2, 8-12 and 1.00; at 0.4 Smart C-Bandit
     /// learned as fast as C-GRAIL (default: `0.2`).
     pub scd_expert_level: f64,

@@ -19,7 +19,7 @@ pub enum ProbeFormat {
 #[command(after_help = "\
 Examples:
   cgrail probe                                  # the default world
-  cgrail probe --config docs/screens/legacy.toml --check; echo $?
+  cgrail probe --config docs/lab/screens/legacy.toml --check; echo $?
   cgrail probe --format json | jq .properties.P3
   cgrail probe --grid 9 --rollouts 16           # finer and slower
 

@@ -78,8 +78,8 @@ impl Arm {
 /// # Why this geometry
 ///
 /// The defaults were designed with `cgrail probe` and screened with the
-/// whole agent (`docs/world.md`; `docs/screens/`); the world before
-/// them is `docs/screens/legacy.toml`. `tests/world.rs` checks them:
+/// whole agent (`docs/world.md`; `docs/lab/screens/`); the world before
+/// them is `docs/lab/screens/legacy.toml`. `tests/world.rs` checks them:
 ///
 /// - **Reach is learnable.** At the start posture both scoops are low in
 ///   front of the belly, 4.6 cm either side of the midline. The sphere on an
@@ -101,7 +101,7 @@ impl Arm {
 ///   0.21). The side spheres' inner plates stood in front of them until
 ///   they were found to be on the way to the centre sphere, where they
 ///   made the centre's young experts retreat in about one run in ten
-///   (`docs/screens/seeds/README.md`: 88 of seeds 100..199 learned every
+///   (`docs/lab/screens/seeds/README.md`: 88 of seeds 100..199 learned every
 ///   goal by 10,000 trials then, 99 now). The centre sphere is touched in
 ///   8% of each arm's trials, its own plates in 1%.
 /// - **Every context is easy for some arm (P2)** and solvable: a reach
@@ -115,7 +115,7 @@ impl Arm {
 ///   theirs (0.17 and 0.09; `cgrail probe`).
 /// - **What it does not have.** One reach serves all 8 settings of a
 ///   sphere's plates (P3 fails), so a context-blind Bandit learns every
-///   goal. `docs/reproduction.md` ("The frontier of claim 3") shows the
+///   goal. `docs/lab/reproduction.md` ("The frontier of claim 3") shows the
 ///   measured trade-off (claim 3 against claim 1) and what was tried.
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
 ///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
@@ -149,7 +149,7 @@ pub struct WorldConfig {
     /// driven to the pitch's lower limit is slowed there by clamped noise,
     /// which left about 1 seed in 25 late at 10,000 trials; with it none of
     /// 500 fresh seeds was, and the claims and P1, P2, P4 hold
-    /// (docs/screens/seeds, "Per-joint movement ranges"; default:
+    /// (docs/lab/screens/seeds, "Per-joint movement ranges"; default:
     /// `[1.5, 1.0, 1.0, 1.0]`; before cgrail 0.2.0 `[1.0, 1.0, 1.0, 1.0]`).
     pub joint_delta_scale: [f64; 4],
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
@@ -214,7 +214,7 @@ pub struct WorldConfig {
     /// of the obstacles changes" at every trial; by count, the obstacle-free
     /// context comes in one trial of ten, its experts learn early and teach
     /// the others, and C-Transfer reaches the paper's level, which it never
-    /// does with independent draws (docs/screens/c-transfer) (default:
+    /// does with independent draws (docs/lab/screens/c-transfer) (default:
     /// `"by-count"`).
     pub context_draw: ContextDraw,
 }
@@ -223,7 +223,7 @@ pub struct WorldConfig {
 /// The left sphere's plates: its outer (left) plate 5 cm in front of,
 /// beside and above it; its inner (right) plate 5 cm behind it, 3 cm to its
 /// right and 5 cm above, off the way from either arm to the centre sphere
-/// (docs/screens/seeds: in front, where it stood before, it was met on that
+/// (docs/lab/screens/seeds: in front, where it stood before, it was met on that
 /// way and made the centre's experts retreat in about one run in ten); its
 /// middle plate under it. The right sphere's mirror these.
 const LEFT_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [-0.05, -0.03, 0.05]];

@@ -66,7 +66,7 @@ pub enum ContextDraw {
     /// contexts equally likely, one `u64` per trial. Each goal-context then
     /// comes about 33 times in 50,000 trials, too seldom for any to reach
     /// the transfer threshold, and C-Transfer stays at 0.1-0.2
-    /// (docs/screens/c-transfer). Every recording made before
+    /// (docs/lab/screens/c-transfer). Every recording made before
     /// `context_draw` existed drew contexts so.
     Independent,
     /// The number of obstacles uniform in 0..=9, then which ones uniformly
@@ -74,7 +74,7 @@ pub enum ContextDraw {
     /// contexts each come in 1 trial of 10, a two-obstacle context in 1 of
     /// 360. Two unbiased draws ([`Stream::below`]) per trial. The default:
     /// the frequent contexts are practised enough to become teachers, and
-    /// C-Transfer reaches the paper's level (docs/screens/c-transfer).
+    /// C-Transfer reaches the paper's level (docs/lab/screens/c-transfer).
     #[default]
     ByCount,
 }
