@@ -78,8 +78,8 @@ impl Arm {
 /// # Why this geometry
 ///
 /// The defaults were designed with `cgrail probe` and screened with the
-/// whole agent (`docs/world.md`; `docs/screens/`); the world before
-/// them is `docs/screens/legacy.toml`. `tests/world.rs` checks them:
+/// whole agent (`docs/world.md`; `docs/lab/screens/`); the world before
+/// them is `docs/lab/screens/legacy.toml`. `tests/world.rs` checks them:
 ///
 /// - **Reach is learnable.** At the start posture both scoops are low in
 ///   front of the belly, 4.6 cm either side of the midline. The sphere on an
@@ -101,7 +101,7 @@ impl Arm {
 ///   0.21). The side spheres' inner plates stood in front of them until
 ///   they were found to be on the way to the centre sphere, where they
 ///   made the centre's young experts retreat in about one run in ten
-///   (`docs/screens/seeds/README.md`: 88 of seeds 100..199 learned every
+///   (`docs/lab/screens/seeds/README.md`: 88 of seeds 100..199 learned every
 ///   goal by 10,000 trials then, 99 now). The centre sphere is touched in
 ///   8% of each arm's trials, its own plates in 1%.
 /// - **Every context is easy for some arm (P2)** and solvable: a reach
@@ -115,7 +115,7 @@ impl Arm {
 ///   theirs (0.17 and 0.09; `cgrail probe`).
 /// - **What it does not have.** One reach serves all 8 settings of a
 ///   sphere's plates (P3 fails), so a context-blind Bandit learns every
-///   goal. `docs/reproduction.md` ("The frontier of claim 3") shows the
+///   goal. `docs/lab/reproduction.md` ("The frontier of claim 3") shows the
 ///   measured trade-off (claim 3 against claim 1) and what was tried.
 /// - **No tunnelling.** A step moves the sensor at most about 1 cm, less than
 ///   a plate's thickness plus the sensor's diameter (2.8 cm), so a touch is
@@ -149,7 +149,7 @@ pub struct WorldConfig {
     /// driven to the pitch's lower limit is slowed there by clamped noise,
     /// which left about 1 seed in 25 late at 10,000 trials; with it none of
     /// 500 fresh seeds was, and the claims and P1, P2, P4 hold
-    /// (docs/screens/seeds, "Per-joint movement ranges"; default:
+    /// (docs/lab/screens/seeds, "Per-joint movement ranges"; default:
     /// `[1.5, 1.0, 1.0, 1.0]`; before cgrail 0.2.0 `[1.0, 1.0, 1.0, 1.0]`).
     pub joint_delta_scale: [f64; 4],
     /// Lower joint limits (shoulder pitch, roll, yaw, elbow), degrees; the
@@ -214,7 +214,7 @@ pub struct WorldConfig {
     /// of the obstacles changes" at every trial; by count, the obstacle-free
     /// context comes in one trial of ten, its experts learn early and teach
     /// the others, and C-Transfer reaches the paper's level, which it never
-    /// does with independent draws (docs/screens/c-transfer) (default:
+    /// does with independent draws (docs/lab/screens/c-transfer) (default:
     /// `"by-count"`).
     pub context_draw: ContextDraw,
 }
@@ -223,7 +223,7 @@ pub struct WorldConfig {
 /// The left sphere's plates: its outer (left) plate 5 cm in front of,
 /// beside and above it; its inner (right) plate 5 cm behind it, 3 cm to its
 /// right and 5 cm above, off the way from either arm to the centre sphere
-/// (docs/screens/seeds: in front, where it stood before, it was met on that
+/// (docs/lab/screens/seeds: in front, where it stood before, it was met on that
 /// way and made the centre's experts retreat in about one run in ten); its
 /// middle plate under it. The right sphere's mirror these.
 const LEFT_OFFSETS: [[f64; 3]; 3] = [[0.05, 0.05, 0.05], [0.0, 0.0, -0.045], [-0.05, -0.03, 0.05]];
@@ -292,9 +292,23 @@ impl WorldConfig {
     }
 
     /// Check every field; the error names the first bad field and its range.
+    ///
+    /// In order: the step and the joints, the objects' sizes and places,
+    /// the camera (and the arms' radii), then what they must not do
+    /// together: overlap, or touch at the start posture.
     pub fn validate(&self) -> Result<()> {
         check_range_u("world.max_steps", self.max_steps as u64, 1, 1_000_000)?;
         check_range("world.max_delta_deg", self.max_delta_deg, 1e-6, 45.0)?;
+        self.validate_joints()?;
+        self.validate_objects()?;
+        self.validate_camera()?;
+        let scene = Scene::new(self);
+        self.validate_clear(&scene)?;
+        self.validate_start_posture(&scene)
+    }
+
+    /// Each joint's movement scale, range and start angle.
+    fn validate_joints(&self) -> Result<()> {
         for j in 0..4 {
             check_range(
                 &format!("world.joint_delta_scale[{j}]"),
@@ -321,6 +335,11 @@ impl WorldConfig {
                 self.joint_max_deg[j],
             )?;
         }
+        Ok(())
+    }
+
+    /// The scoop, the sensor, the spheres and every sphere's plates.
+    fn validate_objects(&self) -> Result<()> {
         check_range("world.scoop_length", self.scoop_length, 0.0, 0.3)?;
         check_range("world.sensor_radius", self.sensor_radius, 1e-4, 0.1)?;
         check_range("world.sphere_radius", self.sphere_radius, 1e-3, 0.2)?;
@@ -351,6 +370,12 @@ impl WorldConfig {
                 }
             }
         }
+        Ok(())
+    }
+
+    /// The camera's position, target and field of view (and the arms'
+    /// radii, checked axis by axis with them).
+    fn validate_camera(&self) -> Result<()> {
         for a in 0..3 {
             check_range(
                 &format!("world.camera_position[{a}]"),
@@ -382,8 +407,11 @@ impl WorldConfig {
                 "a point not straight above or below world.camera_position",
             ));
         }
-        // Objects must not overlap: a sphere inside a box would make touch ambiguous.
-        let scene = Scene::new(self);
+        Ok(())
+    }
+
+    /// Objects must not overlap: a sphere inside a box would make touch ambiguous.
+    fn validate_clear(&self, scene: &Scene) -> Result<()> {
         for (i, o) in scene.obstacles.iter().enumerate() {
             for (s, c) in scene.spheres.iter().enumerate() {
                 let rel = c - o.centre;
@@ -402,7 +430,11 @@ impl WorldConfig {
                 }
             }
         }
-        // The start posture must not touch anything, or every trial ends at once.
+        Ok(())
+    }
+
+    /// The start posture must not touch anything, or every trial ends at once.
+    fn validate_start_posture(&self, scene: &Scene) -> Result<()> {
         for arm in Arm::ALL {
             let model = ArmModel::new(arm, self.scoop_length);
             let q = self.start_posture_deg.map(f64::to_radians);
