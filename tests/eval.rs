@@ -161,7 +161,8 @@ fn unseen_goal_contexts_are_evaluated_with_blank_experts() {
 fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     let dir = TempDir::new("eval");
     let f = dir.path("run.mcap");
-    let world = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/w0-close.toml");
+    let world =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/w0-close.toml");
     succeed(
         cgrail()
             .args([

@@ -371,3 +371,34 @@ fn summarize_diff_export_and_eval_say_what_they_can_do() {
 pub fn record_sweep_n(path: &Path, n: u64) -> u64 {
     record(path, "sweep", &Config::default(), 0, &mut Sweep::new(), n).unwrap()
 }
+
+/// `fixtures/outside/sweep-seed0.mcap`: [`Sweep`]'s 120 episodes, as this
+/// build records them (`.ci/regen-golden` writes it with the debug build:
+/// `CGRAIL_REGEN_FIXTURES=1`). The test build (in CI the release build)
+/// records the same bytes and replays it; a change of the world's dynamics
+/// or of format 5 shows here first.
+#[test]
+fn the_outside_fixture_is_what_this_build_records() {
+    let fixture =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/outside/sweep-seed0.mcap");
+    if std::env::var_os("CGRAIL_REGEN_FIXTURES").is_some() {
+        std::fs::create_dir_all(fixture.parent().unwrap()).unwrap();
+        record_sweep(&fixture);
+    }
+    let d = TempDir::new("outside-fixture");
+    let p = d.path("now.mcap");
+    record_sweep(&p);
+    assert!(
+        std::fs::read(&p).unwrap() == std::fs::read(&fixture).unwrap(),
+        "{} is not what this build records: if the world or format 5 changed on purpose, run \
+         .ci/regen-golden and add a CHANGELOG line",
+        fixture.display()
+    );
+    let (code, stdout, stderr) = out(cgrail().arg("replay").arg(&fixture));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    if let Some(bin) = std::env::var_os("CGRAIL_RELEASE_BIN") {
+        let (code, stdout, stderr) =
+            out(std::process::Command::new(bin).arg("replay").arg(&fixture));
+        assert_eq!(code, 0, "{stdout}{stderr}");
+    }
+}

@@ -62,7 +62,8 @@ fn a_trace_gives_the_outcome_of_world_step_in_every_context() {
     // Noisy rollouts of a few commands in the legacy world, which has
     // plates across many of them: the one trace, read in each of the 512
     // contexts, must equal stepping the world in that context.
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
     let cfg = cgrail::Config::from_toml_file(&path).unwrap().world;
     let mut plate_ends = 0;
     for (k, o) in [
@@ -195,7 +196,8 @@ fn the_report_does_not_depend_on_the_thread_count() {
 #[test]
 fn probe_command_judges_p1_to_p4_and_check_sets_the_exit_code() {
     let dir = TempDir::new("probe");
-    let legacy = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
+    let legacy =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
     let small = SMALL_PROBE;
     let out = cgrail()
         .args(["probe", "--format", "json", "--check", "--config"])

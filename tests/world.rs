@@ -17,7 +17,8 @@ fn world() -> World {
 /// The first default world (`docs/lab/screens/legacy.toml`): plates across the
 /// direct reaches, for the tests of blocking.
 fn legacy_config() -> WorldConfig {
-    let path = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
+    let path =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/lab/screens/legacy.toml");
     cgrail::Config::from_toml_file(&path).unwrap().world
 }
 
