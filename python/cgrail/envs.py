@@ -17,8 +17,13 @@ steps have passed. Every step runs in Rust (``cgrail::sim::World``).
   limits); ``"obstacles"``, the context's 9 bits (``MultiBinary(9)``, bit
   ``i`` = obstacle ``i`` present; obstacle ``3 t + k`` is plate ``k`` (left,
   middle, right) of sphere ``t``); with ``change_map=True`` also
-  ``"change"``, the camera's 80x60 change map (float64 (60, 80), norm 1,
-  all zeros except on the step that lights a sphere), GRAIL's goal input.
+  ``"change"``, the camera's 80x60 change map, GRAIL's goal input, packed
+  8 pixels a byte: uint8 (60, 10), all zeros except on the step that
+  lights a sphere (the episode's last). ``np.unpackbits(obs["change"],
+  axis=-1)`` is the (60, 80) map of 0 and 1 (on a batch too); the paper's
+  map, norm 1, is ``m / np.sqrt(m.sum())``. Packed, it costs the vector
+  env a few percent; the dense float64 map it replaces made it 3.9 times
+  slower (``python/benches/change_map_steps.py``).
 - **Action**: ``Box(-1, 1, (4,), float32)``; joint ``j`` moves by
   ``a[j] * max_delta[j]`` radians (``world.max_delta_deg`` times
   ``world.joint_delta_scale``: 0.75 degrees by default, the shoulder
@@ -49,14 +54,26 @@ steps have passed. Every step runs in Rust (``cgrail::sim::World``).
   trials' contexts (``world.context_draw``), so after ``reset(seed=s)`` the
   episodes meet the contexts of ``cgrail record --seed s``'s trials. An int
   (0..511) or a string (``"0b000000111"``) fixes it.
+- **Options** of ``reset``, for the episode it starts (later resets go back
+  to the env's ``goal`` and ``context``): ``"context"`` (an int or a string
+  as above; draws none from the stream) and ``"goal"``, the sphere pursued:
+  ``"left"``, ``"centre"``, ``"right"``, 0, 1, 2, or the sphere's change
+  image, as the observation gives it (uint8 (60, 10), packed) or as a
+  (60, 80) map (nonzero pixels changed: the unpacked map, or the paper's
+  norm-1 map). An image is sphere ``s``'s when every changed pixel is on
+  ``s``'s change image or next to one of its pixels (``goal_images``
+  holds the three, uint8 (3, 60, 10): what lighting each makes with
+  nothing in front of it; a touch's map is part of it, the arm hiding the
+  rest); an image of no sphere, or of two, is a ``ValueError`` saying so.
+  Any other key is a ``ValueError``.
 - **Seeding** follows Gymnasium: ``reset(seed=s)`` reseeds (and
   ``np_random`` with it); ``reset()`` continues the stream; the first
   ``reset()`` without a seed takes one from ``np_random`` (from entropy).
   The world itself draws nothing, so a seed and a sequence of actions
   give the same observations bit for bit, on any machine.
 - **Info**: ``context`` (the episode's 9-bit context), ``steps`` (steps so
-  far), ``sphere`` and ``obstacle`` (the index of the object touched at
-  this step, -1 for none).
+  far), ``goal`` (the sphere this episode pursues), ``sphere`` and
+  ``obstacle`` (the index of the object touched at this step, -1 for none).
 - ``render_mode="rgb_array"``: ``render()`` is the fixed camera's image,
   uint8 (60, 80, 3): arms blue, spheres red (green once touched),
   obstacles brown. ``render_mode="human"`` shows it in a pygame window,
@@ -100,7 +117,100 @@ __all__ = ["ReachEnv", "ReachVectorEnv", "ENV_ID"]
 ENV_ID = "cgrail/Reach-v0"
 
 _MAX_SEED = 2**64 - 1
-_INFO_KEYS = ("context", "steps", "sphere", "obstacle")
+_INFO_KEYS = ("context", "steps", "goal", "sphere", "obstacle")
+_SPHERES = {"left": 0, "centre": 1, "center": 1, "right": 2}
+#: The options ``reset`` takes (a vector env also takes ``"reset_mask"``).
+_OPTIONS = ("goal", "context")
+#: The packed change map's shape: 80 pixels a row, 8 a byte (``np.unpackbits(m, axis=-1)`` is the (60, 80) map).
+CHANGE_SHAPE = (60, 10)
+
+
+def _packed_image(image: np.ndarray) -> bytes:
+    """A goal's change image as the 600 bytes of the packed map."""
+    if image.shape == CHANGE_SHAPE and image.dtype == np.uint8:
+        return image.tobytes()
+    if image.shape == (60, 80) and image.dtype.kind in "biuf":
+        if image.dtype.kind == "f" and not np.isfinite(image).all():
+            raise ValueError('options["goal"]: a change image with NaN or infinite pixels')
+        return np.packbits(image != 0, axis=-1).tobytes()
+    raise ValueError(
+        f'options["goal"]: an image of shape {image.shape} ({image.dtype}): give a sphere\'s change image '
+        "as the observation gives it (uint8 (60, 10), packed) or as a (60, 80) map (nonzero: changed)"
+    )
+
+
+def _goal_option(goal: Any, match, name: str = 'options["goal"]') -> Optional[int]:
+    """A goal: None, a sphere by name or index, or (with ``match``, which names its sphere) its change image."""
+    if goal is None:
+        return None
+    if isinstance(goal, np.ndarray) and goal.ndim > 0 and match is not None:
+        return int(match(_packed_image(goal)))
+    if isinstance(goal, np.ndarray) and goal.ndim == 0:
+        goal = goal.item()
+    image = " or a change image" if match is not None else ""
+    if isinstance(goal, str):
+        if goal in _SPHERES:
+            return _SPHERES[goal]
+        raise ValueError(f'{name}={goal!r}: give "left", "centre" or "right" (or 0, 1, 2{image}), or None')
+    if isinstance(goal, (bool, np.bool_)) or not isinstance(goal, (int, np.integer)):
+        raise TypeError(f'{name}={goal!r}: give "left", "centre" or "right" (or 0, 1, 2{image}), or None')
+    if not 0 <= int(goal) <= 2:
+        raise ValueError(f"{name}={goal}: the goals are the spheres 0 (left), 1 (centre), 2 (right)")
+    return int(goal)
+
+
+def _context_option(context: Any) -> Optional[int]:
+    """A reset's context: None (drawn), an int 0..511 or a string such as ``"0b000000111"``."""
+    if context is None:
+        return None
+    if isinstance(context, str):
+        text = context.strip().replace("_", "")
+        try:
+            if text[:2].lower() == "0b":
+                value = int(text[2:], 2)
+            elif text[:2].lower() == "0x":
+                value = int(text[2:], 16)
+            else:
+                value = int(text)
+        except ValueError:
+            raise ValueError(f'options["context"]={context!r}: give 0..511 or a string such as "0b000000111"') from None
+    elif isinstance(context, (bool, np.bool_)) or not isinstance(context, (int, np.integer)):
+        raise TypeError(f'options["context"]={context!r}: give None, an int in 0..511 or a string such as "0b000000111"')
+    else:
+        value = int(context)
+    if not 0 <= value <= 511:
+        raise ValueError(f'options["context"]={context!r}: contexts are 0..511 (bit i = obstacle i present)')
+    return value
+
+
+def _per_env(name: str, value: Any, n: int, parse, image_ndim: int = 2) -> Optional[list]:
+    """An option given once for every env or once per env (a sequence of ``n``), as ints (-1: none)."""
+    if value is None:
+        return None
+    one = isinstance(value, (str, int, np.integer)) and not isinstance(value, (bool, np.bool_))
+    if isinstance(value, np.ndarray):
+        one = value.ndim == 0 or (name == "goal" and value.ndim == image_ndim)
+    if one:
+        v = parse(value.item() if isinstance(value, np.ndarray) and value.ndim == 0 else value)
+        return [-1 if v is None else v] * n
+    try:
+        values = list(value)
+    except TypeError:
+        values = [value] * n  # not a sequence: parse names what is wrong with it
+    if len(values) != n:
+        raise ValueError(f'options["{name}"]: give one value for every env or {n}, one per env (got {len(values)})')
+    return [-1 if (v := parse(x)) is None else v for x in values]
+
+
+def _reset_options(options: Optional[dict], n: int, match, env_id: str, extra: tuple = ()):
+    """``options``' contexts and goals, one per env (-1: the env's own), or None; an unknown key is an error."""
+    options = dict(options or {})
+    unknown = sorted(set(options) - set(_OPTIONS) - set(extra))
+    if unknown:
+        raise ValueError(f"options {unknown}: {env_id} takes {list(_OPTIONS + extra)}")
+    contexts = _per_env("context", options.get("context"), n, _context_option)
+    goals = _per_env("goal", options.get("goal"), n, lambda g: _goal_option(g, match))
+    return contexts, goals
 
 
 def _config_args(config: Union[str, "os.PathLike[str]", Mapping[str, Any], None]) -> dict:
@@ -190,7 +300,7 @@ def _observation_space(worlds: _cgrail.Worlds, change_map: bool) -> spaces.Dict:
         "obstacles": spaces.MultiBinary(9),
     }
     if change_map:
-        d["change"] = spaces.Box(0.0, 1.0, (60, 80), np.float64)
+        d["change"] = spaces.Box(0, 255, CHANGE_SHAPE, np.uint8)
     return spaces.Dict(d)
 
 
@@ -199,7 +309,7 @@ class ReachEnv(gym.Env):
 
     Parameters: ``goal`` ("left", "centre", "right"), ``arm`` ("left",
     "right"), ``context`` (None, 0..511 or "0b..."), ``config`` (TOML path
-    or mapping), ``change_map`` (add the 80x60 change map),
+    or mapping), ``change_map`` (add the packed 80x60 change map),
     ``timeout_truncates`` (report the step limit as truncated only, not
     terminated), ``render_mode`` (None, "rgb_array", or "human" with pygame).
     """
@@ -228,19 +338,21 @@ class ReachEnv(gym.Env):
         self.max_steps = self._worlds.max_steps
 
     def _split(self, batch) -> Tuple[dict, tuple, dict]:
-        joints, obstacles, change, reward, term, trunc, context, steps, sphere, obstacle = batch
+        joints, obstacles, change, reward, term, trunc, context, steps, goal, sphere, obstacle = batch
         obs = {"joints": joints[0], "obstacles": obstacles[0]}
         if self._change:
             obs["change"] = change[0]
         info = {
             "context": int(context[0]),
             "steps": int(steps[0]),
+            "goal": int(goal[0]),
             "sphere": int(sphere[0]),
             "obstacle": int(obstacle[0]),
         }
         return obs, (float(reward[0]), bool(term[0]), bool(trunc[0])), info
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        contexts, goals = _reset_options(options, 1, self._worlds.goal_of_image, ENV_ID)
         if seed is not None:
             seed = _check_seed(seed)
         super().reset(seed=seed)
@@ -248,7 +360,7 @@ class ReachEnv(gym.Env):
             self._worlds.seed(0, seed)
         elif not self._worlds.seeded(0):
             self._worlds.seed(0, int(self.np_random.integers(0, 2**63)))
-        obs, _, info = self._split(self._worlds.reset())
+        obs, _, info = self._split(self._worlds.reset(None, contexts, goals))
         if self._window is not None:
             self._window.show(self._worlds.render(0))
         return obs, info
@@ -266,6 +378,11 @@ class ReachEnv(gym.Env):
         if self.render_mode == "rgb_array":
             return self._worlds.render(0)
         return None
+
+    @property
+    def goal_images(self) -> np.ndarray:
+        """Every sphere's change image (left, centre, right), packed as the observation's: uint8 (3, 60, 10)."""
+        return self._worlds.goal_images
 
     def close(self):
         if self._window is not None:
@@ -317,8 +434,11 @@ class ReachVectorEnv(VectorEnv):
 
     ``reset(seed=s)`` seeds env ``i`` with ``s + i`` (or give a list of
     seeds); ``options={"reset_mask": mask}`` resets only where the mask is
-    true. Infos: ``context``, ``steps``, ``sphere``, ``obstacle`` as int64
-    arrays, each with its ``_key`` mask. ``render()`` is one uint8 array
+    true. ``"goal"`` and ``"context"`` take one value for every env (as
+    ``SyncVectorEnv`` passes its options to each) or a sequence of one per
+    env (a (N, 60, 10) array: a change image per env). Infos: ``context``,
+    ``steps``, ``goal``, ``sphere``, ``obstacle`` as int64 arrays, each with
+    its ``_key`` mask. ``render()`` is one uint8 array
     (N, 60, 80, 3) of every env's camera image (iterating it gives the
     frames, as ``SyncVectorEnv``'s tuple does).
 
@@ -378,12 +498,12 @@ class ReachVectorEnv(VectorEnv):
 
     def _split(self, batch, mask: Optional[np.ndarray] = None):
         """Observations, rewards, flags and infos (for a partial reset, infos only where ``mask``)."""
-        joints, obstacles, change, reward, term, trunc, context, steps, sphere, obstacle = batch
+        joints, obstacles, change, reward, term, trunc, context, steps, goal, sphere, obstacle = batch
         obs = {"joints": joints, "obstacles": obstacles}
         if self._change:
             obs["change"] = change
         info = {}
-        for key, value in zip(_INFO_KEYS, (context, steps, sphere, obstacle)):
+        for key, value in zip(_INFO_KEYS, (context, steps, goal, sphere, obstacle)):
             if mask is None:
                 info[key], info["_" + key] = value, np.ones(self.num_envs, dtype=bool)
             else:
@@ -392,6 +512,7 @@ class ReachVectorEnv(VectorEnv):
 
     def reset(self, *, seed=None, options: Optional[dict] = None):
         n = self.num_envs
+        contexts, goals = _reset_options(options, n, self._worlds.goal_of_image, ENV_ID, ("reset_mask",))
         mask = None
         if options and "reset_mask" in options:
             mask = np.asarray(options["reset_mask"])
@@ -415,7 +536,7 @@ class ReachVectorEnv(VectorEnv):
                 self._worlds.seed(i, s)
             elif not self._worlds.seeded(i):
                 self._worlds.seed(i, int(self.np_random.integers(0, 2**63)))
-        obs, _, _, _, info = self._split(self._worlds.reset(None if mask is None else mask.tolist()), mask)
+        obs, _, _, _, info = self._split(self._worlds.reset(None if mask is None else mask.tolist(), contexts, goals), mask)
         return obs, info
 
     def step(self, actions):
@@ -452,6 +573,11 @@ class ReachVectorEnv(VectorEnv):
     def threads(self) -> int:
         """The threads that step the worlds."""
         return self._worlds.threads
+
+    @property
+    def goal_images(self) -> np.ndarray:
+        """Every sphere's change image (left, centre, right), packed as the observation's: uint8 (3, 60, 10)."""
+        return self._worlds.goal_images
 
     def get_state(self) -> bytes:
         """Every env's state (worlds, step counts, contexts streams), as bytes."""

@@ -26,7 +26,10 @@
 //!   the contexts stream of a seed (`Stream::new(seed, StreamId::Contexts)`
 //!   and `draw_context_as(world.context_draw)`, as [`cgrail::experiment`]
 //!   draws them), so the contexts of the episodes after `reset(seed=s)` are
-//!   those of the trials of `cgrail record --seed s`.
+//!   those of the trials of `cgrail record --seed s`. A reset may fix its
+//!   episode's context and goal (`reset(options=...)`); autoresets keep the
+//!   task's.
+//! - **Change map**: packed, uint8 (60, 10) per world ([`crate::image`]).
 //!
 //! # Design
 //!
@@ -49,11 +52,12 @@
 //!   per world, the seed and position of its contexts stream, the context,
 //!   both arms' joints, the lit spheres and the episode's step count.
 
+use crate::image::{self, GoalImages, PACKED};
 use cgrail::percept::ChangeMap;
 use cgrail::rng::{Stream, StreamId, StreamState};
 use cgrail::sim::{
-    Arm, ContextDraw, Frame, HEIGHT, N_CONTEXTS, N_OBSTACLES, N_SPHERES, PIXELS, PixelClass, Touch,
-    WIDTH, World, draw_context_as,
+    Arm, ContextDraw, Frame, HEIGHT, N_CONTEXTS, N_OBSTACLES, N_SPHERES, PixelClass, Touch, WIDTH,
+    World, draw_context_as,
 };
 use numpy::ndarray::{Array1, Array2, Array3, Array4};
 use numpy::{PyArray1, PyArray2, PyArray3, PyArray4, PyReadonlyArray2};
@@ -118,10 +122,15 @@ struct Slot {
     seed: u64,
     /// Steps taken in this episode.
     steps: u32,
+    /// The sphere this episode pursues (the task's, unless its reset declared another).
+    goal: u8,
     /// Whether an episode is running (reset called and not ended).
     running: bool,
     /// Whether the episode ended (the next autoreset step resets).
     ended: bool,
+    /// The change map of the episode's last step, if it lit a sphere (the
+    /// world's observation until its next reset).
+    change: Option<ChangeMap>,
 }
 
 /// What one step of one world gave.
@@ -134,22 +143,31 @@ struct Outcome {
     obstacle: i8,
 }
 
+/// What one reset of one world may fix for its episode (else the task's).
+#[derive(Clone, Copy, Debug, Default)]
+struct EpisodeOptions {
+    context: Option<u16>,
+    goal: Option<u8>,
+}
+
 impl Task {
-    fn reset(&self, slot: &mut Slot) -> Result<(), &'static str> {
-        let context = match (self.context, slot.stream.as_mut()) {
+    fn reset(&self, slot: &mut Slot, opts: EpisodeOptions) -> Result<(), &'static str> {
+        let context = match (opts.context.or(self.context), slot.stream.as_mut()) {
             (Some(c), _) => c,
             (None, Some(s)) => draw_context_as(self.draw, s),
             (None, None) => return Err("not seeded"),
         };
         slot.world.reset(context);
+        slot.goal = opts.goal.unwrap_or(self.goal);
+        slot.change = None;
         slot.steps = 0;
         slot.running = true;
         slot.ended = false;
         Ok(())
     }
 
-    /// One step of `slot` with action `a`; the change map if the step lit a sphere.
-    fn step(&self, slot: &mut Slot, a: &[f32; 4]) -> (Outcome, Option<ChangeMap>) {
+    /// One step of `slot` with action `a` (the change map, if it lit a sphere, kept in the slot).
+    fn step(&self, slot: &mut Slot, a: &[f32; 4]) -> Outcome {
         let delta: [f64; 4] = std::array::from_fn(|j| f64::from(a[j]) * self.max_delta[j]);
         let r = slot.world.step(self.arm, delta);
         slot.steps += 1;
@@ -162,7 +180,7 @@ impl Task {
             Some(Touch::Sphere(i)) => {
                 o.sphere = i as i8;
                 o.terminated = true;
-                o.reward = if i == self.goal {
+                o.reward = if i == slot.goal {
                     self.reward_goal
                 } else {
                     self.reward_other_sphere
@@ -190,7 +208,8 @@ impl Task {
             slot.running = false;
             slot.ended = true;
         }
-        (o, r.change)
+        slot.change = r.change;
+        o
     }
 }
 
@@ -199,12 +218,14 @@ struct Batch {
     n: usize,
     joints: Vec<f64>,
     obstacles: Vec<i8>,
-    change: Option<Vec<f64>>,
+    /// Packed maps ([`image`]), [`PACKED`] bytes per world.
+    change: Option<Vec<u8>>,
     reward: Vec<f64>,
     terminated: Vec<bool>,
     truncated: Vec<bool>,
     context: Vec<i64>,
     steps: Vec<i64>,
+    goal: Vec<i64>,
     sphere: Vec<i64>,
     obstacle: Vec<i64>,
 }
@@ -215,31 +236,36 @@ impl Batch {
             n,
             joints: vec![0.0; n * 4],
             obstacles: vec![0; n * N_OBSTACLES],
-            change: change_map.then(|| vec![0.0; n * PIXELS]),
+            change: change_map.then(|| vec![0; n * PACKED]),
             reward: vec![0.0; n],
             terminated: vec![false; n],
             truncated: vec![false; n],
             context: vec![0; n],
             steps: vec![0; n],
+            goal: vec![0; n],
             sphere: vec![-1; n],
             obstacle: vec![-1; n],
         }
     }
 
     /// The batches of consecutive runs of worlds, as one.
-    fn concat(parts: Vec<Batch>) -> Batch {
+    fn concat(mut parts: Vec<Batch>) -> Batch {
+        if parts.len() == 1 {
+            return parts.pop().expect("one part");
+        }
         let n = parts.iter().map(|b| b.n).sum();
         let change = parts[0].change.is_some();
         let mut out = Batch {
             n,
             joints: Vec::with_capacity(n * 4),
             obstacles: Vec::with_capacity(n * N_OBSTACLES),
-            change: change.then(|| Vec::with_capacity(n * PIXELS)),
+            change: change.then(|| Vec::with_capacity(n * PACKED)),
             reward: Vec::with_capacity(n),
             terminated: Vec::with_capacity(n),
             truncated: Vec::with_capacity(n),
             context: Vec::with_capacity(n),
             steps: Vec::with_capacity(n),
+            goal: Vec::with_capacity(n),
             sphere: Vec::with_capacity(n),
             obstacle: Vec::with_capacity(n),
         };
@@ -254,6 +280,7 @@ impl Batch {
             out.truncated.extend(b.truncated);
             out.context.extend(b.context);
             out.steps.extend(b.steps);
+            out.goal.extend(b.goal);
             out.sphere.extend(b.sphere);
             out.obstacle.extend(b.obstacle);
         }
@@ -270,6 +297,7 @@ impl Batch {
         }
         self.context[i] = i64::from(c);
         self.steps[i] = i64::from(slot.steps);
+        self.goal[i] = i64::from(slot.goal);
         if let Some(o) = o {
             self.reward[i] = o.reward;
             self.terminated[i] = o.terminated;
@@ -281,15 +309,12 @@ impl Batch {
 
     fn set_change(&mut self, i: usize, map: &ChangeMap) {
         if let Some(ch) = self.change.as_mut() {
-            let v = map.value();
-            for p in map.active() {
-                ch[PIXELS * i + p] = v;
-            }
+            image::pack_into(map, &mut ch[PACKED * i..PACKED * (i + 1)]);
         }
     }
 
     /// `(joints, obstacles, change or None, reward, terminated, truncated,
-    /// context, steps, sphere, obstacle)` as numpy arrays.
+    /// context, steps, goal, sphere, obstacle)` as numpy arrays.
     fn into_py(self, py: Python<'_>) -> PyResult<Py<PyAny>> {
         let n = self.n;
         let shape = |e: numpy::ndarray::ShapeError| PyRuntimeError::new_err(e.to_string());
@@ -304,7 +329,7 @@ impl Batch {
         let change = match self.change {
             Some(v) => Some(PyArray3::from_owned_array(
                 py,
-                Array3::from_shape_vec((n, HEIGHT, WIDTH), v).map_err(shape)?,
+                Array3::from_shape_vec((n, HEIGHT, image::ROW_BYTES), v).map_err(shape)?,
             )),
             None => None,
         };
@@ -317,6 +342,7 @@ impl Batch {
             PyArray1::from_owned_array(py, Array1::from_vec(self.truncated)),
             PyArray1::from_owned_array(py, Array1::from_vec(self.context)),
             PyArray1::from_owned_array(py, Array1::from_vec(self.steps)),
+            PyArray1::from_owned_array(py, Array1::from_vec(self.goal)),
             PyArray1::from_owned_array(py, Array1::from_vec(self.sphere)),
             PyArray1::from_owned_array(py, Array1::from_vec(self.obstacle)),
         );
@@ -328,10 +354,10 @@ impl Batch {
 ///
 /// Python builds it through `cgrail.envs`; every method returns numpy
 /// arrays with one row per world: `(joints (n, 4) float64, obstacles (n, 9)
-/// int8, change (n, 60, 80) float64 or None, reward (n,) float64,
-/// terminated (n,) bool, truncated (n,) bool, context, steps, sphere,
-/// obstacle (n,) int64)`; `sphere` and `obstacle` are the touched object's
-/// index, -1 for none.
+/// int8, change (n, 60, 10) uint8 (the packed map of [`image`]) or None,
+/// reward (n,) float64, terminated (n,) bool, truncated (n,) bool, context,
+/// steps, goal, sphere, obstacle (n,) int64)`; `sphere` and `obstacle` are
+/// the touched object's index, -1 for none.
 #[pyclass(module = "cgrail._cgrail")]
 pub struct Worlds {
     task: Task,
@@ -341,6 +367,7 @@ pub struct Worlds {
     /// The threads that step the worlds (None: one).
     pool: Option<std::sync::Arc<rayon::ThreadPool>>,
     threads: usize,
+    images: GoalImages,
 }
 
 /// One world's state in [`State`].
@@ -352,8 +379,10 @@ struct SlotState {
     joints: [[f64; 4]; 2],
     lit: [bool; N_SPHERES],
     steps: u32,
+    goal: u8,
     running: bool,
     ended: bool,
+    change: Option<ChangeMap>,
 }
 
 /// What [`Worlds::get_state`] saves: everything that decides what comes next.
@@ -366,7 +395,7 @@ struct State {
 
 /// The thread pool for `threads` (None for one thread): `threads - 1`
 /// workers, the calling thread being the other.
-fn pool(threads: usize) -> PyResult<Option<std::sync::Arc<rayon::ThreadPool>>> {
+pub(crate) fn pool(threads: usize) -> PyResult<Option<std::sync::Arc<rayon::ThreadPool>>> {
     if threads <= 1 {
         return Ok(None);
     }
@@ -379,7 +408,7 @@ fn pool(threads: usize) -> PyResult<Option<std::sync::Arc<rayon::ThreadPool>>> {
 
 /// The threads to use when `threads=None`: a core per [`AUTO_CHUNK`] worlds,
 /// at most every core.
-fn auto_threads(n: usize) -> usize {
+pub(crate) fn auto_threads(n: usize) -> usize {
     let cores = std::thread::available_parallelism().map_or(1, |c| c.get());
     cores.min(n / AUTO_CHUNK).max(1)
 }
@@ -394,7 +423,7 @@ fn parse_arm(arm: &str) -> PyResult<Arm> {
     }
 }
 
-fn parse_goal(goal: &Bound<'_, PyAny>) -> PyResult<u8> {
+pub(crate) fn parse_goal(goal: &Bound<'_, PyAny>) -> PyResult<u8> {
     if let Ok(s) = goal.extract::<String>() {
         return match s.as_str() {
             "left" => Ok(0),
@@ -439,6 +468,50 @@ fn parse_context(context: Option<&Bound<'_, PyAny>>) -> PyResult<Option<u16>> {
     }
 }
 
+/// Run `f` on each run of consecutive `slots` (its first index, its slots,
+/// their actions): with a `pool`, in runs of at least [`MIN_CHUNK`] over
+/// `threads` threads, the first run on the calling thread and the others on
+/// the pool's; the runs' results in order (one without a pool).
+pub(crate) fn each_run<S, A, B, E, F>(
+    pool: Option<&rayon::ThreadPool>,
+    threads: usize,
+    slots: &mut [S],
+    acts: Option<&[A]>,
+    f: F,
+) -> Result<Vec<B>, E>
+where
+    S: Send,
+    A: Sync,
+    B: Send,
+    E: Send,
+    F: Fn(usize, &mut [S], Option<&[A]>) -> Result<B, E> + Sync,
+{
+    let n = slots.len();
+    let Some(pool) = pool else {
+        return Ok(vec![f(0, slots, acts)?]);
+    };
+    let chunk = n.div_ceil(threads).max(MIN_CHUNK);
+    let mut parts: Vec<Option<Result<B, E>>> = Vec::new();
+    parts.resize_with(n.div_ceil(chunk), || None);
+    let f = &f;
+    pool.in_place_scope(|s| {
+        let mut runs = slots.chunks_mut(chunk).zip(parts.iter_mut()).enumerate();
+        let mine = runs.next();
+        for (k, (run, out)) in runs {
+            let first = k * chunk;
+            let a = acts.map(|a| &a[first..first + run.len()]);
+            s.spawn(move |_| *out = Some(f(first, run, a)));
+        }
+        if let Some((_, (run, out))) = mine {
+            *out = Some(f(0, run, acts.map(|a| &a[..run.len()])));
+        }
+    });
+    parts
+        .into_iter()
+        .map(|p| p.expect("every run was stepped"))
+        .collect()
+}
+
 impl Worlds {
     /// Run `f` on each run of consecutive worlds (its first index, its
     /// slots, their actions): the first run on the calling thread, the
@@ -447,35 +520,14 @@ impl Worlds {
     where
         F: Fn(usize, &Task, &mut [Slot], Option<&[[f32; 4]]>) -> Result<Batch, usize> + Sync,
     {
-        let n = self.slots.len();
         let task = &self.task;
-        let Some(pool) = self.pool.as_ref() else {
-            return f(0, task, &mut self.slots, acts);
-        };
-        let chunk = n.div_ceil(self.threads).max(MIN_CHUNK);
-        let mut parts: Vec<Option<Result<Batch, usize>>> = Vec::new();
-        parts.resize_with(n.div_ceil(chunk), || None);
-        let f = &f;
-        pool.in_place_scope(|s| {
-            let mut runs = self
-                .slots
-                .chunks_mut(chunk)
-                .zip(parts.iter_mut())
-                .enumerate();
-            let mine = runs.next();
-            for (k, (run, out)) in runs {
-                let first = k * chunk;
-                let a = acts.map(|a| &a[first..first + run.len()]);
-                s.spawn(move |_| *out = Some(f(first, task, run, a)));
-            }
-            if let Some((_, (run, out))) = mine {
-                *out = Some(f(0, task, run, acts.map(|a| &a[..run.len()])));
-            }
-        });
-        let parts = parts
-            .into_iter()
-            .map(|p| p.expect("every run was stepped"))
-            .collect::<Result<Vec<Batch>, usize>>()?;
+        let parts = each_run(
+            self.pool.as_deref(),
+            self.threads,
+            &mut self.slots,
+            acts,
+            |first, run, acts| f(first, task, run, acts),
+        )?;
         Ok(Batch::concat(parts))
     }
 
@@ -595,13 +647,16 @@ impl Worlds {
             time_limit,
             change_map,
         };
+        let images = GoalImages::new(&world);
         let slot = Slot {
             world,
             stream: None,
             seed: 0,
             steps: 0,
+            goal,
             running: false,
             ended: false,
+            change: None,
         };
         let threads = threads.unwrap_or_else(|| auto_threads(n));
         Ok(Worlds {
@@ -610,6 +665,7 @@ impl Worlds {
             config: cfg.to_toml(),
             pool: pool(threads)?,
             threads,
+            images,
         })
     }
 
@@ -632,8 +688,10 @@ impl Worlds {
                 joints: [s.world.joints(Arm::Left), s.world.joints(Arm::Right)],
                 lit: s.world.lit(),
                 steps: s.steps,
+                goal: s.goal,
                 running: s.running,
                 ended: s.ended,
+                change: s.change.clone(),
             })
             .collect();
         let state = State {
@@ -675,8 +733,10 @@ impl Worlds {
                 _ => None,
             };
             slot.steps = s.steps;
+            slot.goal = s.goal;
             slot.running = s.running;
             slot.ended = s.ended;
+            slot.change = s.change;
         }
         Ok(())
     }
@@ -727,6 +787,7 @@ impl Worlds {
             config: self.config.clone(),
             pool: self.pool.clone(),
             threads: self.threads,
+            images: self.images.clone(),
         }
     }
 
@@ -771,6 +832,18 @@ impl Worlds {
         self.task.goal
     }
 
+    /// Every sphere's change image, packed: uint8 (3, 60, 10) (`crate::image`).
+    #[getter]
+    fn goal_images<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray3<u8>> {
+        self.images.packed(py)
+    }
+
+    /// The sphere (0, 1, 2) whose change image the packed map `packed`
+    /// (600 bytes) is; a `ValueError` saying why when it is none's.
+    fn goal_of_image(&self, packed: &[u8]) -> PyResult<u8> {
+        goal_of_image(&self.images, packed)
+    }
+
     /// Whether world `i` has a contexts stream.
     fn seeded(&self, i: usize) -> PyResult<bool> {
         self.check_index(i)?;
@@ -787,9 +860,17 @@ impl Worlds {
     }
 
     /// Start a new episode in every world where `mask` (default: all) is
-    /// true; the batch holds every world's current observation.
-    #[pyo3(signature = (mask=None))]
-    fn reset(&mut self, py: Python<'_>, mask: Option<Vec<bool>>) -> PyResult<Py<PyAny>> {
+    /// true, in world `i`'s `contexts[i]` and pursuing `goals[i]` where
+    /// given (-1: the task's); the batch holds every world's current
+    /// observation.
+    #[pyo3(signature = (mask=None, contexts=None, goals=None))]
+    fn reset(
+        &mut self,
+        py: Python<'_>,
+        mask: Option<Vec<bool>>,
+        contexts: Option<Vec<i64>>,
+        goals: Option<Vec<i64>>,
+    ) -> PyResult<Py<PyAny>> {
         let n = self.slots.len();
         if let Some(m) = &mask
             && m.len() != n
@@ -799,15 +880,19 @@ impl Worlds {
                 m.len()
             )));
         }
+        let opts = episode_options(n, contexts, goals)?;
         let batch = py.detach(|| {
             self.each_run(None, |first, task, run, _| {
                 let mut b = Batch::new(run.len(), task.change_map);
                 for (k, slot) in run.iter_mut().enumerate() {
                     let i = first + k;
                     if mask.as_ref().is_none_or(|m| m[i]) {
-                        task.reset(slot).map_err(|_| i)?;
+                        task.reset(slot, opts[i]).map_err(|_| i)?;
                     }
                     b.fill(k, task, slot, None);
+                    if let Some(m) = &slot.change {
+                        b.set_change(k, m);
+                    }
                 }
                 Ok(b)
             })
@@ -846,14 +931,15 @@ impl Worlds {
                 for (k, (slot, a)) in run.iter_mut().zip(acts).enumerate() {
                     if !slot.running {
                         // autoreset: the next step after an ended episode resets it.
-                        task.reset(slot).map_err(|_| first + k)?;
+                        task.reset(slot, EpisodeOptions::default())
+                            .map_err(|_| first + k)?;
                         b.fill(k, task, slot, None);
                         continue;
                     }
-                    let (o, change) = task.step(slot, a);
+                    let o = task.step(slot, a);
                     b.fill(k, task, slot, Some(&o));
-                    if let Some(m) = change {
-                        b.set_change(k, &m);
+                    if let Some(m) = &slot.change {
+                        b.set_change(k, m);
                     }
                 }
                 Ok(b)
@@ -897,6 +983,62 @@ impl Worlds {
         }
         PyArray4::from_owned_array(py, img)
     }
+}
+
+/// [`GoalImages::goal_of`] of Python's packed bytes.
+pub(crate) fn goal_of_image(images: &GoalImages, packed: &[u8]) -> PyResult<u8> {
+    if packed.len() != PACKED {
+        return Err(PyValueError::new_err(format!(
+            "a packed change image is {PACKED} bytes, not {}",
+            packed.len()
+        )));
+    }
+    images
+        .goal_of(packed)
+        .map_err(|e| PyValueError::new_err(format!("options[\"goal\"]: {e}")))
+}
+
+/// Per world, the context and goal its reset fixes (`-1`: none; the
+/// Python layer has checked the ranges).
+fn episode_options(
+    n: usize,
+    contexts: Option<Vec<i64>>,
+    goals: Option<Vec<i64>>,
+) -> PyResult<Vec<EpisodeOptions>> {
+    for (name, len) in [
+        ("contexts", contexts.as_ref().map(Vec::len)),
+        ("goals", goals.as_ref().map(Vec::len)),
+    ] {
+        if len.is_some_and(|l| l != n) {
+            return Err(PyValueError::new_err(format!(
+                "{name}: give {n} values, one per world"
+            )));
+        }
+    }
+    let max = N_CONTEXTS as i64 - 1;
+    (0..n)
+        .map(|i| {
+            let context = match contexts.as_ref().map_or(-1, |c| c[i]) {
+                -1 => None,
+                c @ 0.. if c <= max => Some(c as u16),
+                c => {
+                    return Err(PyValueError::new_err(format!(
+                        "context {c} of world {i}: contexts are 0..={max}"
+                    )));
+                }
+            };
+            let goal = match goals.as_ref().map_or(-1, |g| g[i]) {
+                -1 => None,
+                g @ 0.. if g < N_SPHERES as i64 => Some(g as u8),
+                g => {
+                    return Err(PyValueError::new_err(format!(
+                        "goal {g} of world {i}: the goals are 0 (left), 1 (centre), 2 (right)"
+                    )));
+                }
+            };
+            Ok(EpisodeOptions { context, goal })
+        })
+        .collect()
 }
 
 /// The error for world `i` stepped or reset before it had a contexts stream.

@@ -32,6 +32,7 @@
 //! raised.
 
 mod env;
+mod image;
 mod open;
 mod table;
 

@@ -64,6 +64,10 @@ def episodes_of(task):
         yield ep, joints, obs, reward, terminated, truncated, info
 
 
+def env_images(task):
+    return gym.make(ID, arm=task["arm"]).unwrapped.goal_images
+
+
 def test_episodes_equal_the_rust_world_bit_for_bit():
     doc = json.loads(TRAJECTORY.read_text())
     seen = 0
@@ -81,9 +85,12 @@ def test_episodes_equal_the_rust_world_bit_for_bit():
             # registration's TimeLimit also says truncated.
             assert terminated and truncated == ep["timeout"]
             assert (info["sphere"], info["obstacle"]) == (ep["sphere"], ep["obstacle"])
-            assert np.count_nonzero(obs["change"]) == ep["change_pixels"]
+            # The change map comes packed, 8 pixels a byte: unpacked, the (60, 80) map of 0 and 1.
+            assert obs["change"].shape == (60, 10) and obs["change"].dtype == np.uint8
+            change = np.unpackbits(obs["change"], axis=-1)
+            assert change.shape == (60, 80) and int(change.sum()) == ep["change_pixels"]
             if ep["change_pixels"]:
-                assert np.isclose(np.sum(obs["change"] ** 2), 1.0)
+                assert info["sphere"] >= 0 and np.all(change <= np.unpackbits(env_images(task)[info["sphere"]], axis=-1))
             seen += 1
     outcomes = {(e["sphere"] >= 0, e["obstacle"] >= 0, e["timeout"], e["reward"]) for t in doc["tasks"] for e in t["episodes"]}
     assert seen == 16 and len(outcomes) == 4  # goal, another sphere, an obstacle, the step limit

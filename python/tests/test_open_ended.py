@@ -1,11 +1,13 @@
 """cgrail/OpenEnded-v0: the open-ended experiment for an agent of one's own, against the Rust reference."""
 
 import csv
+import warnings
 
 import gymnasium as gym
 import numpy as np
 import pytest
-from gymnasium.utils.env_checker import check_env
+from gymnasium.utils.env_checker import check_env, data_equivalence
+from gymnasium.vector import AutoresetMode
 
 import cgrail
 from cgrail import _cgrail
@@ -23,10 +25,14 @@ def reference_commands(e: int, k: int) -> np.ndarray:
     return a
 
 
-def test_passes_gymnasium_s_checker():
-    env = gym.make("cgrail/OpenEnded-v0")
-    check_env(env.unwrapped)
+@pytest.mark.parametrize("kwargs", [{}, {"change_map": False}, {"goal": "left", "timeout_truncates": True}])
+def test_passes_gymnasium_s_checker_without_a_warning(kwargs):
+    env = gym.make("cgrail/OpenEnded-v0", **kwargs)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # any warning of the checker fails the test
+        check_env(env.unwrapped)
     assert env.spec.max_episode_steps == 800
+    assert ("change" in env.observation_space.spaces) == kwargs.get("change_map", True)
 
 
 def test_time_varying_commands_give_the_rust_reference_s_states_bit_for_bit():
@@ -101,36 +107,88 @@ def test_bad_options_and_actions_are_refused_naming_them():
         OpenEndedEnv(render_mode="rgb_array")
 
 
-def test_the_vector_env_equals_single_envs_with_next_step_autoreset():
-    n, steps = 6, 700
-    goals = [0, 1, 2, None, 0, 2]
-    vec = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n)
-    assert vec.metadata["autoreset_mode"] == gym.vector.AutoresetMode.NEXT_STEP
-    obs, info = vec.reset(seed=11, options={"goal": goals})
-    singles = [OpenEndedEnv() for _ in range(n)]
-    last = [s.reset(seed=11 + i, options={"goal": goals[i]}) for i, s in enumerate(singles)]
-    for i in range(n):
-        assert obs["joints"][i].tolist() == last[i][0]["joints"].tolist()
-        assert info["digest"][i] == last[i][1]["digest"]
-    ended = [False] * n
+def commands(n: int, k: int) -> np.ndarray:
+    """Every env's reference commands at step k (env i as episode i)."""
+    return np.stack([reference_commands(i, k) for i in range(n)])
+
+
+@pytest.mark.parametrize(
+    "mode, kwargs",
+    [
+        (AutoresetMode.NEXT_STEP, {}),
+        (AutoresetMode.NEXT_STEP, {"change_map": False, "goal": "centre"}),
+        (AutoresetMode.SAME_STEP, {}),
+        (AutoresetMode.SAME_STEP, {"goal": 2, "timeout_truncates": True}),
+        ("SameStep", {"max_episode_steps": 60}),
+        (AutoresetMode.NEXT_STEP, {"max_episode_steps": 60, "change_map": False}),
+    ],
+)
+def test_the_vector_env_equals_sync_vector_env_in_every_autoreset_mode(mode, kwargs):
+    n, steps = 5, 900
+    ours = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, autoreset_mode=mode, **kwargs)
+    sync = gym.make_vec(
+        "cgrail/OpenEnded-v0", num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": AutoresetMode(mode)}, **kwargs
+    )
+    assert ours.metadata["autoreset_mode"] == AutoresetMode(mode) == sync.metadata["autoreset_mode"]
+    assert ours.single_observation_space == sync.single_observation_space
+    assert ours.observation_space == sync.observation_space and ours.action_space == sync.action_space
+    options = {"goal": "right"}
+    assert data_equivalence(ours.reset(seed=3, options=options), sync.reset(seed=3, options=options), exact=True)
+    ends, lit = 0, 0
+    for k in range(steps):
+        a, b = ours.step(commands(n, k)), sync.step(commands(n, k))
+        assert data_equivalence(a, b, exact=True), f"step {k}"
+        done = a[2] | a[3]
+        ends += int(done.sum())
+        if "change" in a[0]:  # the lighting step's map: in the observation, or in final_obs (same-step)
+            last = [o["change"] for o in a[4].get("final_obs", [None] * n) if o is not None]
+            lit += sum(int(m.any()) for m in list(a[0]["change"]) + last)
+    assert ends > n
+    if "change" in a[0] and "max_episode_steps" not in kwargs:
+        assert lit > 0
+    # Partial reset with per-env seeds.
+    mask = np.array([True, False, True, False, True])
+    a = ours.reset(seed=[3, 4, 5, 6, 7], options={"reset_mask": mask, "context": 9})
+    b = sync.reset(seed=[3, 4, 5, 6, 7], options={"reset_mask": mask, "context": 9})
+    assert data_equivalence(a, b, exact=True)
+
+
+def test_disabled_autoreset_waits_for_a_masked_reset_that_declares_the_next_goal():
+    # The way to pick every episode's goal: ended envs wait, a masked reset declares their next goal.
+    n, steps = 4, 900
+    mode = AutoresetMode.DISABLED
+    ours = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, autoreset_mode=mode)
+    sync = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, vectorization_mode="sync", vector_kwargs={"autoreset_mode": mode})
+    assert data_equivalence(ours.reset(seed=8), sync.reset(seed=8), exact=True)
     episodes = 0
     for k in range(steps):
-        actions = np.stack([reference_commands(i, k) for i in range(n)])
-        obs, reward, term, trunc, info = vec.step(actions)
-        for i, s in enumerate(singles):
-            if ended[i]:
-                o, inf = s.reset(options={"goal": goals[i]})
-                r, te, tr = 0.0, False, False
-                ended[i] = False
-            else:
-                o, r, te, tr, inf = s.step(actions[i])
-                ended[i] = te or tr
-                episodes += int(ended[i])
-            assert obs["joints"][i].tobytes() == o["joints"].tobytes(), (k, i)
-            assert obs["obstacles"][i].tolist() == o["obstacles"].tolist()
-            assert (reward[i], term[i], trunc[i]) == (r, te, tr), (k, i)
-            assert info["digest"][i] == inf["digest"] and info["context"][i] == inf["context"]
-    assert episodes > n, "episodes ended and the next ones started"
+        a, b = ours.step(commands(n, k)), sync.step(commands(n, k))
+        assert data_equivalence(a, b, exact=True), f"step {k}"
+        done = a[2] | a[3]
+        if done.any():
+            with pytest.raises(RuntimeError, match="episode ended"):
+                ours.step(commands(n, k))
+            options = {"reset_mask": done, "goal": episodes % 3}
+            assert data_equivalence(ours.reset(options=options), sync.reset(options=options), exact=True)
+            episodes += int(done.sum())
+    assert episodes > n
+
+
+def test_many_worlds_step_on_threads_with_the_same_bytes_as_one():
+    n, steps = 300, 400
+    one = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, threads=1)
+    two = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, threads=2)
+    assert (one.unwrapped.threads, two.unwrapped.threads) == (1, 2)
+    assert data_equivalence(one.reset(seed=7), two.reset(seed=7), exact=True)
+    ends = 0
+    for k in range(steps):
+        a, b = one.step(commands(n, k)), two.step(commands(n, k))
+        assert data_equivalence(a, b, exact=True), f"step {k}"
+        ends += int(np.sum(a[2] | a[3]))
+    assert ends > 10
+    with pytest.raises(ValueError, match="threads=0"):
+        gym.make_vec("cgrail/OpenEnded-v0", num_envs=2, threads=0)
+    assert gym.make_vec("cgrail/OpenEnded-v0", num_envs=2048, threads=None).unwrapped.threads >= 1
 
 
 def test_the_vector_env_refuses_bad_shapes_and_options():
@@ -139,6 +197,16 @@ def test_the_vector_env_refuses_bad_shapes_and_options():
         vec.reset(seed=0, options={"goal": [0, 1]})
     with pytest.raises(ValueError, match=r"options \['gaol'\]"):
         vec.reset(seed=0, options={"gaol": 1})
+    with pytest.raises(RuntimeError, match="never reset"):
+        vec.step(np.zeros((3, 2, 4), np.float32))
     vec.reset(seed=0)
     with pytest.raises(ValueError, match=r"give \(3, 2, 4\)"):
         vec.step(np.zeros((3, 4), np.float32))
+    with pytest.raises(ValueError, match="2 seeds for 3"):
+        vec.reset(seed=[1, 2])
+    with pytest.raises(ValueError, match="reset_mask"):
+        vec.reset(options={"reset_mask": [True]})
+    with pytest.raises(ValueError, match="autoreset_mode='sometimes'"):
+        gym.make_vec("cgrail/OpenEnded-v0", num_envs=2, autoreset_mode="sometimes")
+    with pytest.raises(ValueError, match="goal='up'"):
+        gym.make_vec("cgrail/OpenEnded-v0", num_envs=2, goal="up")
