@@ -471,10 +471,24 @@ struct OpenBatch {
 }
 
 impl OpenBatch {
+    /// An empty batch with room for `n` worlds.
     fn new(n: usize, change_map: bool) -> Self {
         OpenBatch {
+            n: 0,
+            joints: Vec::with_capacity(n * 8),
+            lit: Vec::with_capacity(n * 3),
+            obstacles: Vec::with_capacity(n * 9),
             change: change_map.then(|| Vec::with_capacity(n * PACKED)),
-            ..OpenBatch::default()
+            reward: Vec::with_capacity(n),
+            terminated: Vec::with_capacity(n),
+            truncated: Vec::with_capacity(n),
+            context: Vec::with_capacity(n),
+            steps: Vec::with_capacity(n),
+            goal: Vec::with_capacity(n),
+            arm: Vec::with_capacity(n),
+            sphere: Vec::with_capacity(n),
+            obstacle: Vec::with_capacity(n),
+            digest: Vec::with_capacity(n),
         }
     }
 
@@ -523,7 +537,8 @@ impl OpenBatch {
         if parts.len() == 1 {
             return parts.pop().expect("one part");
         }
-        let mut out = OpenBatch::new(0, parts[0].change.is_some());
+        let total = parts.iter().map(|b| b.n).sum();
+        let mut out = OpenBatch::new(total, parts[0].change.is_some());
         for b in parts {
             out.n += b.n;
             out.joints.extend(b.joints);
