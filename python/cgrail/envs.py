@@ -22,7 +22,7 @@ steps have passed. Every step runs in Rust (``cgrail::sim::World``).
   lights a sphere (the episode's last). ``np.unpackbits(obs["change"],
   axis=-1)`` is the (60, 80) map of 0 and 1 (on a batch too); the paper's
   map, norm 1, is ``m / np.sqrt(m.sum())``. Packed, it costs the vector
-  env a few percent; the dense float64 map it replaces made it 3.9 times
+  env 3 to 6%; the dense float64 map it replaces made it about 4 times
   slower (``python/benches/change_map_steps.py``).
 - **Action**: ``Box(-1, 1, (4,), float32)``; joint ``j`` moves by
   ``a[j] * max_delta[j]`` radians (``world.max_delta_deg`` times
@@ -503,9 +503,10 @@ class ReachVectorEnv(VectorEnv):
         if self._change:
             obs["change"] = change
         info = {}
+        every = np.ones(self.num_envs, dtype=bool) if mask is None else None  # one fresh mask for every key
         for key, value in zip(_INFO_KEYS, (context, steps, goal, sphere, obstacle)):
             if mask is None:
-                info[key], info["_" + key] = value, np.ones(self.num_envs, dtype=bool)
+                info[key], info["_" + key] = value, every
             else:
                 info[key], info["_" + key] = np.where(mask, value, 0), mask.copy()
         return obs, reward, term, trunc, info

@@ -27,7 +27,7 @@ step for step).
   episode's last step when it lit a sphere. ``np.unpackbits(obs["change"],
   axis=-1)`` is the (60, 80) map of 0 and 1 (on a batch too); the paper's
   map, norm 1, is ``m / np.sqrt(m.sum())``. ``change_map=False`` leaves it
-  out (it costs the vector env a few percent:
+  out (it costs the vector env 0 to 5%:
   ``python/benches/change_map_steps.py``).
 - **Action**: ``Box(-1, 1, (2, 4), float32)``, both arms' commands; joint
   ``j`` moves by ``a[j] * max_delta[j]`` radians (0.75 degrees by default,
@@ -308,9 +308,10 @@ class OpenEndedVectorEnv(VectorEnv):
         if self._change:
             obs["change"] = change
         info = {}
+        every = np.ones(self.num_envs, dtype=bool) if mask is None else None  # one fresh mask for every key
         for key, value in zip(_INFO_KEYS, values):
             if mask is None:
-                info[key], info["_" + key] = value, np.ones(self.num_envs, dtype=bool)
+                info[key], info["_" + key] = value, every
             else:
                 info[key], info["_" + key] = np.where(mask, value, value.dtype.type(0)), mask.copy()
         return obs, reward, term, trunc, info

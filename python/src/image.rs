@@ -25,8 +25,8 @@
 //! # Design
 //!
 //! The dense float64 map (37.5 KiB per world per step, almost always zero)
-//! made `Reach-v0`'s vector env 3.9 times slower; the packed map is 600
-//! bytes and costs a few percent (`python/benches/change_map_steps.py`).
+//! made `Reach-v0`'s vector env about 4 times slower; the packed map is
+//! 600 bytes and costs it 3 to 6% (`python/benches/change_map_steps.py`).
 
 use cgrail::sim::{ArmPose, ChangeMap, Frame, HEIGHT, N_SPHERES, PIXELS, WIDTH, World};
 use numpy::PyArray2;
