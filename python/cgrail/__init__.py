@@ -490,9 +490,18 @@ def _register_envs() -> None:
     except ImportError:
         return
     from . import envs, open_ended
+    from .record import RecordTrials
 
     envs.register()
     open_ended.register()
+    globals()["RecordTrials"] = RecordTrials
+    __all__.append("RecordTrials")
+
+
+def __getattr__(name: str) -> Any:
+    if name == "RecordTrials":
+        raise AttributeError("cgrail.RecordTrials needs Gymnasium: pip install gymnasium")
+    raise AttributeError(f"module 'cgrail' has no attribute {name!r}")
 
 
 _register_envs()

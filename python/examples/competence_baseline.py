@@ -161,7 +161,7 @@ def main(argv=None) -> int:
         doc = cgrail.evaluate(agent.policy, args.episodes, name="competence-baseline", trials=args.trials)
         with open(args.eval, "w") as f:
             json.dump(doc, f, indent=2)
-        perf = [round(g["success"], 3) for g in doc["evaluations"][0]["goals"]]
+        perf = [round(g["success_all"], 3) for g in doc["evaluations"][0]["goals"]]
         print(f"evaluated over 512 contexts x 3 goals x {args.episodes}: success L/C/R {perf}; wrote {args.eval}")
     return 0
 

@@ -8,6 +8,7 @@
 
 use crate::image::{self, GoalImages, PACKED};
 use cgrail::open::{End, OpenEnded, Reset};
+use cgrail::record::outside::Recorder;
 use cgrail::sim::{HEIGHT, Touch};
 use numpy::ndarray::{Array1, Array2};
 use numpy::{PyArray1, PyArray2, PyReadonlyArray2};
@@ -22,12 +23,51 @@ type ResetOut<'py> = (
     u64,
 );
 
-/// One open-ended world (see the module doc).
+/// One open-ended world (see the module doc), recording its episodes
+/// when asked ([`OpenWorld::record_to`]).
 #[pyclass(module = "cgrail._cgrail")]
 pub struct OpenWorld {
     config: cgrail::Config,
-    env: Option<OpenEnded>,
+    env: Option<Driver>,
     images: GoalImages,
+    /// A recording asked for, to start at the next seed: path, system, force.
+    pending: Option<(std::path::PathBuf, String, bool)>,
+}
+
+/// The world, bare or driven by a recorder (in a mutex: its zstd and lz4
+/// contexts are `Send` but not `Sync`, as a Python class must be).
+enum Driver {
+    Bare(Box<OpenEnded>),
+    Recording(Box<std::sync::Mutex<Recorder>>),
+}
+
+impl Driver {
+    /// The recorder (a poisoned lock still holds it: nothing panics while
+    /// holding it but the recorder's own code).
+    fn recorder(m: &mut std::sync::Mutex<Recorder>) -> &mut Recorder {
+        m.get_mut().unwrap_or_else(|p| p.into_inner())
+    }
+
+    fn env(&mut self) -> &OpenEnded {
+        match self {
+            Driver::Bare(e) => e,
+            Driver::Recording(r) => Driver::recorder(r).env(),
+        }
+    }
+
+    fn reset(&mut self, opts: Reset) -> cgrail::Result<u16> {
+        match self {
+            Driver::Bare(e) => e.reset(opts),
+            Driver::Recording(r) => Driver::recorder(r).reset(opts),
+        }
+    }
+
+    fn step(&mut self, c: &cgrail::open::Commands) -> cgrail::Result<cgrail::open::Step> {
+        match self {
+            Driver::Bare(e) => e.step(c),
+            Driver::Recording(r) => Driver::recorder(r).step(c),
+        }
+    }
 }
 
 fn joints<'py>(py: Python<'py>, env: &OpenEnded) -> PyResult<Bound<'py, PyArray2<f64>>> {
@@ -47,10 +87,24 @@ fn lit<'py>(py: Python<'py>, env: &OpenEnded) -> Bound<'py, PyArray1<i8>> {
 }
 
 impl OpenWorld {
-    fn env(&mut self) -> PyResult<&mut OpenEnded> {
+    fn env(&mut self) -> PyResult<&mut Driver> {
+        if self.pending.is_some() {
+            return Err(PyRuntimeError::new_err(
+                "the recording starts at trial 0 of a seed's run: reset(seed=...) first",
+            ));
+        }
         self.env
             .as_mut()
             .ok_or_else(|| PyValueError::new_err("the world is not seeded: call seed(s) first"))
+    }
+
+    fn recorder(&mut self) -> PyResult<&mut Recorder> {
+        match &mut self.env {
+            Some(Driver::Recording(r)) => Ok(Driver::recorder(r)),
+            _ => Err(PyRuntimeError::new_err(
+                "this world is not recording (RecordTrials starts it at a reset with a seed)",
+            )),
+        }
     }
 }
 
@@ -66,6 +120,7 @@ impl OpenWorld {
             images: GoalImages::new(probe.world()),
             config,
             env: None,
+            pending: None,
         })
     }
 
@@ -81,15 +136,81 @@ impl OpenWorld {
         crate::env::goal_of_image(&self.images, packed)
     }
 
-    /// Start over with `seed`'s contexts stream (episode 0 next, digest 0).
+    /// Start over with `seed`'s contexts stream (episode 0 next, digest 0);
+    /// a recording asked for ([`OpenWorld::record_to`]) starts here.
     fn seed(&mut self, seed: u64) -> PyResult<()> {
-        self.env = Some(OpenEnded::new(&self.config, seed).map_err(crate::py_err)?);
+        if let Some(Driver::Recording(r)) = &mut self.env {
+            return Err(PyRuntimeError::new_err(format!(
+                "{} holds one seed's run: close the recording (env.close()) before a reset with \
+                 another seed",
+                Driver::recorder(r).path().display()
+            )));
+        }
+        self.env = Some(match self.pending.take() {
+            None => Driver::Bare(Box::new(
+                OpenEnded::new(&self.config, seed).map_err(crate::py_err)?,
+            )),
+            Some((path, system, force)) => Driver::Recording(Box::new(std::sync::Mutex::new(
+                Recorder::create(&path, &system, &self.config, seed, force)
+                    .map_err(crate::py_err)?,
+            ))),
+        });
         Ok(())
     }
 
     /// Has `seed` been called?
     fn seeded(&self) -> bool {
-        self.env.is_some()
+        self.env.is_some() && self.pending.is_none()
+    }
+
+    /// Record every episode from the next seed on to `path` as outside
+    /// agent `system` (`cgrail.RecordTrials`); checked now: the name, the
+    /// config, and that `path` does not exist (unless `force`).
+    #[pyo3(signature = (path, system, force=false))]
+    fn record_to(&mut self, path: std::path::PathBuf, system: String, force: bool) -> PyResult<()> {
+        if self.pending.is_some() || matches!(self.env, Some(Driver::Recording(_))) {
+            return Err(PyRuntimeError::new_err("this world is recording already"));
+        }
+        cgrail::record::outside::header(&system, &self.config, 0).map_err(crate::py_err)?;
+        if !force && path.exists() {
+            return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
+                "{} exists: choose another path, or give force=True to overwrite it",
+                path.display()
+            )));
+        }
+        self.pending = Some((path, system, force));
+        Ok(())
+    }
+
+    /// The agent's own fields (bytes, at most 4096) for the episode under
+    /// way, written with it.
+    fn set_fields(&mut self, fields: &[u8]) -> PyResult<()> {
+        self.recorder()?.set_fields(fields).map_err(crate::py_err)
+    }
+
+    /// Trials the recording has written so far (0 when not recording).
+    #[getter]
+    fn trials_recorded(&mut self) -> u64 {
+        match &mut self.env {
+            Some(Driver::Recording(r)) => Driver::recorder(r).trials_written(),
+            _ => 0,
+        }
+    }
+
+    /// Write the episode under way and close the recording (summary,
+    /// indexes, footer); the world goes on unrecorded. Returns the trials
+    /// written (None when it was not recording).
+    fn finish_recording(&mut self) -> PyResult<Option<u64>> {
+        self.pending = None;
+        let Some(Driver::Recording(r)) = &mut self.env else {
+            return Ok(None);
+        };
+        let r = Driver::recorder(r);
+        let n = r.finish().map_err(crate::py_err)?;
+        // The world goes on where it is, unrecorded.
+        let world = r.env().clone();
+        self.env = Some(Driver::Bare(Box::new(world)));
+        Ok(Some(n))
     }
 
     /// Steps after which an episode ends without a touch.
@@ -124,10 +245,11 @@ impl OpenWorld {
         context: Option<u16>,
         goal: Option<u8>,
     ) -> PyResult<ResetOut<'py>> {
-        let env = self.env()?;
-        let c = env
+        let d = self.env()?;
+        let c = d
             .reset(Reset { context, goal })
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let env = d.env();
         Ok((joints(py, env)?, c, lit(py, env), env.digest()))
     }
 
@@ -164,15 +286,16 @@ impl OpenWorld {
         }
         let c: [[f64; 4]; 2] =
             std::array::from_fn(|i| std::array::from_fn(|j| f64::from(a[[i, j]])));
-        let env = self.env()?;
-        if !env.running() {
+        let d = self.env()?;
+        if !d.env().running() {
             return Err(PyRuntimeError::new_err(
                 "step(): the episode ended (terminated or truncated) or none was started; call reset() first",
             ));
         }
         let s = py
-            .detach(|| env.step(&c))
+            .detach(|| d.step(&c))
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
+        let env = d.env();
         let (mut arm, mut sphere, mut obstacle, mut timeout) = (-1i8, -1i8, -1i8, false);
         match s.end {
             Some(End::Touch(a, t)) => {

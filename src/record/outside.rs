@@ -345,6 +345,22 @@ impl<W: Write + Seek> Recorder<W> {
     pub fn is_open(&self) -> bool {
         self.writer.is_some()
     }
+
+    /// The file being written.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+}
+
+/// A recorder dropped unfinished (an exception, Ctrl-C in Python) finishes
+/// its file, the episode under way written as it stands: the file is
+/// closed and valid. Errors are lost here: call [`Recorder::finish`] to see them.
+impl<W: Write + Seek> Drop for Recorder<W> {
+    fn drop(&mut self) {
+        if self.writer.is_some() {
+            let _ = self.finish();
+        }
+    }
 }
 
 /// Run `episodes` episodes of `policy` and record them to `path` as

@@ -1,0 +1,102 @@
+"""Recording an agent of your own: ``cgrail.RecordTrials``.
+
+>>> import gymnasium as gym, cgrail
+>>> with cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), "mine.mcap", system="my-agent") as env:
+...     obs, info = env.reset(seed=0)
+...     ...                                  # your agent, as with any Gymnasium env
+
+Every episode of ``cgrail/OpenEnded-v0`` is written as one trial of a cgrail
+recording (format 5, docs/agents.md): its context (and whether it was drawn
+from the seed's stream or fixed by ``options={"context": ...}``), the goal it
+declared, every step's commands to the bit, how it ended, its reward, the
+chained world-state digest, and, if you give them, your agent's own fields
+(``env.set_fields(b"...")``, at most 4096 bytes per trial). Then every cgrail
+command reads it: ``cgrail replay mine.mcap`` re-simulates the world from the
+recorded commands and verifies every trial; ``summarize``, ``diff`` and
+``export`` give the tables and plots they give for C-GRAIL, the paper's
+performance metric per declared goal.
+
+The recording starts at the first ``reset`` with a seed (trial 0 of that
+seed's contexts, as ``cgrail record --seed`` numbers them; a reset without
+one before it is an error) and holds that one seed's run: a reset with
+another seed is an error until the recording is closed. An episode reset
+before it ended (your agent gave up on it) is a trial too, without an end:
+it counts as a failed attempt at its declared goal. ``close()`` (or leaving
+the ``with`` block, or the wrapper being garbage collected, or an exception
+such as Ctrl-C's ``KeyboardInterrupt`` unwinding past it) writes the episode
+under way and closes the file: it is always a closed, valid recording. If
+the process is killed outright, the file is cut: every trial before its last
+second or so is intact, ``cgrail replay --partial`` verifies them and
+``cgrail repair`` closes it.
+"""
+
+from __future__ import annotations
+
+import os
+from typing import Any, Optional, Union
+
+import gymnasium as gym
+
+__all__ = ["RecordTrials"]
+
+
+class RecordTrials(gym.Wrapper):
+    """Write every episode of a ``cgrail/OpenEnded-v0`` env as one trial of a cgrail recording (see the module doc).
+
+    Parameters: ``env`` (a ``cgrail/OpenEnded-v0`` env, wrapped or not),
+    ``path`` (the recording), ``system`` (your agent's name: 1 to 64
+    letters, digits, ``-``, ``_``, ``.``; not one of cgrail's own systems),
+    ``force`` (overwrite ``path`` if it exists; otherwise that is a
+    ``FileExistsError``, raised here, before anything runs).
+    """
+
+    def __init__(self, env: gym.Env, path: Union[str, "os.PathLike[str]"], system: str, force: bool = False):
+        from .open_ended import OpenEndedEnv
+
+        base = env.unwrapped
+        if not isinstance(base, OpenEndedEnv):
+            raise TypeError(
+                f"RecordTrials records cgrail/OpenEnded-v0 episodes; got {type(base).__name__} "
+                "(make the env with gym.make('cgrail/OpenEnded-v0'))"
+            )
+        if not isinstance(system, str):
+            raise TypeError(f"system={system!r}: give your agent's name as a str")
+        super().__init__(env)
+        self._world = base._world
+        self.path = os.fspath(path)
+        self.system = system
+        self._world.record_to(self.path, system, bool(force))
+        self._closed = False
+
+    def set_fields(self, fields: Union[bytes, bytearray, memoryview]) -> None:
+        """Your agent's own fields for the episode under way (at most 4096 bytes), written with it."""
+        if not isinstance(fields, (bytes, bytearray, memoryview)):
+            raise TypeError(f"fields of type {type(fields).__name__}: give bytes (e.g. json.dumps(...).encode())")
+        self._world.set_fields(bytes(fields))
+
+    @property
+    def trials_recorded(self) -> int:
+        """Trials written so far (the episode under way is written when the next starts or at close)."""
+        return int(self._world.trials_recorded)
+
+    def close(self) -> None:
+        """Write the episode under way and close the recording; then close the env."""
+        if not self._closed:
+            self._closed = True
+            self._world.finish_recording()
+        super().close()
+
+    def __enter__(self) -> "RecordTrials":
+        return self
+
+    def __exit__(self, *exc: Any) -> Optional[bool]:
+        self.close()
+        return None
+
+    def __del__(self) -> None:
+        try:
+            if not getattr(self, "_closed", True):
+                self._closed = True
+                self._world.finish_recording()
+        except Exception:
+            pass

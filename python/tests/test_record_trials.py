@@ -1,0 +1,154 @@
+"""cgrail.RecordTrials: an outside agent's episodes recorded, then read, replayed, summarized by cgrail."""
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import textwrap
+import time
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import cgrail
+
+
+def commands(e: int, k: int) -> np.ndarray:
+    """Time-varying commands of episode e at step k (float32, as the env's actions)."""
+    t = np.float32(k) * np.float32(0.05) + np.float32(e) * np.float32(0.7)
+    phases = np.arange(8, dtype=np.float32)
+    a = np.sin(t * (np.float32(1) + np.float32(0.3) * phases) + phases).astype(np.float32)
+    return a.reshape(2, 4)
+
+
+def record(path, episodes=40, seed=3, **kwargs):
+    """A scripted agent: goals declared in some episodes, a fixed context in others, one given up on."""
+    digests = []
+    with cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), path, system="scripted", **kwargs) as env:
+        obs, info = env.reset(seed=seed)
+        for e in range(episodes):
+            if e > 0:
+                options = {}
+                if e % 3 == 1:
+                    options["goal"] = ["left", "centre", "right"][e % 3]
+                if e % 5 == 2:
+                    options["context"] = (e * 37) % 512
+                obs, info = env.reset(options=options)
+            env.set_fields(json.dumps({"episode": e}).encode())
+            for k in range(env.unwrapped.max_steps):
+                if e == 7 and k == 12:
+                    break  # given up on: reset before it ended
+                obs, reward, terminated, truncated, info = env.step(commands(e, k))
+                if terminated or truncated:
+                    break
+            digests.append(int(info["digest"]))
+    return digests
+
+
+def test_every_episode_is_a_trial_that_replays_bit_for_bit(tmp_path, cli):
+    p = tmp_path / "mine.mcap"
+    digests = record(p)
+    rep = cgrail.replay(p)
+    assert rep["status"] == "verified", rep
+    assert rep["checked"] == 40
+    assert cli("replay", p).returncode == 0
+    t = cgrail.read(p)
+    assert t.num_rows == 40
+    assert t.schema.metadata[b"cgrail.system"] == b"scripted"
+    df = t.to_pandas()
+    # The world digest after each trial is the env's own.
+    assert [int(x, 16) for x in df["state_digest"]] == digests
+    # Declared goals by sphere; fixed contexts as given.
+    assert df["goal"][1] == 1 and df["goal"][4] == 1 and df["goal"][7] == 1
+    assert df["context"][2] == (2 * 37) % 512
+    # The same agent records the same bytes.
+    q = tmp_path / "again.mcap"
+    record(q)
+    assert p.read_bytes() == q.read_bytes()
+
+
+def test_summarize_gives_the_paper_s_metric_beside_a_c_grail_run(tmp_path, cli):
+    p = tmp_path / "mine.mcap"
+    record(p, episodes=60)
+    c = tmp_path / "c-grail.mcap"
+    cgrail.run(system="c-grail", seed=0, trials=60, out=c)
+    s = json.loads(cli("summarize", "--format", "json", p, c).stdout)
+    assert [r["system"] for r in s["runs"]] == ["scripted", "c-grail"]
+    assert s["runs"][0]["outside"] is True
+    assert len(s["groups"]) == 2
+
+
+def test_fields_and_an_abandoned_episode_are_in_the_record(tmp_path):
+    p = tmp_path / "mine.mcap"
+    record(p, episodes=10)
+    out = subprocess.run(
+        [sys.executable, "-c", "import cgrail,sys; print(cgrail.replay(sys.argv[1])['status'])", str(p)],
+        capture_output=True,
+        text=True,
+        check=True,
+    )
+    assert out.stdout.strip() == "verified"
+    df = cgrail.read(p).to_pandas()
+    assert int(df["steps"][7]) == 12
+    assert df["outcome"][7] == "timeout"  # the view of a trial without an end
+    assert not bool(df["success"][7])
+
+
+def test_misuse_is_refused_naming_what_to_do(tmp_path):
+    p = tmp_path / "mine.mcap"
+    p.write_bytes(b"")
+    with pytest.raises(FileExistsError, match="force=True"):
+        cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), p, system="mine")
+    with pytest.raises(ValueError, match="cgrail.s own"):
+        cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), tmp_path / "a.mcap", system="c-grail")
+    with pytest.raises(ValueError, match="letters"):
+        cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), tmp_path / "a.mcap", system="my agent")
+    with pytest.raises(TypeError, match="OpenEnded-v0"):
+        cgrail.RecordTrials(gym.make("cgrail/Reach-v0"), tmp_path / "a.mcap", system="mine")
+    env = cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), tmp_path / "b.mcap", system="mine")
+    env.reset(seed=1)
+    with pytest.raises(RuntimeError, match="another seed"):
+        env.reset(seed=2)
+    with pytest.raises(ValueError, match="4096"):
+        env.set_fields(b"x" * 5000)
+    env.step(np.zeros((2, 4), np.float32))
+    env.close()
+    assert cgrail.replay(tmp_path / "b.mcap")["status"] == "verified"
+
+
+SCRIPT = textwrap.dedent(
+    """
+    import sys, gymnasium as gym, numpy as np, cgrail
+    env = cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), sys.argv[1], system="looper")
+    if sys.argv[2] == "with":
+        env = env.__enter__()
+    env.reset(seed=0)
+    print("started", flush=True)
+    rng = np.random.default_rng(0)
+    while True:  # until Ctrl-C
+        obs, r, term, trunc, info = env.step(rng.uniform(-1, 1, (2, 4)).astype(np.float32))
+        if term or trunc:
+            env.reset()
+    """
+)
+
+
+@pytest.mark.parametrize("how", ["with", "bare"])
+def test_ctrl_c_leaves_a_closed_valid_file(tmp_path, cli, how):
+    p = tmp_path / "looper.mcap"
+    script = tmp_path / "looper.py"
+    script.write_text(SCRIPT)
+    proc = subprocess.Popen([sys.executable, str(script), str(p), how], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    assert proc.stdout.readline().strip() == "started"
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    _, err = proc.communicate(timeout=60)
+    assert "KeyboardInterrupt" in err
+    doctor = cli("doctor", p, check=False)
+    assert doctor.returncode == 0, doctor.stdout + doctor.stderr
+    assert "intact" in doctor.stdout.splitlines()[0]
+    rep = cgrail.replay(p)
+    assert rep["status"] == "verified", rep
+    assert rep["checked"] > 10
