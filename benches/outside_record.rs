@@ -34,7 +34,10 @@ fn arg(name: &str, default: u64) -> u64 {
 fn commands(episode: u64, step: u32) -> Commands {
     let t = f64::from(step) * 0.05 + episode as f64 * 0.7;
     let a = |k: f64| libm::sin(t * (1.0 + 0.3 * k) + k);
-    [[a(0.0), a(1.0), -a(2.0), a(3.0)], [-a(4.0), a(5.0), a(6.0), -a(7.0)]]
+    [
+        [a(0.0), a(1.0), -a(2.0), a(3.0)],
+        [-a(4.0), a(5.0), a(6.0), -a(7.0)],
+    ]
 }
 
 fn opts(k: u64) -> Reset {
@@ -96,7 +99,10 @@ fn main() {
         steps = s;
         best_bare = best_bare.min(b);
         best_rec = best_rec.min(r);
-        println!("rep {rep}: bare {b:.3} s, recorded {r:.3} s ({:+.1}%)", 100.0 * (r / b - 1.0));
+        println!(
+            "rep {rep}: bare {b:.3} s, recorded {r:.3} s ({:+.1}%)",
+            100.0 * (r / b - 1.0)
+        );
     }
     let bytes = std::fs::metadata(&path).unwrap().len();
     println!(

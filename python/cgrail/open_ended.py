@@ -73,7 +73,8 @@ The vector env (``gym.make_vec("cgrail/OpenEnded-v0", num_envs=N)``)
 steps N worlds in Rust in one call (on several threads if asked), in
 Gymnasium's three autoreset modes, and equals N single envs
 (``SyncVectorEnv``), env ``i`` seeded with ``seed + i``: see
-``OpenEndedVectorEnv``. Not yet: rendering.
+``OpenEndedVectorEnv``. ``cgrail.RecordTrials`` (``cgrail.record``) records
+an env's episodes as a cgrail recording. Not yet: rendering.
 """
 
 from __future__ import annotations

@@ -33,7 +33,7 @@ second or so is intact, ``cgrail replay --partial`` verifies them and
 from __future__ import annotations
 
 import os
-from typing import Any, Optional, Union
+from typing import Optional, Union
 
 import gymnasium as gym
 
@@ -67,6 +67,7 @@ class RecordTrials(gym.Wrapper):
         self.system = system
         self._world.record_to(self.path, system, bool(force))
         self._closed = False
+        self._written: Optional[int] = None
 
     def set_fields(self, fields: Union[bytes, bytearray, memoryview]) -> None:
         """Your agent's own fields for the episode under way (at most 4096 bytes), written with it."""
@@ -77,21 +78,17 @@ class RecordTrials(gym.Wrapper):
     @property
     def trials_recorded(self) -> int:
         """Trials written so far (the episode under way is written when the next starts or at close)."""
+        if self._written is not None:
+            return self._written
         return int(self._world.trials_recorded)
 
     def close(self) -> None:
         """Write the episode under way and close the recording; then close the env."""
         if not self._closed:
             self._closed = True
-            self._world.finish_recording()
+            n = self._world.finish_recording()
+            self._written = 0 if n is None else int(n)
         super().close()
-
-    def __enter__(self) -> "RecordTrials":
-        return self
-
-    def __exit__(self, *exc: Any) -> Optional[bool]:
-        self.close()
-        return None
 
     def __del__(self) -> None:
         try:

@@ -32,7 +32,7 @@ pdoc.doc_ast.sort_by_source = _sort_by_source
 def main() -> None:
     out = Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "api"
     pdoc.render.configure(show_source=False, search=False, footer_text="cgrail")
-    pdoc.pdoc("cgrail", "cgrail.envs", "cgrail.open_ended", output_directory=out)
+    pdoc.pdoc("cgrail", "cgrail.envs", "cgrail.open_ended", "cgrail.record", output_directory=out)
 
 
 if __name__ == "__main__":

@@ -114,7 +114,9 @@ def test_misuse_is_refused_naming_what_to_do(tmp_path):
     with pytest.raises(ValueError, match="4096"):
         env.set_fields(b"x" * 5000)
     env.step(np.zeros((2, 4), np.float32))
+    assert env.trials_recorded == 0  # the episode under way is written at close
     env.close()
+    assert env.trials_recorded == 1
     assert cgrail.replay(tmp_path / "b.mcap")["status"] == "verified"
 
 
