@@ -392,6 +392,16 @@ with open(sys.argv[1], "rb") as f:
         stdout(&o).trim(),
         "400 config.toml,checkpoint-00000100,checkpoint-00000200,checkpoint-00000300 400"
     );
+    // An outside agent's recording (format 5) too.
+    let outside = std::path::PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("fixtures/outside/sweep-seed0.mcap");
+    let script = script.replace("cgrail.TrialRecord", "cgrail.OpenTrial");
+    let o = std::process::Command::new("python3")
+        .args(["-c", &script, outside.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o).trim(), "120 config.toml 0");
 }
 
 #[test]

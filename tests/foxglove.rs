@@ -157,6 +157,22 @@ fn foxglove_s_reader_reads_every_file_cgrail_writes() {
         "resume gives the uncut bytes"
     );
     assert_reads(&resumed, &BTreeMap::from([("/trial".into(), 3000)]));
+
+    // An outside agent's recording (format 5) and its Foxglove copy with
+    // trajectories re-simulated from its commands.
+    let outside =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/outside/sweep-seed0.mcap");
+    assert_reads(&outside, &BTreeMap::from([("/trial".into(), 120)]));
+    let copy = t.path("outside.foxglove.mcap");
+    succeed(
+        cgrail()
+            .arg("export")
+            .arg(&outside)
+            .arg("-o")
+            .arg(&copy)
+            .args(["--trajectories", "0,1,119"]),
+    );
+    assert_reads(&copy, &topics_of(&copy));
 }
 
 #[test]
