@@ -402,3 +402,27 @@ fn the_outside_fixture_is_what_this_build_records() {
         assert_eq!(code, 0, "{stdout}{stderr}");
     }
 }
+
+#[test]
+fn what_needs_the_agent_is_refused_or_skipped_saying_why() {
+    let fixture =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/outside/sweep-seed0.mcap");
+    let d = TempDir::new("outside-refused");
+    let (code, _, stderr) = out(cgrail()
+        .args(["record", "--resume"])
+        .arg(&fixture)
+        .arg("-o")
+        .arg(d.path("r.mcap")));
+    assert_eq!(code, 2, "{stderr}");
+    assert!(stderr.contains("does not have the agent"), "{stderr}");
+    let cg = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("fixtures/c-grail-seed0.mcap");
+    let plot = d.path("both.svg");
+    let (code, stdout, stderr) = out(cgrail()
+        .args(["summarize", "--eval", "--eval-episodes", "1", "--plot"])
+        .arg(&plot)
+        .arg(&fixture)
+        .arg(&cg));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+    assert!(stderr.contains("no eval curve"), "{stderr}");
+    assert!(std::fs::read_to_string(&plot).unwrap().contains("sweep"));
+}

@@ -150,6 +150,15 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
     let mut evals: Vec<Vec<cgrail::metrics::CurvePoint>> = Vec::new();
     if args.eval {
         for (f, run) in files.iter().zip(s.runs.iter_mut()) {
+            if run.outside {
+                eprintln!(
+                    "cgrail: note: {}: an outside agent's recording has no checkpoints of an \
+                     agent cgrail can run: no eval curve (cgrail.evaluate evaluates its policy)",
+                    f.display()
+                );
+                evals.push(Vec::new());
+                continue;
+            }
             let plan = cgrail::eval::EvalPlan {
                 path: f.clone(),
                 at: None,

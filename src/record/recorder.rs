@@ -122,6 +122,15 @@ pub fn resume(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RecordReport> {
     let old = reader::read(&plan.input)?;
+    if old.header.is_open() {
+        return Err(Error::Invalid(format!(
+            "{} is the recording of an outside agent ('{}'): cgrail does not have the agent, \
+             so it cannot continue it; `cgrail repair` closes a cut one after its last intact \
+             trial",
+            plan.input.display(),
+            old.header.system_name()
+        )));
+    }
     let ours = env!("CARGO_PKG_VERSION");
     if old.header.cgrail_version != ours {
         return Err(Error::Invalid(format!(
