@@ -118,28 +118,6 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     } else {
         crate::record::read_scanned(path, &s)
     };
-    let chunk_at = |offset: u64| {
-        s.chunks
-            .iter()
-            .find(|c| s.regions[c.region].offset == offset)
-            .map(|c| {
-                format!(
-                    "trials {}..{}",
-                    c.header.message_start_time,
-                    c.header.message_end_time.saturating_add(1)
-                )
-            })
-    };
-    let chunk_label = |r: &scan::Region| -> Option<String> {
-        match r.part {
-            Part::Chunk => chunk_at(r.offset).map(|t| format!("chunk ({t})")),
-            Part::MessageIndex {
-                chunk: Some(at), ..
-            } => chunk_at(at).map(|t| format!("message index ({t})")),
-            _ => None,
-        }
-        .or_else(|| s.index_label(r.offset, Some(r.len)))
-    };
     let regions: Vec<RegionReport> = s
         .regions
         .iter()
@@ -154,7 +132,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             RegionReport {
                 offset: r.offset,
                 len: r.len,
-                part: chunk_label(r).unwrap_or_else(|| r.part.to_string()),
+                part: s.label(r),
                 check,
                 message,
             }
@@ -173,9 +151,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         (None, None) => "unavailable: the file ends before its summary".into(),
     };
     let corrected = s.corrected.map(|f| {
-        let part = s.region_at(f.offset).map_or("file".to_string(), |r| {
-            chunk_label(r).unwrap_or_else(|| r.part.to_string())
-        });
+        let part = s.region_at(f.offset).map_or("file".to_string(), |r| s.label(r));
         format!(
             "bit {} of byte {} ({part}) was flipped; the data-section CRC locates it, and \
              readers undo it",

@@ -809,3 +809,45 @@ fn damaged_message_indexes_are_named_lose_no_trial_and_repair_exactly() {
         "repair rebuilds the bytes"
     );
 }
+
+/// Issue #31: `doctor` named a chunk by its header's `message_start_time`
+/// in its regions table (a field no CRC covers) and by the summary's chunk
+/// index in its damage list, so with bits 0 and 1 of that field flipped the
+/// same chunk had two names (`chunk (trials 483..1057)` and `chunk (trials
+/// 480..1057)` for 1,500 trials). Three functions named a region; one does
+/// now, from what a CRC vouches for.
+#[test]
+fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_content() {
+    let dir = TempDir::new("damage-issue-31");
+    let path = dir.path("a.mcap");
+    crate::util::record(&path, 0, 1500, &[]);
+    let mut b = std::fs::read(&path).unwrap();
+    let s = scan::scan(&b);
+    let second = &s.chunks[1];
+    let holds = second.holds.clone().unwrap();
+    let at = s.regions[second.region].offset as usize;
+    // After the opcode and the 8-byte length: `message_start_time`.
+    assert_eq!(
+        second.header.message_start_time.to_le_bytes()[0],
+        b[at + 9]
+    );
+    b[at + 9] ^= 0b11;
+    let name = format!("chunk (trials {}..{})", holds.start, holds.end);
+
+    let d = cgrail::doctor::doctor_bytes(Path::new("bad.mcap"), &b);
+    let regions: Vec<&str> = d
+        .regions
+        .iter()
+        .filter(|r| r.offset == at as u64)
+        .map(|r| r.part.as_str())
+        .collect();
+    assert_eq!(regions, [name.as_str()], "the regions table");
+    let damage: Vec<String> = d.damage.iter().map(|x| x.part.to_string()).collect();
+    assert_eq!(damage, [name.as_str()], "the damage list");
+    let text = cgrail::doctor::to_text(&d);
+    assert_eq!(text.matches(&name).count(), 2, "{text}");
+    let flipped = holds.start ^ 0b11;
+    assert!(!text.contains(&format!("chunk (trials {flipped}..")), "{text}");
+    let r = record::read_bytes(Path::new("bad.mcap"), &b).unwrap();
+    assert_eq!(r.trials(), 1500, "every trial is read");
+}

@@ -48,7 +48,7 @@ pub use super::damage::{Damage, END_OF_FILE, TrialRange, ranges_text};
 use super::damage::{is_cut, warning};
 use super::index::chunk_trials;
 pub use super::index::{Index, UsedChunk, read_index};
-use super::scan::{self, DataCrc, Keep, Part, Scan, Status};
+use super::scan::{self, DataCrc, Keep, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
@@ -510,27 +510,6 @@ pub(super) fn assemble(
     checkpoint_spans.retain(|(t, _)| *t <= expected);
 
     // Every damaged part, in file order.
-    let label = |r: &scan::Region| -> String {
-        if let Some(l) = s.index_label(r.offset, None) {
-            return l;
-        }
-        match &r.part {
-            Part::Chunk => match chunks.iter().find(|u| u.bytes.start == r.offset) {
-                Some(u) => format!("chunk (trials {}..{})", u.trials.start, u.trials.end),
-                None => "chunk".into(),
-            },
-            Part::MessageIndex {
-                chunk: Some(at), ..
-            } => match chunks.iter().find(|u| u.bytes.start == *at) {
-                Some(u) => format!(
-                    "message index (trials {}..{})",
-                    u.trials.start, u.trials.end
-                ),
-                None => r.part.to_string(),
-            },
-            other => other.to_string(),
-        }
-    };
     for (i, r) in s.regions.iter().enumerate() {
         let message = match (&r.status, rejected.get(&i)) {
             (_, Some(m)) => m.clone(),
@@ -538,7 +517,7 @@ pub(super) fn assemble(
             _ => continue,
         };
         damage.push(Damage {
-            part: label(r),
+            part: s.label(r),
             offset: r.offset,
             len: r.len,
             lost: vec![],
@@ -547,7 +526,7 @@ pub(super) fn assemble(
         });
     }
     if let Some(f) = s.corrected {
-        let part = s.region_at(f.offset).map_or("file".into(), label);
+        let part = s.region_at(f.offset).map_or("file".into(), |r| s.label(r));
         damage.push(Damage {
             part,
             offset: f.offset,

@@ -200,6 +200,10 @@ pub struct FoundChunk {
     /// The message index records that belong after it (MCAP's writer
     /// emits one per channel with messages), to check the ones the file has.
     pub message_indexes: Vec<MessageIndexPrint>,
+    /// The log times (trial indices) its CRC-checked messages span, end
+    /// exclusive; `None` when it holds no message. Unlike its header's
+    /// `message_start_time` and `message_end_time`, which no CRC covers.
+    pub holds: Option<Range<u64>>,
 }
 
 /// What a scan keeps of each intact chunk's records.
@@ -295,36 +299,82 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// What the intact summary's indexes call the record at `offset` (of
-    /// `len` bytes, when given): `chunk (trials a..b)` or `attachment 'name'`.
-    pub fn index_label(&self, offset: u64, len: Option<u64>) -> Option<String> {
+    /// The name of region `r` in every report (`doctor`'s regions and
+    /// damage, the reader's [`super::Damage`], `replay`): its [`Part`],
+    /// and for a chunk or message index the trials it holds, as `chunk
+    /// (trials 100..200)`. The one function that names a region: a chunk's
+    /// trials come from what a CRC vouches for, its intact content (the log
+    /// times of its messages), else the intact summary's chunk index, never
+    /// from the chunk header's fields, which no CRC covers. Unreadable bytes
+    /// that the summary's indexes say are exactly one chunk, message index or
+    /// attachment are named as that.
+    pub fn label(&self, r: &Region) -> String {
+        let trials = |t: Range<u64>| format!("trials {}..{}", t.start, t.end);
+        match &r.part {
+            Part::Chunk => match self.chunk_trials(r.offset) {
+                Some(t) => format!("chunk ({})", trials(t)),
+                None => r.part.to_string(),
+            },
+            Part::MessageIndex { chunk, .. } => chunk
+                .and_then(|at| self.chunk_trials(at))
+                .or_else(|| self.indexed_chunk_of_message_index(r.offset))
+                .map_or_else(
+                    || r.part.to_string(),
+                    |t| format!("message index ({})", trials(t)),
+                ),
+            Part::Unreadable { .. } => {
+                if let Some(t) = self.indexed_chunk(r.offset) {
+                    return format!("chunk ({})", trials(t));
+                }
+                if let Some(t) = self.indexed_chunk_of_message_index(r.offset) {
+                    return format!("message index ({})", trials(t));
+                }
+                match self.indexed_attachment(r.offset, r.len) {
+                    Some(name) => format!("attachment '{name}'"),
+                    None => r.part.to_string(),
+                }
+            }
+            other => other.to_string(),
+        }
+    }
+
+    /// The trials of the chunk at `offset`: what its intact content holds,
+    /// else what the intact summary's chunk index says.
+    fn chunk_trials(&self, offset: u64) -> Option<Range<u64>> {
+        self.chunks
+            .iter()
+            .find(|c| self.regions[c.region].offset == offset)
+            .and_then(|c| c.holds.clone())
+            .or_else(|| self.indexed_chunk(offset))
+    }
+
+    /// The trials the intact summary's chunk index gives the chunk at `offset`.
+    fn indexed_chunk(&self, offset: u64) -> Option<Range<u64>> {
         let sm = self.summary.as_ref()?;
-        if let Some(c) = sm
-            .chunk_indexes
+        sm.chunk_indexes
             .iter()
             .find(|c| c.chunk_start_offset == offset)
-        {
-            return Some(format!(
-                "chunk (trials {}..{})",
-                c.message_start_time,
-                c.message_end_time.saturating_add(1)
-            ));
-        }
-        if let Some(c) = sm
-            .chunk_indexes
+            .map(|c| c.message_start_time..c.message_end_time.saturating_add(1))
+    }
+
+    /// The trials of the chunk whose message index lies at `offset`, by the
+    /// intact summary's chunk indexes.
+    fn indexed_chunk_of_message_index(&self, offset: u64) -> Option<Range<u64>> {
+        let sm = self.summary.as_ref()?;
+        sm.chunk_indexes
             .iter()
             .find(|c| c.message_index_offsets.values().any(|&o| o == offset))
-        {
-            return Some(format!(
-                "message index (trials {}..{})",
-                c.message_start_time,
-                c.message_end_time.saturating_add(1)
-            ));
-        }
+            .map(|c| c.message_start_time..c.message_end_time.saturating_add(1))
+    }
+
+    /// The name of the attachment the intact summary's index puts at
+    /// `offset`, `len` bytes long.
+    fn indexed_attachment(&self, offset: u64, len: u64) -> Option<&str> {
+        let sm = self.summary.as_ref()?;
         sm.attachment_indexes
             .iter()
-            .find(|a| a.offset == offset && len.is_none_or(|l| a.length == l))
-            .map(|a| format!("attachment '{}'", a.name))
+            .find(|a| a.offset == offset && a.length == len)
+            .map(|a| a.name.as_str())
     }
 
     /// The data of `a`, one of [`Scan::attachments`]: the data kept, or,
@@ -535,6 +585,7 @@ fn walk(b: &[u8], keep: Keep) -> Scan {
                             header: c.header,
                             records: c.records,
                             message_indexes: c.message_indexes,
+                            holds: c.holds,
                         });
                     }
                     Content::MessageIndex(found) => {

@@ -137,6 +137,8 @@ pub(super) struct CheckedChunk {
     pub(super) records: Vec<Record<'static>>,
     /// Which header field disagrees with the (CRC-checked) content.
     pub(super) note: Option<String>,
+    /// The log times its (CRC-checked) messages span, end exclusive.
+    pub(super) holds: Option<Range<u64>>,
     /// The message index records MCAP's writer puts after this chunk, one
     /// per channel with messages in it, in channel order.
     pub(super) message_indexes: Vec<MessageIndexPrint>,
@@ -628,6 +630,7 @@ fn check_chunk(body: &[u8], kind: Kind) -> Result<CheckedChunk, Failed> {
         header,
         records,
         note,
+        holds: first.zip(last).map(|(f, l)| f..l.saturating_add(1)),
         message_indexes,
     })
 }
