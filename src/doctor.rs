@@ -17,7 +17,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::record::reader::{Damage, TrialRange, ranges_text};
+use crate::record::reader::{Damage, PartName, TrialRange, ranges_text};
 use crate::record::scan::{self, DataCrc, Part, Status};
 use crate::record::schema;
 
@@ -132,7 +132,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             RegionReport {
                 offset: r.offset,
                 len: r.len,
-                part: s.label(r),
+                part: PartName::of(&s, r).to_string(),
                 check,
                 message,
             }
@@ -151,7 +151,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         (None, None) => "unavailable: the file ends before its summary".into(),
     };
     let corrected = s.corrected.map(|f| {
-        let part = s.region_at(f.offset).map_or("file".to_string(), |r| s.label(r));
+        let part = PartName::at(&s, f.offset);
         format!(
             "bit {} of byte {} ({part}) was flipped; the data-section CRC locates it, and \
              readers undo it",
@@ -210,14 +210,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     let header_damage: Vec<&Damage> = rec
         .damage
         .iter()
-        .filter(|d| {
-            !d.corrected
-                && (d.part == "header"
-                    || d.part == "magic"
-                    || d.part.starts_with("metadata")
-                    || d.part == "data section"
-                    || d.part.contains("header or metadata"))
-        })
+        .filter(|d| d.is_header_damage())
         .collect();
     let h = &rec.header;
     let what = format!(
@@ -332,7 +325,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         }
     } else if rec.damage.is_empty() && rec.lost.is_empty() {
         // Only checkpoints that do not restore although their CRC matches.
-        let names: Vec<String> = unusable.iter().map(|d| d.part.clone()).collect();
+        let names: Vec<String> = unusable.iter().map(|d| d.part.to_string()).collect();
         format!(
             "damaged: {} cannot be restored (see above); every trial is intact, so `cgrail \
              replay` still checks them all, and `replay --from` and `eval --at` start from an \

@@ -41,7 +41,7 @@ use crate::compare::{FieldDifference, first_field_difference};
 use crate::error::{Error, Result};
 use crate::experiment::{Experiment, TrialRecord};
 use crate::record::reader::ranges_text;
-use crate::record::{Checkpoint, Damage, Recording, TrialRange};
+use crate::record::{Checkpoint, Damage, PartName, Recording, TrialRange};
 
 pub use crate::compare::{CONTEXT_TRIALS, describe};
 
@@ -176,7 +176,7 @@ impl ReplayReport {
             .partition(|d| d.message.starts_with(CHECKPOINT_FOUND));
         let mut why = Vec::new();
         if !file.is_empty() {
-            let parts: Vec<&str> = file.iter().map(|d| d.part.as_str()).collect();
+            let parts: Vec<String> = file.iter().map(|d| d.part.to_string()).collect();
             why.push(format!(
                 "damaged: {}; `cgrail doctor {p}` shows where, `cgrail repair {p} -o FIXED.mcap` \
                  rebuilds it",
@@ -289,10 +289,7 @@ pub fn replay_recording(
     damage.extend(bad_checkpoints);
     damage.sort_by_key(|d| (d.offset, d.len));
     let whole = damage.is_empty() && missing.is_empty();
-    let header_suspect = damage.iter().any(|d| {
-        !d.corrected
-            && (d.part == "data section" || d.part == "header" || d.part.starts_with("metadata"))
-    });
+    let header_suspect = damage.iter().any(Damage::is_header_damage);
     let status = match (&divergence, whole, plan.partial) {
         (Some(_), _, _) if header_suspect => Status::Damaged,
         (Some(_), _, _) => Status::Diverged,
@@ -348,7 +345,7 @@ fn rerun_checked(
             .checkpoints
             .iter()
             .find(|k| k.trials == c)
-            .map(|k| format!("attachment '{}'", k.name()));
+            .map(|k| PartName::Attachment(k.name()));
         let sound = !again
             .bad_checkpoints
             .iter()
@@ -407,7 +404,9 @@ fn rerun(
         } // else lost: re-executed, checked by the next intact trial's digest
         if let Some(c) = rec.checkpoints.iter().find(|c| c.trials == n)
             && let Some(why) = checkpoint_differs(rec, c, &exp)
-            && !bad_checkpoints.iter().any(|d| d.part.contains(&c.name()))
+            && !bad_checkpoints
+                .iter()
+                .any(|d| d.part == PartName::Attachment(c.name()))
         {
             bad_checkpoints.push(rec.checkpoint_damage(c, why));
         }

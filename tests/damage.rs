@@ -288,7 +288,7 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
         let d = cgrail::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
         assert!(!d.intact, "{what}: doctor says intact");
         let named = d.damage.iter().find(|x| {
-            x.part != "data section" && (x.offset..x.offset + x.len.max(1)).contains(&off)
+            x.part != record::PartName::DataSection && (x.offset..x.offset + x.len.max(1)).contains(&off)
         });
         assert!(named.is_some(), "{what}: doctor names {:?}", d.damage);
         if d.damage.iter().any(|x| x.corrected) {
@@ -765,7 +765,7 @@ fn damaged_message_indexes_are_named_lose_no_trial_and_repair_exactly() {
 
     let r = record::read_bytes(Path::new("bad.mcap"), &b).unwrap();
     assert_eq!(r.records, f.records, "every trial is read");
-    let parts: Vec<&str> = r.damage.iter().map(|d| d.part.as_str()).collect();
+    let parts: Vec<String> = r.damage.iter().map(|d| d.part.to_string()).collect();
     let t = |i: usize| &f.chunk_trials[i].1;
     assert_eq!(
         parts,

@@ -104,7 +104,7 @@ impl Recording {
             .find(|(t, _)| *t == c.trials)
             .map_or(0..0, |(_, r)| r.clone());
         Damage {
-            part: format!("attachment '{}'", c.name()),
+            part: super::damage::PartName::Attachment(c.name()),
             offset: span.start,
             len: span.end - span.start,
             lost: vec![],

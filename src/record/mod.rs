@@ -69,8 +69,8 @@ pub mod schema;
 pub mod writer;
 
 pub use reader::{
-    Checkpoint, Damage, Index, Recording, TrialRange, UsedChunk, read, read_bytes, read_index,
-    read_scanned, read_with_trials,
+    Checkpoint, Damage, Index, PartName, Recording, TrialRange, UsedChunk, read, read_bytes,
+    read_index, read_scanned, read_with_trials,
 };
 pub use recorder::{RecordPlan, RecordReport, ResumePlan, record, resume};
 pub use repair::{RepairPlan, RepairReport, repair, repair_bytes};

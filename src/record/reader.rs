@@ -44,7 +44,7 @@ use std::path::{Path, PathBuf};
 use mcap::records::Record;
 
 pub use super::checkpoint::Checkpoint;
-pub use super::damage::{Damage, END_OF_FILE, TrialRange, ranges_text};
+pub use super::damage::{Damage, PartName, TrialRange, ranges_text};
 use super::damage::{is_cut, warning};
 use super::index::chunk_trials;
 pub use super::index::{Index, UsedChunk, read_index};
@@ -310,7 +310,7 @@ pub(super) fn assemble(
     {
         let r = &s.regions[*meta_region];
         damage.push(Damage {
-            part: format!("metadata '{}'", schema::METADATA_NAME),
+            part: PartName::Metadata(schema::METADATA_NAME.into()),
             offset: r.offset,
             len: r.len,
             lost: vec![],
@@ -517,7 +517,7 @@ pub(super) fn assemble(
             _ => continue,
         };
         damage.push(Damage {
-            part: s.label(r),
+            part: PartName::of(s, r),
             offset: r.offset,
             len: r.len,
             lost: vec![],
@@ -526,7 +526,7 @@ pub(super) fn assemble(
         });
     }
     if let Some(f) = s.corrected {
-        let part = s.region_at(f.offset).map_or("file".into(), |r| s.label(r));
+        let part = PartName::at(s, f.offset);
         damage.push(Damage {
             part,
             offset: f.offset,
@@ -549,7 +549,7 @@ pub(super) fn assemble(
         let single = (0..4).any(|i| (stored ^ computed) & !(0xffu32 << (8 * i)) == 0);
         if single {
             damage.push(Damage {
-                part: "data end".into(),
+                part: PartName::DataEnd,
                 offset: de,
                 len: 13,
                 lost: vec![],
@@ -568,7 +568,7 @@ pub(super) fn assemble(
                  is intact"
             );
             damage.push(Damage {
-                part: "data section".into(),
+                part: PartName::DataSection,
                 offset: 0,
                 len: de,
                 lost: vec![],
@@ -577,9 +577,9 @@ pub(super) fn assemble(
             });
         }
     }
-    if s.data_end.is_some() && s.summary.is_none() && !damage.iter().any(|d| d.part == "summary") {
+    if s.data_end.is_some() && s.summary.is_none() && !damage.iter().any(|d| d.part == PartName::Summary) {
         damage.push(Damage {
-            part: "summary".into(),
+            part: PartName::Summary,
             offset: s.data_end.unwrap_or(0) + 13,
             len: s.len - (s.data_end.unwrap_or(0) + 13).min(s.len),
             lost: vec![],
@@ -592,7 +592,7 @@ pub(super) fn assemble(
     }
     if s.data_end.is_none() {
         damage.push(Damage {
-            part: END_OF_FILE.into(),
+            part: PartName::EndOfFile,
             offset: s.len,
             len: 0,
             lost: vec![],
@@ -623,9 +623,12 @@ pub(super) fn assemble(
             .position(|d| {
                 !d.corrected
                     && (lo..=hi).contains(&d.offset)
-                    && !d.part.starts_with("attachment")
-                    && !d.part.starts_with("metadata")
-                    && !d.part.starts_with("message index")
+                    && !matches!(
+                        d.part,
+                        PartName::Attachment(_)
+                            | PartName::Metadata(_)
+                            | PartName::MessageIndex { .. }
+                    )
             })
             .or_else(|| {
                 damage
@@ -635,7 +638,7 @@ pub(super) fn assemble(
         match holder {
             Some(i) => damage[i].lost.push(*l),
             None => damage.push(Damage {
-                part: "trials".into(),
+                part: PartName::Trials,
                 offset: lo,
                 len: hi.min(s.len).saturating_sub(lo),
                 lost: vec![*l],

@@ -107,9 +107,55 @@ pub enum Part {
     /// Bytes that form no record that checks; `guess` names what the first
     /// byte's opcode (or the position) suggests.
     Unreadable {
-        /// E.g. "chunk", "attachment checkpoint-00000100 (name as read)".
-        guess: String,
+        /// E.g. a chunk, or an attachment named `checkpoint-00000100` as read.
+        guess: Guess,
     },
+}
+
+/// What the first byte of unreadable bytes (its opcode), or where they
+/// lie, suggests they were.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Guess {
+    /// A chunk's opcode.
+    Chunk,
+    /// An attachment's opcode, with its name as read (unverified) when it
+    /// is short and printable.
+    Attachment(Option<String>),
+    /// A metadata record's opcode.
+    Metadata,
+    /// A message index's opcode (after the first chunk or attachment).
+    MessageIndex,
+    /// The header's opcode, where the header starts.
+    Header,
+    /// The data end record's opcode.
+    DataEnd,
+    /// No known opcode, before the first chunk or attachment.
+    HeaderOrMetadata,
+    /// No known opcode.
+    Unknown,
+}
+
+impl Guess {
+    /// True for bytes where the header or metadata records lie.
+    pub fn is_head(&self) -> bool {
+        matches!(self, Guess::Header | Guess::Metadata | Guess::HeaderOrMetadata)
+    }
+}
+
+impl std::fmt::Display for Guess {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Guess::Chunk => write!(f, "chunk"),
+            Guess::Attachment(Some(n)) => write!(f, "attachment, named '{n}' as read"),
+            Guess::Attachment(None) => write!(f, "attachment"),
+            Guess::Metadata => write!(f, "metadata"),
+            Guess::MessageIndex => write!(f, "message index"),
+            Guess::Header => write!(f, "header"),
+            Guess::DataEnd => write!(f, "data end"),
+            Guess::HeaderOrMetadata => write!(f, "header or metadata"),
+            Guess::Unknown => write!(f, "unknown"),
+        }
+    }
 }
 
 impl std::fmt::Display for Part {
@@ -299,48 +345,9 @@ pub struct Scan {
 }
 
 impl Scan {
-    /// The name of region `r` in every report (`doctor`'s regions and
-    /// damage, the reader's [`super::Damage`], `replay`): its [`Part`],
-    /// and for a chunk or message index the trials it holds, as `chunk
-    /// (trials 100..200)`. The one function that names a region: a chunk's
-    /// trials come from what a CRC vouches for, its intact content (the log
-    /// times of its messages), else the intact summary's chunk index, never
-    /// from the chunk header's fields, which no CRC covers. Unreadable bytes
-    /// that the summary's indexes say are exactly one chunk, message index or
-    /// attachment are named as that.
-    pub fn label(&self, r: &Region) -> String {
-        let trials = |t: Range<u64>| format!("trials {}..{}", t.start, t.end);
-        match &r.part {
-            Part::Chunk => match self.chunk_trials(r.offset) {
-                Some(t) => format!("chunk ({})", trials(t)),
-                None => r.part.to_string(),
-            },
-            Part::MessageIndex { chunk, .. } => chunk
-                .and_then(|at| self.chunk_trials(at))
-                .or_else(|| self.indexed_chunk_of_message_index(r.offset))
-                .map_or_else(
-                    || r.part.to_string(),
-                    |t| format!("message index ({})", trials(t)),
-                ),
-            Part::Unreadable { .. } => {
-                if let Some(t) = self.indexed_chunk(r.offset) {
-                    return format!("chunk ({})", trials(t));
-                }
-                if let Some(t) = self.indexed_chunk_of_message_index(r.offset) {
-                    return format!("message index ({})", trials(t));
-                }
-                match self.indexed_attachment(r.offset, r.len) {
-                    Some(name) => format!("attachment '{name}'"),
-                    None => r.part.to_string(),
-                }
-            }
-            other => other.to_string(),
-        }
-    }
-
     /// The trials of the chunk at `offset`: what its intact content holds,
     /// else what the intact summary's chunk index says.
-    fn chunk_trials(&self, offset: u64) -> Option<Range<u64>> {
+    pub fn chunk_trials(&self, offset: u64) -> Option<Range<u64>> {
         self.chunks
             .iter()
             .find(|c| self.regions[c.region].offset == offset)
@@ -349,7 +356,7 @@ impl Scan {
     }
 
     /// The trials the intact summary's chunk index gives the chunk at `offset`.
-    fn indexed_chunk(&self, offset: u64) -> Option<Range<u64>> {
+    pub fn indexed_chunk(&self, offset: u64) -> Option<Range<u64>> {
         let sm = self.summary.as_ref()?;
         sm.chunk_indexes
             .iter()
@@ -359,7 +366,7 @@ impl Scan {
 
     /// The trials of the chunk whose message index lies at `offset`, by the
     /// intact summary's chunk indexes.
-    fn indexed_chunk_of_message_index(&self, offset: u64) -> Option<Range<u64>> {
+    pub fn indexed_chunk_of_message_index(&self, offset: u64) -> Option<Range<u64>> {
         let sm = self.summary.as_ref()?;
         sm.chunk_indexes
             .iter()
@@ -369,7 +376,7 @@ impl Scan {
 
     /// The name of the attachment the intact summary's index puts at
     /// `offset`, `len` bytes long.
-    fn indexed_attachment(&self, offset: u64, len: u64) -> Option<&str> {
+    pub fn indexed_attachment(&self, offset: u64, len: u64) -> Option<&str> {
         let sm = self.summary.as_ref()?;
         sm.attachment_indexes
             .iter()

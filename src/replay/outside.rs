@@ -22,7 +22,7 @@ use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 use crate::open::OpenEnded;
 use crate::record::outside::{OpenTrial, resimulate};
-use crate::record::{Index, TrialRange};
+use crate::record::{Damage, Index, TrialRange};
 use crate::sim::N_SPHERES;
 
 /// Where the replay stands.
@@ -143,10 +143,7 @@ pub fn replay_open(
     }
     let damage = index.damage.clone();
     let whole = damage.is_empty() && missing.is_empty();
-    let header_suspect = damage.iter().any(|d| {
-        !d.corrected
-            && (d.part == "data section" || d.part == "header" || d.part.starts_with("metadata"))
-    });
+    let header_suspect = damage.iter().any(Damage::is_header_damage);
     let status = match (&v.divergence, whole, plan.partial) {
         (Some(_), _, _) if header_suspect => Status::Damaged,
         (Some(_), _, _) => Status::Diverged,

@@ -14,7 +14,7 @@ use mcap::records::{self, Record, op};
 
 use super::cursor::Cur;
 pub(super) use super::cursor::{read_u32, read_u64};
-use super::{Status, Summary};
+use super::{Guess, Status, Summary};
 use crate::record::caps::{self, Kind};
 
 /// What failed checks have cost a walk (see [`caps::failed_work_budget`]).
@@ -75,26 +75,23 @@ impl From<&str> for Failed {
 }
 
 /// What unreadable bytes at `pos` probably were (for messages only).
-pub(super) fn guess(b: &[u8], pos: usize, head: bool) -> String {
+pub(super) fn guess(b: &[u8], pos: usize, head: bool) -> Guess {
     match b.get(pos) {
-        Some(&op::CHUNK) => "chunk".into(),
+        Some(&op::CHUNK) => Guess::Chunk,
         Some(&op::ATTACHMENT) => {
             // The name as read, unverified: only to say which it was.
             let mut c = Cur::new(&b[pos + 9.min(b.len() - pos)..]);
             let name = c.u64().and_then(|_| c.u64()).and_then(|_| c.short_string());
-            match name {
-                Some(n) if n.len() <= 64 && n.chars().all(|c| c.is_ascii_graphic()) => {
-                    format!("attachment, named '{n}' as read")
-                }
-                _ => "attachment".into(),
-            }
+            Guess::Attachment(
+                name.filter(|n| n.len() <= 64 && n.chars().all(|c| c.is_ascii_graphic())),
+            )
         }
-        Some(&op::METADATA) => "metadata".into(),
-        Some(&op::MESSAGE_INDEX) if !head => "message index".into(),
-        Some(&op::HEADER) if pos == 8 => "header".into(),
-        Some(&op::DATA_END) => "data end".into(),
-        _ if head => "header or metadata".into(),
-        _ => "unknown".into(),
+        Some(&op::METADATA) => Guess::Metadata,
+        Some(&op::MESSAGE_INDEX) if !head => Guess::MessageIndex,
+        Some(&op::HEADER) if pos == 8 => Guess::Header,
+        Some(&op::DATA_END) => Guess::DataEnd,
+        _ if head => Guess::HeaderOrMetadata,
+        _ => Guess::Unknown,
     }
 }
 
