@@ -207,11 +207,7 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
             return report;
         }
     };
-    let header_damage: Vec<&Damage> = rec
-        .damage
-        .iter()
-        .filter(|d| d.is_header_damage())
-        .collect();
+    let header_damage: Vec<&Damage> = rec.damage.iter().filter(|d| d.is_header_damage()).collect();
     let h = &rec.header;
     let what = format!(
         "cgrail {}, {}{} seed {}, {} trials, format {}",

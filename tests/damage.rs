@@ -288,7 +288,8 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
         let d = cgrail::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
         assert!(!d.intact, "{what}: doctor says intact");
         let named = d.damage.iter().find(|x| {
-            x.part != record::PartName::DataSection && (x.offset..x.offset + x.len.max(1)).contains(&off)
+            x.part != record::PartName::DataSection
+                && (x.offset..x.offset + x.len.max(1)).contains(&off)
         });
         assert!(named.is_some(), "{what}: doctor names {:?}", d.damage);
         if d.damage.iter().any(|x| x.corrected) {
@@ -827,10 +828,7 @@ fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_cont
     let holds = second.holds.clone().unwrap();
     let at = s.regions[second.region].offset as usize;
     // After the opcode and the 8-byte length: `message_start_time`.
-    assert_eq!(
-        second.header.message_start_time.to_le_bytes()[0],
-        b[at + 9]
-    );
+    assert_eq!(second.header.message_start_time.to_le_bytes()[0], b[at + 9]);
     b[at + 9] ^= 0b11;
     let name = format!("chunk (trials {}..{})", holds.start, holds.end);
 
@@ -847,7 +845,10 @@ fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_cont
     let text = cgrail::doctor::to_text(&d);
     assert_eq!(text.matches(&name).count(), 2, "{text}");
     let flipped = holds.start ^ 0b11;
-    assert!(!text.contains(&format!("chunk (trials {flipped}..")), "{text}");
+    assert!(
+        !text.contains(&format!("chunk (trials {flipped}..")),
+        "{text}"
+    );
     let r = record::read_bytes(Path::new("bad.mcap"), &b).unwrap();
     assert_eq!(r.trials(), 1500, "every trial is read");
 }

@@ -577,7 +577,10 @@ pub(super) fn assemble(
             });
         }
     }
-    if s.data_end.is_some() && s.summary.is_none() && !damage.iter().any(|d| d.part == PartName::Summary) {
+    if s.data_end.is_some()
+        && s.summary.is_none()
+        && !damage.iter().any(|d| d.part == PartName::Summary)
+    {
         damage.push(Damage {
             part: PartName::Summary,
             offset: s.data_end.unwrap_or(0) + 13,

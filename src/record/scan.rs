@@ -138,7 +138,10 @@ pub enum Guess {
 impl Guess {
     /// True for bytes where the header or metadata records lie.
     pub fn is_head(&self) -> bool {
-        matches!(self, Guess::Header | Guess::Metadata | Guess::HeaderOrMetadata)
+        matches!(
+            self,
+            Guess::Header | Guess::Metadata | Guess::HeaderOrMetadata
+        )
     }
 }
 
