@@ -9,19 +9,18 @@
 //! is decompressed again when its trials are read and checked, and dropped
 //! before the next. So reading the index holds the file and at most one
 //! chunk; [`Index::chunk_trials`] later reads one chunk's trials from the
-//! same bytes. Both go through `chunk_trials`, the one place a chunk's
-//! messages become trials (or a reason the chunk is not used).
+//! same bytes. Both go through `chunk_trials` (`record/assemble.rs`), the
+//! one place a chunk's messages become trials (or a reason the chunk is
+//! not used).
 
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use mcap::records::Record;
-
+pub use super::assemble::UsedChunk;
+use super::assemble::{assemble, chunk_open_trials, chunk_trials, no_trial, not_empty};
 use super::damage::{Damage, TrialRange, is_cut, warning};
 use super::outside::OpenTrial;
-use super::reader::{assemble, no_trial, not_empty};
 use super::scan::{self, Flip, Keep};
-use super::schema::{self, RecordingHeader};
+use super::schema::RecordingHeader;
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 
@@ -53,17 +52,6 @@ pub struct Index {
     pub channel: Option<u16>,
     /// The flipped bit the scan located and undid, if any.
     pub corrected: Option<Flip>,
-}
-
-/// A chunk whose trials a reading uses.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct UsedChunk {
-    /// Its byte range in the file.
-    pub bytes: Range<u64>,
-    /// Its first trial and one past its last.
-    pub trials: Range<u64>,
-    /// How many trials it holds.
-    pub count: u64,
 }
 
 impl Index {
@@ -212,80 +200,17 @@ impl Index {
 pub fn read_index(path: &Path, bytes: &[u8]) -> Result<Index> {
     not_empty(path, bytes)?;
     let s = scan::scan_keeping(bytes, Keep::Definitions);
-    let (index, _, _) = assemble(path, &s, Some(bytes), &mut |_| {})?;
-    Ok(index)
-}
-
-/// The trials of one intact chunk's `records`, or why the chunk is not
-/// used: every message on `channel` must decode as a trial record whose
-/// trial is its log time, after the previous one (the first at `next` or
-/// later) and below the `requested` trial count. An outside agent's
-/// recording (`open`) holds [`super::outside::OpenTrial`]s: their
-/// views ([`super::outside::OpenTrial::view`]).
-pub(super) fn chunk_trials(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-    requested: u64,
-    open: bool,
-) -> std::result::Result<Vec<TrialRecord>, String> {
-    if open {
-        let got = chunk_messages(records, channel, next, requested, |d| {
-            schema::decode_open_trial(d).map(|t| (t.trial, t))
-        })?;
-        return Ok(got.iter().map(|t| t.view()).collect());
-    }
-    chunk_messages(records, channel, next, requested, |d| {
-        schema::decode_trial(d).map(|t| (t.trial, t))
+    let a = assemble(path, &s, Some(bytes), &mut |_| {})?;
+    Ok(Index {
+        path: path.to_path_buf(),
+        header: a.header,
+        trials: a.trials,
+        expected: a.expected,
+        lost: a.lost,
+        intact: a.intact,
+        damage: a.damage,
+        chunks: a.chunks,
+        channel: a.channel,
+        corrected: a.corrected,
     })
-}
-
-/// [`chunk_trials`] of an outside agent's recording, with every command.
-pub(super) fn chunk_open_trials(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-) -> std::result::Result<Vec<OpenTrial>, String> {
-    chunk_messages(records, channel, next, u64::MAX, |d| {
-        schema::decode_open_trial(d).map(|t| (t.trial, t))
-    })
-}
-
-fn chunk_messages<T>(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-    requested: u64,
-    decode: impl Fn(&[u8]) -> std::result::Result<(u64, T), postcard::Error>,
-) -> std::result::Result<Vec<T>, String> {
-    let mut got: Vec<T> = Vec::new();
-    let mut last: Option<u64> = None;
-    for rec in records {
-        let Record::Message { header: mh, data } = rec else {
-            continue;
-        };
-        if Some(mh.channel_id) != channel {
-            continue;
-        }
-        let due = last.map_or(next, |t| t + 1);
-        match decode(data) {
-            Err(e) => return Err(format!("trial {} does not decode: {e}", mh.log_time)),
-            Ok((t, _)) if t != mh.log_time || t < due || t >= requested => {
-                return Err(format!(
-                    "found trial {t} (log time {}) where one of trials {due}..{} was due",
-                    mh.log_time,
-                    if requested == u64::MAX {
-                        "".to_string()
-                    } else {
-                        requested.to_string()
-                    }
-                ));
-            }
-            Ok((t, r)) => {
-                last = Some(t);
-                got.push(r);
-            }
-        }
-    }
-    Ok(got)
 }

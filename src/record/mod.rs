@@ -41,7 +41,9 @@
 //! A cut or damaged file loses only what is damaged: [`scan`] walks it
 //! record by record, checking every CRC and finding its way past damage,
 //! [`reader`] keeps every intact trial and checkpoint and lists what is
-//! lost ([`damage`]), [`index`] reads the same trials back one chunk at a
+//! lost ([`damage`], which also names every region of the file), by rules
+//! it shares with [`index`] (`record/assemble.rs`, a short driver over
+//! named stages), [`index`] reads the same trials back one chunk at a
 //! time (for streaming them), and [`repair()`] rebuilds the original bytes
 //! by re-execution.
 //!
@@ -56,6 +58,7 @@
 //! name, and the reader can skip them without decoding. They are compressed
 //! by cgrail because MCAP does not compress attachments.
 
+mod assemble;
 pub mod caps;
 pub mod checkpoint;
 pub mod damage;

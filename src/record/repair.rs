@@ -488,7 +488,7 @@ fn verify(fixed: &[u8], s: &scan::Scan, candidate: &[u8]) -> Result<String, Stri
     let de = de as usize;
     let computed = crc32fast::hash(&candidate[..de]);
     let stored = fixed
-        .get(de + 9..de + 13)
+        .get(de + scan::RECORD_PREFIX_LEN..de + scan::DATA_END_LEN)
         .map(|b| u32::from_le_bytes(b.try_into().expect("four bytes")));
     let check = match stored {
         Some(stored) if stored == computed => {

@@ -14,7 +14,7 @@ use mcap::records::{self, Record, op};
 
 use super::cursor::Cur;
 pub(super) use super::cursor::{read_u32, read_u64};
-use super::{Guess, Status, Summary};
+use super::{DATA_END_LEN, Guess, MAGIC_LEN, Status, Summary};
 use crate::record::caps::{self, Kind};
 
 /// What failed checks have cost a walk (see [`caps::failed_work_budget`]).
@@ -295,12 +295,16 @@ pub(super) struct Tail {
     pub(super) summary: Summary,
 }
 
+/// Bytes of the MCAP footer record: its framing, the summary's and the
+/// summary offsets' start, and the summary CRC.
+const FOOTER_LEN: usize = 29;
+
 pub(super) fn tail(b: &[u8]) -> Result<Tail, String> {
     let n = b.len();
-    if n < 8 + 13 + 29 + 8 {
+    if n < MAGIC_LEN + DATA_END_LEN + FOOTER_LEN + MAGIC_LEN {
         return Err("the file is too short for a summary and footer".into());
     }
-    let footer = n - 8 - 29;
+    let footer = n - MAGIC_LEN - FOOTER_LEN;
     if b[footer] != op::FOOTER || read_u64(b, footer + 1) != Some(20) {
         return Err("no footer record before the end magic".into());
     }
@@ -309,7 +313,7 @@ pub(super) fn tail(b: &[u8]) -> Result<Tail, String> {
     if crc == 0 {
         return Err("the footer holds no summary CRC".into());
     }
-    if summary_start < 8 + 13 || summary_start > footer {
+    if summary_start < MAGIC_LEN + DATA_END_LEN || summary_start > footer {
         return Err(format!(
             "the footer's summary start {summary_start} is outside the file"
         ));
@@ -342,7 +346,7 @@ pub(super) fn tail(b: &[u8]) -> Result<Tail, String> {
         }
         p = end;
     }
-    let data_end = summary_start as u64 - 13;
+    let data_end = (summary_start - DATA_END_LEN) as u64;
     let mut starts: Vec<u64> = summary
         .chunk_indexes
         .iter()
