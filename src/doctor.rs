@@ -17,9 +17,9 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 
 use crate::error::{Error, Result};
-use crate::record::reader::{Damage, PartName, TrialRange, ranges_text};
+use crate::record::reader::{Damage, PartName, Recording, TrialRange, ranges_text};
 use crate::record::scan::{self, DataCrc, Part, Status};
-use crate::record::schema;
+use crate::record::schema::{self, RecordingHeader};
 
 /// Version tag of the JSON format.
 pub const FORMAT: &str = "cgrail-doctor/1";
@@ -107,9 +107,12 @@ pub fn doctor(path: &Path) -> Result<DoctorReport> {
     Ok(doctor_bytes(path, &bytes))
 }
 
-/// [`doctor`] of a recording's bytes (`path` names it).
+/// [`doctor`] of a recording's bytes (`path` names it): the scan's regions
+/// and CRCs, then what the reader makes of the file (header, config,
+/// trials, checkpoints, damage) and what to do.
 pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     let s = scan::scan(bytes);
+    let mut report = DoctorReport::of_scan(path, bytes.len() as u64, &s);
     let read = if bytes.is_empty() {
         Err(Error::Format {
             path: path.to_path_buf(),
@@ -118,98 +121,214 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     } else {
         crate::record::read_scanned(path, &s)
     };
-    let regions: Vec<RegionReport> = s
-        .regions
-        .iter()
-        .map(|r| {
-            let (check, message) = match &r.status {
-                Status::Intact if matches!(r.part, Part::MessageIndex { .. }) => ("index-ok", None),
-                Status::Intact => ("crc-ok", None),
-                Status::Unchecked => ("no-crc", None),
-                Status::Inconsistent(m) => ("inconsistent", Some(m.clone())),
-                Status::Damaged(m) => ("damaged", Some(m.clone())),
-            };
-            RegionReport {
-                offset: r.offset,
-                len: r.len,
-                part: PartName::of(&s, r).to_string(),
-                check,
-                message,
+    match read {
+        Ok(rec) => report.of_recording(&s, &rec),
+        Err(e) => report.unreadable(e),
+    }
+    report
+}
+
+impl DoctorReport {
+    /// What the scan says: every region, the CRCs, a corrected bit; the
+    /// rest unknown until [`DoctorReport::of_recording`].
+    fn of_scan(path: &Path, bytes: u64, s: &scan::Scan) -> Self {
+        let unknown = || PartCheck {
+            readable: false,
+            intact: false,
+            crc_checked: false,
+            message: String::new(),
+        };
+        DoctorReport {
+            format: FORMAT,
+            path: path.to_path_buf(),
+            bytes,
+            intact: false,
+            regions: s.regions.iter().map(|r| region_report(s, r)).collect(),
+            data_crc: data_crc_text(&s.data_crc),
+            summary_crc: match (&s.summary, &s.summary_problem) {
+                (Some(_), _) => "match".to_string(),
+                (None, Some(p)) => p.clone(),
+                (None, None) => "unavailable: the file ends before its summary".into(),
+            },
+            corrected: s.corrected.map(|f| {
+                format!(
+                    "bit {} of byte {} ({}) was flipped; the data-section CRC locates it, and \
+                     readers undo it",
+                    f.bit,
+                    f.offset,
+                    PartName::at(s, f.offset)
+                )
+            }),
+            header: unknown(),
+            config: unknown(),
+            requested: None,
+            expected: None,
+            intact_trials: vec![],
+            lost_trials: vec![],
+            usable_checkpoints: vec![],
+            unusable_checkpoints: vec![],
+            damage: vec![],
+            error: None,
+            advice: String::new(),
+        }
+    }
+
+    /// A file the reader refuses (`e`): nothing but its regions is known.
+    fn unreadable(&mut self, e: Error) {
+        let msg = match e {
+            Error::Format { message, .. } => message,
+            other => other.to_string(),
+        };
+        self.header.message = format!("unreadable: {msg}");
+        self.config.message = "unknown: the header is unreadable".into();
+        self.error = Some(msg);
+        self.advice = format!(
+            "{} cannot be read or repaired without its header and config: record the run \
+             again (the regions above show what survived)",
+            self.path.display()
+        );
+    }
+
+    /// What the reader makes of a readable file.
+    fn of_recording(&mut self, s: &scan::Scan, rec: &Recording) {
+        self.header = self.header_check(s, rec);
+        self.config = config_check(s, &self.header);
+        self.requested = Some(rec.header.spec.trials);
+        self.expected = Some(rec.expected);
+        self.intact_trials = rec.intact();
+        self.lost_trials = rec.lost.clone();
+        let unusable = self.check_checkpoints(rec);
+        self.damage = rec.damage.clone();
+        self.damage.extend(unusable.iter().cloned());
+        self.damage.sort_by_key(|d| (d.offset, d.len));
+        self.intact = rec.damage.is_empty() && rec.lost.is_empty() && unusable.is_empty();
+        self.advice = self.advice(rec, &unusable);
+    }
+
+    /// Whether the header (MCAP header and metadata records) is intact and
+    /// a CRC vouches for it.
+    fn header_check(&self, s: &scan::Scan, rec: &Recording) -> PartCheck {
+        let damage: Vec<&Damage> = rec.damage.iter().filter(|d| d.is_header_damage()).collect();
+        let what = what_run(&rec.header);
+        let message = if !damage.is_empty() {
+            let parts: Vec<String> = damage
+                .iter()
+                .map(|d| format!("{}: {}", d.part, d.message))
+                .collect();
+            format!("readable ({what}) but damaged: {}", parts.join("; "))
+        } else if s.data_crc == DataCrc::Match {
+            format!("intact ({what}; checked by the data-section CRC)")
+        } else if let Some(c) = &self.corrected {
+            format!("intact after correction ({what}): {c}")
+        } else if matches!(s.data_crc, DataCrc::Mismatch { .. }) {
+            format!(
+                "readable ({what}); the data-section CRC cannot vouch for it while other parts \
+                 of the data section are damaged (`cgrail repair` checks it against the rebuilt \
+                 file)"
+            )
+        } else {
+            format!(
+                "readable ({what}), not checked by any CRC ({})",
+                self.data_crc
+            )
+        };
+        PartCheck {
+            readable: true,
+            intact: damage.is_empty(),
+            crc_checked: damage.is_empty()
+                && (s.data_crc == DataCrc::Match || s.corrected.is_some()),
+            message,
+        }
+    }
+
+    /// Restore every intact checkpoint: the usable ones are listed, the
+    /// others returned as damage.
+    fn check_checkpoints(&mut self, rec: &Recording) -> Vec<Damage> {
+        let mut unusable = Vec::new();
+        for c in &rec.checkpoints {
+            match crate::replay::restore_checkpoint(rec, c) {
+                Ok(_) => self.usable_checkpoints.push(c.trials),
+                Err(why) => {
+                    self.unusable_checkpoints
+                        .push(format!("{}: {why}", c.name()));
+                    unusable.push(rec.checkpoint_damage(c, why));
+                }
             }
-        })
-        .collect();
-    let data_crc = match &s.data_crc {
+        }
+        unusable
+    }
+
+    /// What to do next, given the checkpoints that do not restore.
+    fn advice(&self, rec: &Recording, unusable: &[Damage]) -> String {
+        let p = self.path.display();
+        let h = &rec.header;
+        if self.intact {
+            if rec.expected < h.spec.trials {
+                return format!(
+                    "intact, but unfinished ({} of {} trials): `cgrail record --resume {p}` \
+                     completes it",
+                    rec.expected, h.spec.trials
+                );
+            }
+            return "intact: nothing to do".into();
+        }
+        if rec.damage.is_empty() && rec.lost.is_empty() {
+            // Only checkpoints that do not restore although their CRC matches.
+            let names: Vec<String> = unusable.iter().map(|d| d.part.to_string()).collect();
+            return format!(
+                "damaged: {} cannot be restored (see above); every trial is intact, so `cgrail \
+                 replay` still checks them all, and `replay --from` and `eval --at` start from \
+                 an earlier checkpoint instead; record the run again to replace it",
+                names.join(", ")
+            );
+        }
+        if h.cgrail_version != env!("CARGO_PKG_VERSION") {
+            return format!(
+                "damaged; it was made by cgrail {}: repair it with that version \
+                 (`cgrail repair {p} -o FIXED.mcap`)",
+                h.cgrail_version
+            );
+        }
+        format!(
+            "damaged: `cgrail repair {p} -o FIXED.mcap` rebuilds it byte for byte by \
+             re-execution (lost: {}); meanwhile readers use the intact trials",
+            ranges_text(&rec.lost)
+        )
+    }
+}
+
+/// Region `r` of scan `s`, named ([`PartName::of`]) and checked.
+fn region_report(s: &scan::Scan, r: &scan::Region) -> RegionReport {
+    let (check, message) = match &r.status {
+        Status::Intact if matches!(r.part, Part::MessageIndex { .. }) => ("index-ok", None),
+        Status::Intact => ("crc-ok", None),
+        Status::Unchecked => ("no-crc", None),
+        Status::Inconsistent(m) => ("inconsistent", Some(m.clone())),
+        Status::Damaged(m) => ("damaged", Some(m.clone())),
+    };
+    RegionReport {
+        offset: r.offset,
+        len: r.len,
+        part: PartName::of(s, r).to_string(),
+        check,
+        message,
+    }
+}
+
+fn data_crc_text(c: &DataCrc) -> String {
+    match c {
         DataCrc::Match => "match".to_string(),
         DataCrc::Mismatch { stored, computed } => {
             format!("mismatch: stored {stored:08x}, computed {computed:08x}")
         }
         DataCrc::Unavailable(why) => format!("unavailable: {why}"),
-    };
-    let summary_crc = match (&s.summary, &s.summary_problem) {
-        (Some(_), _) => "match".to_string(),
-        (None, Some(p)) => p.clone(),
-        (None, None) => "unavailable: the file ends before its summary".into(),
-    };
-    let corrected = s.corrected.map(|f| {
-        let part = PartName::at(&s, f.offset);
-        format!(
-            "bit {} of byte {} ({part}) was flipped; the data-section CRC locates it, and \
-             readers undo it",
-            f.bit, f.offset
-        )
-    });
-    let p = path.display();
-    let mut report = DoctorReport {
-        format: FORMAT,
-        path: path.to_path_buf(),
-        bytes: bytes.len() as u64,
-        intact: false,
-        regions,
-        data_crc,
-        summary_crc,
-        corrected,
-        header: PartCheck {
-            readable: false,
-            intact: false,
-            crc_checked: false,
-            message: String::new(),
-        },
-        config: PartCheck {
-            readable: false,
-            intact: false,
-            crc_checked: false,
-            message: String::new(),
-        },
-        requested: None,
-        expected: None,
-        intact_trials: vec![],
-        lost_trials: vec![],
-        usable_checkpoints: vec![],
-        unusable_checkpoints: vec![],
-        damage: vec![],
-        error: None,
-        advice: String::new(),
-    };
-    let rec = match read {
-        Ok(r) => r,
-        Err(e) => {
-            let msg = match e {
-                Error::Format { message, .. } => message,
-                other => other.to_string(),
-            };
-            report.header.message = format!("unreadable: {msg}");
-            report.config.message = "unknown: the header is unreadable".into();
-            report.error = Some(msg);
-            report.advice = format!(
-                "{p} cannot be read or repaired without its header and config: record the run \
-                 again (the regions above show what survived)"
-            );
-            return report;
-        }
-    };
-    let header_damage: Vec<&Damage> = rec.damage.iter().filter(|d| d.is_header_damage()).collect();
-    let h = &rec.header;
-    let what = format!(
+    }
+}
+
+/// The run a header describes, e.g. `cgrail 0.2.0, c-grail seed 0, 1500
+/// trials, format 4`.
+fn what_run(h: &RecordingHeader) -> String {
+    format!(
         "cgrail {}, {}{} seed {}, {} trials, format {}",
         h.cgrail_version,
         h.system_name(),
@@ -221,36 +340,13 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         h.spec.seed,
         h.spec.trials,
         h.format_version
-    );
-    let header_checked =
-        header_damage.is_empty() && (s.data_crc == DataCrc::Match || s.corrected.is_some());
-    report.header = PartCheck {
-        readable: true,
-        intact: header_damage.is_empty(),
-        crc_checked: header_checked,
-        message: if !header_damage.is_empty() {
-            let parts: Vec<String> = header_damage
-                .iter()
-                .map(|d| format!("{}: {}", d.part, d.message))
-                .collect();
-            format!("readable ({what}) but damaged: {}", parts.join("; "))
-        } else if s.data_crc == DataCrc::Match {
-            format!("intact ({what}; checked by the data-section CRC)")
-        } else if let Some(c) = &report.corrected {
-            format!("intact after correction ({what}): {c}")
-        } else if matches!(s.data_crc, DataCrc::Mismatch { .. }) {
-            format!(
-                "readable ({what}); the data-section CRC cannot vouch for it while other parts \
-                 of the data section are damaged (`cgrail repair` checks it against the rebuilt \
-                 file)"
-            )
-        } else {
-            format!(
-                "readable ({what}), not checked by any CRC ({})",
-                report.data_crc
-            )
-        },
-    };
+    )
+}
+
+/// Whether the config is intact: the metadata's copy against the
+/// `config.toml` attachment's (whose CRC checks); with `header`, the
+/// check of the metadata that holds the one copy.
+fn config_check(s: &scan::Scan, header: &PartCheck) -> PartCheck {
     let attachment = s
         .attachments
         .iter()
@@ -260,88 +356,31 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
         .iter()
         .find(|(_, m)| m.name == schema::METADATA_NAME)
         .and_then(|(_, m)| m.metadata.get("config"));
-    report.config = match (attachment, meta_config) {
-        (Some(a), Some(m)) if a.data == m.as_bytes() => PartCheck {
-            readable: true,
-            intact: true,
-            crc_checked: true,
-            message: "intact: the metadata's config equals the config.toml attachment, whose \
-                      CRC matches"
-                .into(),
-        },
-        (Some(_), _) => PartCheck {
-            readable: true,
-            intact: true,
-            crc_checked: true,
-            message: "the config.toml attachment is intact (CRC) and used; the metadata's copy \
-                      differs or is lost"
-                .into(),
-        },
-        (None, Some(_)) => PartCheck {
-            readable: true,
-            intact: report.header.intact,
-            crc_checked: report.header.crc_checked,
-            message: "the config.toml attachment is damaged; the metadata's copy is used".into(),
-        },
-        (None, None) => PartCheck {
-            readable: true,
-            intact: false,
-            crc_checked: false,
-            message: "both copies damaged".into(),
-        },
+    let (intact, crc_checked, message) = match (attachment, meta_config) {
+        (Some(a), Some(m)) if a.data == m.as_bytes() => (
+            true,
+            true,
+            "intact: the metadata's config equals the config.toml attachment, whose CRC matches",
+        ),
+        (Some(_), _) => (
+            true,
+            true,
+            "the config.toml attachment is intact (CRC) and used; the metadata's copy differs \
+             or is lost",
+        ),
+        (None, Some(_)) => (
+            header.intact,
+            header.crc_checked,
+            "the config.toml attachment is damaged; the metadata's copy is used",
+        ),
+        (None, None) => (false, false, "both copies damaged"),
     };
-    report.requested = Some(h.spec.trials);
-    report.expected = Some(rec.expected);
-    report.intact_trials = rec.intact();
-    report.lost_trials = rec.lost.clone();
-    let mut unusable: Vec<Damage> = Vec::new();
-    for c in &rec.checkpoints {
-        match crate::replay::restore_checkpoint(&rec, c) {
-            Ok(_) => report.usable_checkpoints.push(c.trials),
-            Err(why) => {
-                report
-                    .unusable_checkpoints
-                    .push(format!("{}: {why}", c.name()));
-                unusable.push(rec.checkpoint_damage(c, why));
-            }
-        }
+    PartCheck {
+        readable: true,
+        intact,
+        crc_checked,
+        message: message.into(),
     }
-    report.damage = rec.damage.clone();
-    report.damage.extend(unusable.iter().cloned());
-    report.damage.sort_by_key(|d| (d.offset, d.len));
-    report.intact = rec.damage.is_empty() && rec.lost.is_empty() && unusable.is_empty();
-    report.advice = if report.intact {
-        if rec.expected < h.spec.trials {
-            format!(
-                "intact, but unfinished ({} of {} trials): `cgrail record --resume {p}` completes it",
-                rec.expected, h.spec.trials
-            )
-        } else {
-            "intact: nothing to do".into()
-        }
-    } else if rec.damage.is_empty() && rec.lost.is_empty() {
-        // Only checkpoints that do not restore although their CRC matches.
-        let names: Vec<String> = unusable.iter().map(|d| d.part.to_string()).collect();
-        format!(
-            "damaged: {} cannot be restored (see above); every trial is intact, so `cgrail \
-             replay` still checks them all, and `replay --from` and `eval --at` start from an \
-             earlier checkpoint instead; record the run again to replace it",
-            names.join(", ")
-        )
-    } else if h.cgrail_version != env!("CARGO_PKG_VERSION") {
-        format!(
-            "damaged; it was made by cgrail {}: repair it with that version \
-             (`cgrail repair {p} -o FIXED.mcap`)",
-            h.cgrail_version
-        )
-    } else {
-        format!(
-            "damaged: `cgrail repair {p} -o FIXED.mcap` rebuilds it byte for byte by \
-             re-execution (lost: {}); meanwhile readers use the intact trials",
-            ranges_text(&rec.lost)
-        )
-    };
-    report
 }
 
 /// The report as text for people.
