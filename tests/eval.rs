@@ -262,6 +262,13 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     assert_eq!(lines.count(), 512 * goals.len());
     let heat = std::fs::read_to_string(&svg).unwrap();
     assert!(heat.starts_with("<svg") && heat.contains(r#"class="colour-bar""#));
+    summarize_eval_and_bad_input(&dir, &f);
+}
+
+/// The recording `f` (in `dir`) of the test above: `summarize --eval`
+/// draws the eval curve, with `eval --checkpoints`' numbers; bad input to
+/// `eval` exits 2 naming the problem.
+fn summarize_eval_and_bad_input(dir: &TempDir, f: &std::path::Path) {
     // summarize --eval: the eval curve at the checkpoints and the end,
     // the same numbers as eval --checkpoints, and drawn in --plot.
     let fig = dir.path("fig.svg");
@@ -277,14 +284,14 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
                 "--plot",
             ])
             .arg(&fig)
-            .arg(&f),
+            .arg(f),
     );
     let sum: serde_json::Value = serde_json::from_slice(&sum.stdout).unwrap();
     let ev = sum["runs"][0]["eval"].as_array().unwrap();
     let at: Vec<u64> = ev.iter().map(|p| p["trials"].as_u64().unwrap()).collect();
     assert_eq!(at, vec![500, 1000, 1500]);
     let full = eval::run(&EvalPlan {
-        path: f.clone(),
+        path: f.to_path_buf(),
         at: None,
         checkpoints: true,
         options: EvalOptions {
@@ -305,13 +312,13 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
             .contains("dashed: eval")
     );
     // Without --eval the summary has no eval field (the format is unchanged).
-    let plain = succeed(cgrail().args(["summarize", "--format", "json"]).arg(&f));
+    let plain = succeed(cgrail().args(["summarize", "--format", "json"]).arg(f));
     let plain: serde_json::Value = serde_json::from_slice(&plain.stdout).unwrap();
     assert!(plain["runs"][0].get("eval").is_none());
     // Bad input: exit 2 naming the problem.
     let bad = cgrail()
         .arg("eval")
-        .arg(&f)
+        .arg(f)
         .args(["--at", "99999"])
         .output()
         .unwrap();
@@ -319,7 +326,7 @@ fn eval_is_the_same_on_one_and_two_threads_and_changes_nothing() {
     assert!(String::from_utf8_lossy(&bad.stderr).contains("--at 99999"));
     let bad = cgrail()
         .arg("eval")
-        .arg(&f)
+        .arg(f)
         .args(["--episodes", "0"])
         .output()
         .unwrap();

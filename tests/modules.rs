@@ -1,5 +1,6 @@
 //! The shape of `src/`: no cycles among the library's top-level modules,
-//! the agent knows no simulator, and no file is too long to see whole.
+//! the files of `record/` layered one way, the agent knows no simulator,
+//! and no file is too long to see whole.
 //!
 //! What went wrong before: `config` imported the agent's and the
 //! world's configs while both took their range checks from `config`;
@@ -189,6 +190,15 @@ fn file_depth(rel: &Path) -> usize {
 /// `super::` chain that climbs to the root (inline `mod x { ... }` blocks
 /// count as one level each).
 fn root_references(text: &str, depth: usize) -> Vec<(String, usize)> {
+    references_under(text, depth, &[])
+}
+
+/// As [`root_references`], inside the folder module whose path below the
+/// crate root is `under` (`["record"]` for `src/record/`), for a file at
+/// module depth `depth` below that folder: the segment after
+/// `crate::record::` and after a `super::` chain that climbs exactly to
+/// the folder.
+fn references_under(text: &str, depth: usize, under: &[&str]) -> Vec<(String, usize)> {
     let s = code_only(text);
     let b = s.as_bytes();
     let line_of = |i: usize| s[..i].bytes().filter(|&c| c == b'\n').count() + 1;
@@ -230,7 +240,20 @@ fn root_references(text: &str, depth: usize) -> Vec<(String, usize)> {
         match id {
             "mod" => pending_mod = true,
             "crate" if path_follows => {
-                let j = skip_ws(&s, after + 2);
+                let mut j = skip_ws(&s, after + 2);
+                let mut inside = true;
+                for seg in under {
+                    let k = skip_ws(&s, j + seg.len());
+                    if ident_at(&s, j) != *seg || !s[k..].starts_with("::") {
+                        inside = false;
+                        break;
+                    }
+                    j = skip_ws(&s, k + 2);
+                }
+                if !inside {
+                    i = j.max(i + id.len());
+                    continue;
+                }
                 if b.get(j) == Some(&b'{') {
                     for h in group_heads(&s, j + 1) {
                         refs.push((h, line_of(i)));
@@ -250,7 +273,8 @@ fn root_references(text: &str, depth: usize) -> Vec<(String, usize)> {
                     ups += 1;
                     j = skip_ws(&s, k + 2);
                 }
-                if ups >= depth + inline.len() {
+                let up = depth + inline.len();
+                if ups == up || (under.is_empty() && ups > up) {
                     if b.get(j) == Some(&b'{') {
                         for h in group_heads(&s, j + 1) {
                             refs.push((h, line_of(i)));
@@ -273,10 +297,11 @@ fn root_references(text: &str, depth: usize) -> Vec<(String, usize)> {
 /// `Config` to `config`.
 fn root_reexports(lib: &str) -> BTreeMap<String, String> {
     let mut map = BTreeMap::new();
-    for line in code_only(lib).lines() {
-        let Some(rest) = line.trim().strip_prefix("pub use ") else {
+    for statement in code_only(lib).split(';') {
+        let Some(at) = statement.rfind("pub use ") else {
             continue;
         };
+        let rest = statement[at + "pub use ".len()..].trim();
         let rest = rest.trim_end_matches(';');
         let Some((module, items)) = rest.split_once("::") else {
             continue;
@@ -284,7 +309,9 @@ fn root_reexports(lib: &str) -> BTreeMap<String, String> {
         let items = items.trim_start_matches('{').trim_end_matches('}');
         for item in items.split(',') {
             let name = item.split(" as ").last().unwrap().trim();
-            map.insert(name.to_string(), module.trim().to_string());
+            if !name.is_empty() {
+                map.insert(name.to_string(), module.trim().to_string());
+            }
         }
     }
     map
@@ -339,6 +366,64 @@ fn module_graph(src: &Path) -> Graph {
                     .or_default()
                     .entry(target)
                     .or_insert_with(|| format!("src/{}:{line}", rel.display()));
+            }
+        }
+    }
+    graph
+}
+
+/// The graph of the files and sub-folders of the folder module
+/// `src/<folder>/` (each one node, like the top-level modules): the
+/// references [`references_under`] finds, a name re-exported by the
+/// folder's `mod.rs` resolved to the module it comes from.
+fn folder_graph(src: &Path, folder: &str) -> Graph {
+    let dir = src.join(folder);
+    let root = std::fs::read_to_string(dir.join("mod.rs")).unwrap();
+    let reexports = root_reexports(&root);
+    let mut nodes = BTreeSet::new();
+    for e in std::fs::read_dir(&dir).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_stem().unwrap().to_string_lossy().to_string();
+        if name != "mod" && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
+            nodes.insert(name);
+        }
+    }
+    let mut graph = Graph::new();
+    for path in rust_files(&dir) {
+        let rel = path.strip_prefix(&dir).unwrap();
+        if rel == Path::new("mod.rs") {
+            continue;
+        }
+        let node = rel
+            .components()
+            .next()
+            .unwrap()
+            .as_os_str()
+            .to_string_lossy()
+            .trim_end_matches(".rs")
+            .to_string();
+        graph.entry(node.clone()).or_default();
+        let text = std::fs::read_to_string(&path).unwrap();
+        for (name, line) in references_under(&text, file_depth(rel), &[folder]) {
+            let target = if nodes.contains(&name) {
+                name.clone()
+            } else if let Some(m) = reexports.get(&name) {
+                m.clone()
+            } else if name == "self" {
+                continue;
+            } else {
+                panic!(
+                    "src/{folder}/{}:{line}: `{name}` in {folder}/ is neither a file of it nor \
+                     a re-export of its mod.rs; teach tests/modules.rs what it is",
+                    rel.display()
+                );
+            };
+            if target != node {
+                graph
+                    .entry(node.clone())
+                    .or_default()
+                    .entry(target)
+                    .or_insert_with(|| format!("src/{folder}/{}:{line}", rel.display()));
             }
         }
     }
@@ -453,6 +538,19 @@ mod tests {
     let re = root_reexports("pub use config::Config;\npub use error::{Error, Result};\n");
     assert_eq!(re["Config"], "config");
     assert_eq!(re["Result"], "error");
+    let re = root_reexports("pub use reader::{\n    Damage,\n    read,\n};\nmod a;");
+    assert_eq!(
+        (re["Damage"].as_str(), re["read"].as_str()),
+        ("reader", "reader")
+    );
+    // Inside `src/record/`, from `src/record/x.rs` (depth 1 below it).
+    let text = "use super::scan::Scan;\nuse crate::record::{schema, caps::Kind};\n\
+                use crate::error::Error;\nuse super::super::sim::X;\nuse crate::recorder::Y;";
+    let refs: Vec<String> = references_under(text, 1, &["record"])
+        .into_iter()
+        .map(|(n, _)| n)
+        .collect();
+    assert_eq!(refs, ["scan", "schema", "caps"]);
 }
 
 #[test]
@@ -527,6 +625,62 @@ fn the_agent_knows_no_simulator() {
     assert!(reach.is_subset(&base), "agent reaches {reach:?}");
     // Nor does the percept know the world that makes it.
     assert!(!reachable(&graph, "percept").contains("sim"));
+}
+
+/// The files of `src/record/`, lowest layer first: each uses only those
+/// before it (the reading order of the folder). Issue #31: they imported
+/// each other in circles (reader <-> index, reader <-> checkpoint, and
+/// scan -> caps -> writer -> reader -> scan), so none could be read alone.
+const RECORD_LAYERS: [&str; 13] = [
+    "open_trial", // an outside agent's trial record
+    "schema",     // names, versions, the record schemas, the header
+    "caps",       // what the writer can write, derived from the schema
+    "scan",       // MCAP regions, checked
+    "damage",     // what is damaged, and the one name of a region
+    "checkpoint", // a stored checkpoint
+    "assemble",   // the reading rules
+    "index",      // a recording read for streaming
+    "reader",     // a recording read whole
+    "writer",     // the MCAP writer
+    "outside",    // recording an outside agent
+    "recorder",   // `record`, `record --resume`
+    "repair",     // `repair`
+];
+
+#[test]
+fn the_files_of_record_are_layered_one_way() {
+    let graph = folder_graph(&src(), "record");
+    // The scanner sees the real folder: edges that must exist do.
+    for (from, to) in [
+        ("reader", "assemble"),
+        ("assemble", "scan"),
+        ("damage", "scan"),
+        ("scan", "caps"),
+        ("repair", "writer"),
+    ] {
+        assert!(
+            graph.get(from).is_some_and(|e| e.contains_key(to)),
+            "record/{from} -> {to} not found: the scanner is broken"
+        );
+    }
+    if let Some(cycle) = find_cycle(&graph) {
+        panic!(
+            "the files of src/record/ form a cycle:\n{}",
+            show(&graph, &cycle)
+        );
+    }
+    let layer = |m: &str| RECORD_LAYERS.iter().position(|x| *x == m);
+    for (m, uses) in &graph {
+        let Some(i) = layer(m) else {
+            panic!("src/record/{m} is in no layer: place it in RECORD_LAYERS");
+        };
+        for (u, at) in uses {
+            assert!(
+                layer(u).is_some_and(|j| j < i),
+                "record/{m} uses record/{u} ({at}), which is not below it in RECORD_LAYERS"
+            );
+        }
+    }
 }
 
 #[test]

@@ -165,11 +165,18 @@ fn paper_writes_every_file_resumes_and_its_claims_agree() {
         }
     }
 
+    claims_and_figures_are_those_of_the_recordings(&t, &out, &text);
+}
+
+/// The output `out` (in `t`) of the paper run above, whose claims table is
+/// `text`: `cgrail claims` prints the same table, the library computes it
+/// from the records, and the figures are those of `summarize`.
+fn claims_and_figures_are_those_of_the_recordings(t: &TempDir, out: &Path, text: &str) {
     // `cgrail claims` prints the same table; the library computes it.
-    let claims = succeed(cgrail().args(["claims", s(&out)]));
+    let claims = succeed(cgrail().args(["claims", s(out)]));
     assert_eq!(stdout(&claims), text);
     let plan = cgrail::claims::ClaimsPlan {
-        dir: out.clone(),
+        dir: out.to_path_buf(),
         trials: None,
         every: cgrail::claims::DEFAULT_EVERY,
         threads: 1,
@@ -179,12 +186,12 @@ fn paper_writes_every_file_resumes_and_its_claims_agree() {
         serde_json::from_str(&std::fs::read_to_string(out.join("claims.json")).unwrap()).unwrap();
     assert_eq!(j["format"], "cgrail-claims/1");
     let mut lib = serde_json::to_value(&table).unwrap();
-    lib["recordings"] = s(&out).into();
+    lib["recordings"] = s(out).into();
     for (k, v) in lib.as_object().unwrap() {
         assert_eq!(&j[k], v, "claims.json {k}");
     }
     for flag in [&["--format", "json"][..], &["--json"][..]] {
-        let o = succeed(cgrail().args(["claims", s(&out)]).args(flag));
+        let o = succeed(cgrail().args(["claims", s(out)]).args(flag));
         let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
         assert_eq!(v, j, "{flag:?}");
     }
@@ -231,7 +238,7 @@ fn paper_writes_every_file_resumes_and_its_claims_agree() {
 
     // The figures are those of `summarize` at the documented spacing.
     let fig3 = t.path("fig3.svg");
-    succeed(cgrail().args(["summarize", s(&out), "--every", "3", "--plot", s(&fig3)]));
+    succeed(cgrail().args(["summarize", s(out), "--every", "3", "--plot", s(&fig3)]));
     assert!(std::fs::read(&fig3).unwrap() == std::fs::read(out.join("fig3.svg")).unwrap());
     let fig9 = t.path("fig9.svg");
     let c0 = out.join("c-grail-seed0.mcap");

@@ -88,8 +88,13 @@ fn sweep_with_one_and_two_threads_and_in_shards_gives_the_same_bytes() {
     );
     assert!(std::fs::read(&single).unwrap() == a[3].1);
 
-    // `summarize DIR` aggregates the sweep per system, with reproducible
-    // bootstrap intervals, and draws one panel per system.
+    summarize_aggregates_the_sweep_per_system(&t, &one);
+}
+
+/// `summarize DIR` of the sweep in `one` aggregates it per system, with
+/// reproducible bootstrap intervals, and draws one panel per system; a
+/// recording's detail plot.
+fn summarize_aggregates_the_sweep_per_system(t: &TempDir, one: &std::path::Path) {
     let svg = t.path("fig3.svg");
     let summarize = || {
         cgrail()

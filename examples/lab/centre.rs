@@ -11,9 +11,10 @@
 //! line per seed: the goal's performance at the end, its successes in its
 //! first 100 / 300 / 1000 attempts, the trial it was discovered, and the
 //! mean final scoop position of its time-outs.
+use cgrail::agent::{Agent, ContextEntry};
 use cgrail::experiment::{Experiment, Outcome, RunSpec, TraceStep};
 use cgrail::metrics::Performance;
-use cgrail::sim::{Arm, World};
+use cgrail::sim::{Arm, ChangeMap, World};
 
 mod common;
 
@@ -110,36 +111,7 @@ fn main() {
                 );
                 // the goal-context of this trial
                 let entry = &goal.contexts[&r.goal_contexts[g as usize]];
-                let start = world.start_posture();
-                let mut y = Box::new([0.0; cgrail::agent::expert::UNITS]);
-                agent.rbf().encode(&start, &mut y);
-                for (arm, &c) in w.iter().enumerate() {
-                    let e = &agent.experts()[entry.experts[arm] as usize];
-                    let (o, v) = e
-                        .params
-                        .as_ref()
-                        .map(|p| {
-                            let f = p.forward(&y);
-                            (f.action, f.value)
-                        })
-                        .unwrap_or(([0.5; 4], 0.0));
-                    line += &format!(
-                        " {} n{:>4} ok{:>4} oth{:>4} pl{:>4} to{:>4} d{:.3} sel{:.2} o[{:.2} {:.2} {:.2} {:.2}] V{:+.3} |",
-                        if arm == 0 { "L" } else { "R" },
-                        c[0],
-                        c[1],
-                        c[2],
-                        c[3],
-                        c[4],
-                        e.d,
-                        entry.selector[arm],
-                        o[0],
-                        o[1],
-                        o[2],
-                        o[3],
-                        v
-                    );
-                }
+                line += &arm_columns(agent, &world, entry, &w);
                 if to_n > 0 {
                     line += &format!(
                         " to-end x{:.3} |y|{:.3} z{:+.3}",
@@ -173,4 +145,47 @@ fn main() {
         );
     }
     println!("seeds with a goal below 0.9: {worst_count} of {}", s1 - s0);
+}
+
+/// The columns of each arm's expert in goal-context `entry` after a window
+/// of `w` (attempts, successes, other sphere, plate, time-out per arm):
+/// its counts, gain, selector, outputs and value at the start posture.
+fn arm_columns(
+    agent: &Agent<ChangeMap>,
+    world: &World,
+    entry: &ContextEntry,
+    w: &[[u64; 5]; 2],
+) -> String {
+    let start = world.start_posture();
+    let mut line = String::new();
+    let mut y = Box::new([0.0; cgrail::agent::expert::UNITS]);
+    agent.rbf().encode(&start, &mut y);
+    for (arm, &c) in w.iter().enumerate() {
+        let e = &agent.experts()[entry.experts[arm] as usize];
+        let (o, v) = e
+            .params
+            .as_ref()
+            .map(|p| {
+                let f = p.forward(&y);
+                (f.action, f.value)
+            })
+            .unwrap_or(([0.5; 4], 0.0));
+        line += &format!(
+            " {} n{:>4} ok{:>4} oth{:>4} pl{:>4} to{:>4} d{:.3} sel{:.2} o[{:.2} {:.2} {:.2} {:.2}] V{:+.3} |",
+            if arm == 0 { "L" } else { "R" },
+            c[0],
+            c[1],
+            c[2],
+            c[3],
+            c[4],
+            e.d,
+            entry.selector[arm],
+            o[0],
+            o[1],
+            o[2],
+            o[3],
+            v
+        );
+    }
+    line
 }

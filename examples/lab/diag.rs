@@ -129,6 +129,12 @@ fn main() {
             explore = [0; 3];
         }
     }
+    print_end(&exp, &sph, obst_steps, gm_miss);
+}
+
+/// The end of the run: obstacle failures by step, goal-matching misses,
+/// and every goal's representation and goal-contexts.
+fn print_end(exp: &Experiment, sph: &[u8], obst_steps: [u32; 4], gm_miss: u32) {
     println!(
         "obstacle failures by step: <=50 {}, 51-100 {}, 101-300 {}, >300 {}",
         obst_steps[0], obst_steps[1], obst_steps[2], obst_steps[3]

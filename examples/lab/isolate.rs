@@ -275,6 +275,22 @@ fn main() {
             ends[11] as f64 / n
         );
     }
+    print_learning(&results);
+    println!(
+        "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}, goal-contexts {:.1} (max {})",
+        seeds.len(),
+        below(0.3),
+        below(0.5),
+        sum / seeds.len() as f64,
+        sorted[sorted.len() / 10],
+        results.iter().map(|r| r.contexts).sum::<usize>() as f64 / seeds.len() as f64,
+        results.iter().map(|r| r.contexts).max().unwrap_or(0),
+    );
+}
+
+/// The seeds that learn (last 500 attempts' success 0.1 or more): arms,
+/// failures, where their time-outs end, and the failure rate by plate.
+fn print_learning(results: &[SeedResult]) {
     let learning: Vec<&SeedResult> = results.iter().filter(|r| r.last_rate >= 0.1).collect();
     let nl = learning.len().max(1) as f64;
     let per = |f: &dyn Fn(&SeedResult) -> f64| learning.iter().map(|r| f(r)).sum::<f64>() / nl;
@@ -328,15 +344,5 @@ fn main() {
     println!(
         "  their failure rate with plate k present / absent, k = 0..9 (left sphere's 0-2, centre's 3-5, right's 6-8): {:?}",
         (0..9).map(|k| (fail(k), fail(9 + k))).collect::<Vec<_>>()
-    );
-    println!(
-        "goal sphere {target}, {} seeds x {trials} trials: retreat (last 500 < 0.1) {retreat}, < 0.3 {}, < 0.5 {}, mean last500 {:.3}, 10th pct {:.2}, successes in first 300 attempts {first300:.1}, goal-contexts {:.1} (max {})",
-        seeds.len(),
-        below(0.3),
-        below(0.5),
-        sum / seeds.len() as f64,
-        sorted[sorted.len() / 10],
-        results.iter().map(|r| r.contexts).sum::<usize>() as f64 / seeds.len() as f64,
-        results.iter().map(|r| r.contexts).max().unwrap_or(0),
     );
 }

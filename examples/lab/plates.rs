@@ -58,21 +58,7 @@ fn main() {
     let sensor = cfg.world.sensor_radius;
     let sphere_r = cfg.world.sphere_radius;
 
-    let mut cands = Vec::new();
-    for (shape, (_, h)) in SHAPES.iter().enumerate() {
-        for ix in -7..=7 {
-            for iy in -7..=7 {
-                for iz in -7..=7 {
-                    let o = [ix as f64 * 0.01, iy as f64 * 0.01, iz as f64 * 0.01];
-                    // The plate may not overlap the sphere (1 cm clearance).
-                    let d = point_box_distance(&Vector3::zeros(), &Vector3::from(o), h);
-                    if d >= sphere_r + 0.01 {
-                        cands.push(Candidate { shape, offset: o });
-                    }
-                }
-            }
-        }
-    }
+    let cands = candidates(sphere_r);
     let arm_of = |name: &str| {
         if name == "left" {
             Arm::Left
@@ -133,19 +119,7 @@ fn main() {
                 q = World::advance(&q, &to_delta(&noise.apply(o), &md), &md, &limits);
                 let p: Point3<f64> = model.pose(&q).scoop;
                 let rel = p.coords - centre;
-                if rel.norm() < 0.12 {
-                    for (c, cand) in cands.iter().enumerate() {
-                        if !touched[c]
-                            && point_box_distance(
-                                &rel,
-                                &Vector3::from(cand.offset),
-                                &SHAPES[cand.shape].1,
-                            ) <= sensor
-                        {
-                            touched[c] = true;
-                        }
-                    }
-                }
+                touch(&rel, &cands, &mut touched, sensor);
                 if (0..3).any(|k| scene.touches_sphere(&p, k)) {
                     if scene.touches_sphere(&p, s) {
                         sphere_hits[m] += 1;
@@ -198,4 +172,40 @@ fn point_box_distance(p: &Vector3<f64>, centre: &Vector3<f64>, h: &[f64; 3]) -> 
         (d.z.abs() - h[2]).max(0.0),
     );
     out.norm()
+}
+
+/// Every plate a candidate: each shape at offsets of -7..=7 cm on each axis
+/// from the sphere's centre that keep 1 cm from a sphere of radius `sphere_r`.
+fn candidates(sphere_r: f64) -> Vec<Candidate> {
+    let mut cands = Vec::new();
+    for (shape, (_, h)) in SHAPES.iter().enumerate() {
+        for ix in -7..=7 {
+            for iy in -7..=7 {
+                for iz in -7..=7 {
+                    let o = [ix as f64 * 0.01, iy as f64 * 0.01, iz as f64 * 0.01];
+                    // The plate may not overlap the sphere (1 cm clearance).
+                    let d = point_box_distance(&Vector3::zeros(), &Vector3::from(o), h);
+                    if d >= sphere_r + 0.01 {
+                        cands.push(Candidate { shape, offset: o });
+                    }
+                }
+            }
+        }
+    }
+    cands
+}
+
+/// Mark the candidates (not yet `touched`) that a scoop at `rel` from the
+/// sphere's centre touches within `sensor`.
+fn touch(rel: &Vector3<f64>, cands: &[Candidate], touched: &mut [bool], sensor: f64) {
+    if rel.norm() < 0.12 {
+        for (c, cand) in cands.iter().enumerate() {
+            if !touched[c]
+                && point_box_distance(rel, &Vector3::from(cand.offset), &SHAPES[cand.shape].1)
+                    <= sensor
+            {
+                touched[c] = true;
+            }
+        }
+    }
 }

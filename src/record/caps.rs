@@ -35,7 +35,7 @@
 //! - **An outside agent's recording** (format 5, [`Kind::Outside`]): its
 //!   trial records hold every step's commands (64 bytes a step) and up to
 //!   [`super::outside::MAX_FIELDS_BYTES`] of the agent's own fields; an
-//!   episode takes at most [`super::outside::MAX_RECORDED_STEPS`]
+//!   episode takes at most [`super::open_trial::MAX_RECORDED_STEPS`]
 //!   steps. The writer closes a chunk after 1,024 trials or once its trials
 //!   took 262,144 steps, so a chunk holds at most 1,024 records without
 //!   their commands and 262,144 + 10,000 steps of commands:
@@ -76,8 +76,7 @@
 
 use std::sync::OnceLock;
 
-use super::schema;
-use super::writer::{FLUSH_STEPS, FLUSH_TRIALS};
+use super::schema::{self, FLUSH_STEPS, FLUSH_TRIALS};
 use crate::experiment::{NewContext, Outcome, Transfer, TrialRecord};
 
 /// Goals a run can have: goal indices are `u8`.
@@ -173,7 +172,7 @@ impl Kind {
 /// Bytes of an outside agent's largest trial record without its commands
 /// (with the most fields it may carry).
 pub fn max_open_trial_fixed_bytes() -> u64 {
-    use super::outside::{MAX_FIELDS_BYTES, OpenEnd, OpenTrial};
+    use super::open_trial::{MAX_FIELDS_BYTES, OpenEnd, OpenTrial};
     let t = OpenTrial {
         trial: u64::MAX,
         context: u16::MAX,
@@ -203,7 +202,7 @@ pub fn max_chunk_bytes_of(kind: Kind) -> u64 {
     match kind {
         Kind::Own => max_chunk_bytes(),
         Kind::Outside => {
-            let steps = FLUSH_STEPS + u64::from(super::outside::MAX_RECORDED_STEPS);
+            let steps = FLUSH_STEPS + u64::from(super::open_trial::MAX_RECORDED_STEPS);
             open_chunk_head_bytes()
                 + FLUSH_TRIALS * (MESSAGE_FRAMING + max_open_trial_fixed_bytes())
                 + steps * COMMAND_BYTES

@@ -1,12 +1,11 @@
 //! Checkpoints stored in a recording: the experiment's whole state after
 //! some trials (postcard, zstd), and how a reader decompresses one without
-//! trusting its size ([`Recording::checkpoint_state`], capped by
+//! trusting its size ([`Checkpoint::state_within`]; a reader's cap is
+//! [`super::Recording::checkpoint_state`], from
 //! [`super::caps::max_state_bytes`]).
 
 use std::path::Path;
 
-use super::damage::Damage;
-use super::reader::Recording;
 use super::schema;
 use crate::error::{Error, Result};
 
@@ -64,52 +63,5 @@ impl Checkpoint {
             )));
         }
         Ok(out)
-    }
-}
-
-impl Recording {
-    /// The state of checkpoint `c`, decompressed to at most the largest
-    /// state the agent can have at that trial ([`super::caps::max_state_bytes`]
-    /// of the goals, goal-contexts and experts that the latest intact
-    /// record before it reports, grown by what each trial since can add).
-    pub fn checkpoint_state(&self, c: &Checkpoint) -> Result<Vec<u8>> {
-        use super::caps::MAX_GOALS;
-        let g = MAX_GOALS as u64;
-        let i = self.records.partition_point(|r| r.trial < c.trials);
-        let (goals, contexts, experts, lost) = match i.checked_sub(1).map(|i| &self.records[i]) {
-            Some(r) => (
-                (r.goal_contexts.len() + r.discovered_goals.len()) as u64,
-                u64::from(r.contexts_total),
-                u64::from(r.experts_total),
-                c.trials - 1 - r.trial,
-            ),
-            None => (0, 0, 0, c.trials),
-        };
-        let limit = super::caps::max_state_bytes(
-            if lost > 0 { g } else { goals.min(g) },
-            contexts.saturating_add(lost.saturating_mul(g)),
-            experts.saturating_add(lost.saturating_mul(2 * g)),
-            u64::from(self.header.spec.config.agent.im_window),
-        );
-        c.state_within(&self.path, limit)
-    }
-
-    /// A [`Damage`] naming checkpoint `c` (whose CRC matched) as damaged:
-    /// a reader found that `message` (it does not restore, or its state is
-    /// not the re-executed one).
-    pub fn checkpoint_damage(&self, c: &Checkpoint, message: String) -> Damage {
-        let span = self
-            .checkpoint_spans
-            .iter()
-            .find(|(t, _)| *t == c.trials)
-            .map_or(0..0, |(_, r)| r.clone());
-        Damage {
-            part: super::damage::PartName::Attachment(c.name()),
-            offset: span.start,
-            len: span.end - span.start,
-            lost: vec![],
-            message,
-            corrected: false,
-        }
     }
 }

@@ -18,7 +18,7 @@ use std::path::{Path, PathBuf};
 pub use super::assemble::UsedChunk;
 use super::assemble::{assemble, chunk_open_trials, chunk_trials, no_trial, not_empty};
 use super::damage::{Damage, TrialRange, is_cut, warning};
-use super::outside::OpenTrial;
+use super::open_trial::OpenTrial;
 use super::scan::{self, Flip, Keep};
 use super::schema::RecordingHeader;
 use crate::error::{Error, Result};

@@ -51,6 +51,14 @@
 //! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other
 //! MCAP tools.
 //!
+//! # Layers
+//!
+//! The files of this folder use each other one way, in this order (each
+//! only those before it; `tests/modules.rs` checks it): `open_trial` (an
+//! outside agent's trial record), [`schema`], [`caps`], [`scan`],
+//! [`damage`], [`checkpoint`], `assemble` (the reading rules), [`index`],
+//! [`reader`], [`writer`], [`outside`], [`recorder`], [`repair()`].
+//!
 //! # Design
 //!
 //! Checkpoints are attachments rather than messages: they can be large
@@ -63,6 +71,7 @@ pub mod caps;
 pub mod checkpoint;
 pub mod damage;
 pub mod index;
+mod open_trial;
 pub mod outside;
 pub mod reader;
 pub mod recorder;

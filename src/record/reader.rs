@@ -199,3 +199,52 @@ pub fn read_scanned(path: &Path, s: &Scan) -> Result<Recording> {
         checkpoint_spans: a.checkpoint_spans,
     })
 }
+
+/// Checkpoints of a recording read: a checkpoint's state within the cap
+/// of what the agent can hold at its trial, and damage naming one.
+impl Recording {
+    /// The state of checkpoint `c`, decompressed to at most the largest
+    /// state the agent can have at that trial ([`super::caps::max_state_bytes`]
+    /// of the goals, goal-contexts and experts that the latest intact
+    /// record before it reports, grown by what each trial since can add).
+    pub fn checkpoint_state(&self, c: &Checkpoint) -> Result<Vec<u8>> {
+        use super::caps::MAX_GOALS;
+        let g = MAX_GOALS as u64;
+        let i = self.records.partition_point(|r| r.trial < c.trials);
+        let (goals, contexts, experts, lost) = match i.checked_sub(1).map(|i| &self.records[i]) {
+            Some(r) => (
+                (r.goal_contexts.len() + r.discovered_goals.len()) as u64,
+                u64::from(r.contexts_total),
+                u64::from(r.experts_total),
+                c.trials - 1 - r.trial,
+            ),
+            None => (0, 0, 0, c.trials),
+        };
+        let limit = super::caps::max_state_bytes(
+            if lost > 0 { g } else { goals.min(g) },
+            contexts.saturating_add(lost.saturating_mul(g)),
+            experts.saturating_add(lost.saturating_mul(2 * g)),
+            u64::from(self.header.spec.config.agent.im_window),
+        );
+        c.state_within(&self.path, limit)
+    }
+
+    /// A [`Damage`] naming checkpoint `c` (whose CRC matched) as damaged:
+    /// a reader found that `message` (it does not restore, or its state is
+    /// not the re-executed one).
+    pub fn checkpoint_damage(&self, c: &Checkpoint, message: String) -> Damage {
+        let span = self
+            .checkpoint_spans
+            .iter()
+            .find(|(t, _)| *t == c.trials)
+            .map_or(0..0, |(_, r)| r.clone());
+        Damage {
+            part: PartName::Attachment(c.name()),
+            offset: span.start,
+            len: span.end - span.start,
+            lost: vec![],
+            message,
+            corrected: false,
+        }
+    }
+}

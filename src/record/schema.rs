@@ -100,6 +100,22 @@ pub const TRIAL_SCHEMA_ENCODING: &str = "cgrail-postcard-layout+json";
 /// The message encoding of the `/trial` channel.
 pub const TRIAL_MESSAGE_ENCODING: &str = "postcard";
 
+/// A chunk is closed (and the file flushed) after this many trials...
+pub const FLUSH_TRIALS: u64 = 1024;
+
+/// ...or as soon as the trials since the last flush took this many
+/// simulated steps, whichever comes first.
+///
+/// # Design
+///
+/// Where chunks end changes the file's bytes, so the flush budget is counted
+/// in trials and simulated steps (both part of the recorded run), never in
+/// wall time. Wall time per trial grows with its steps, so a step budget
+/// bounds the trials a killed `record` loses to about a second of work
+/// (measured: ~2 µs per step and ~1.5 ms per trial for C-GRAIL in a release
+/// build; a chunk then holds a few hundred trials, ~30 kB compressed).
+pub const FLUSH_STEPS: u64 = 262_144;
+
 /// The MCAP header's `library` field: fixed per cgrail version, never
 /// machine-dependent.
 pub fn library() -> String {
@@ -119,7 +135,7 @@ pub fn trial_schema() -> Vec<u8> {
 }
 
 /// The `/trial` schema record of an outside agent's recording of
-/// `format_version`: the serde layout of [`super::outside::OpenTrial`].
+/// `format_version`: the serde layout of [`super::open_trial::OpenTrial`].
 pub fn open_trial_schema_of(format_version: u32) -> Vec<u8> {
     #[derive(Serialize)]
     struct Description {
@@ -140,9 +156,9 @@ pub fn open_trial_schema_of(format_version: u32) -> Vec<u8> {
     serde_json::to_vec_pretty(&d).expect("the schema description serialises")
 }
 
-/// The serde layout of [`super::outside::OpenTrial`].
+/// The serde layout of [`super::open_trial::OpenTrial`].
 pub fn open_trial_layout() -> serde_reflection::Registry {
-    use super::outside::OpenTrial;
+    use super::open_trial::OpenTrial;
     use serde_reflection::{Tracer, TracerConfig};
     let mut tracer = Tracer::new(TracerConfig::default());
     let traced = tracer
@@ -410,7 +426,7 @@ impl RecordingHeader {
         }
         let (system, agent) = if outside {
             let name = get("system")?;
-            super::outside::check_agent_name(name).map_err(|e| e.to_string())?;
+            super::open_trial::check_agent_name(name).map_err(|e| e.to_string())?;
             (System::Outside, Some(name.clone()))
         } else {
             let system: System = get("system")?
@@ -456,12 +472,12 @@ pub fn decode_trial(data: &[u8]) -> Result<TrialRecord, postcard::Error> {
 }
 
 /// Encode one outside agent's trial for the `/trial` channel.
-pub fn encode_open_trial(record: &super::outside::OpenTrial) -> Vec<u8> {
+pub fn encode_open_trial(record: &super::open_trial::OpenTrial) -> Vec<u8> {
     postcard::to_stdvec(record).expect("an OpenTrial always serialises")
 }
 
 /// Decode one `/trial` message of an outside agent's recording.
-pub fn decode_open_trial(data: &[u8]) -> Result<super::outside::OpenTrial, postcard::Error> {
+pub fn decode_open_trial(data: &[u8]) -> Result<super::open_trial::OpenTrial, postcard::Error> {
     postcard::from_bytes(data)
 }
 

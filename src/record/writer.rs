@@ -6,26 +6,11 @@ use std::path::{Path, PathBuf};
 
 use mcap::records::{MessageHeader, Metadata};
 
-use super::reader::Checkpoint;
+use super::checkpoint::Checkpoint;
 use super::schema::{self, RecordingHeader};
+pub use super::schema::{FLUSH_STEPS, FLUSH_TRIALS};
 use crate::error::{Error, Result};
 use crate::experiment::{Sink, TrialRecord};
-
-/// A chunk is closed (and the file flushed) after this many trials...
-pub const FLUSH_TRIALS: u64 = 1024;
-
-/// ...or as soon as the trials since the last flush took this many
-/// simulated steps, whichever comes first.
-///
-/// # Design
-///
-/// Where chunks end changes the file's bytes, so the flush budget is counted
-/// in trials and simulated steps (both part of the recorded run), never in
-/// wall time. Wall time per trial grows with its steps, so a step budget
-/// bounds the trials a killed `record` loses to about a second of work
-/// (measured: ~2 µs per step and ~1.5 ms per trial for C-GRAIL in a release
-/// build; a chunk then holds a few hundred trials, ~30 kB compressed).
-pub const FLUSH_STEPS: u64 = 262_144;
 
 /// zstd level of checkpoint attachments (MCAP does not compress attachments).
 pub const CHECKPOINT_ZSTD_LEVEL: i32 = 3;
@@ -157,7 +142,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
 
     /// Append one trial of an outside agent's recording (trial indices must
     /// run 0, 1, 2, ...).
-    pub fn write_open_trial(&mut self, record: &super::outside::OpenTrial) -> Result<()> {
+    pub fn write_open_trial(&mut self, record: &super::open_trial::OpenTrial) -> Result<()> {
         if !self.open {
             return Err(Error::Invalid(format!(
                 "{}: a recording of cgrail's own system holds TrialRecords, not OpenTrials",

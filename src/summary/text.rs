@@ -1,6 +1,6 @@
 //! The summary for people (text) and machines (CSV, JSON).
 
-use super::{Interval, SPHERE_NAMES, Spread, Summary};
+use super::{Aggregate, Interval, RunSummary, SPHERE_NAMES, Spread, Summary};
 use crate::record::reader::ranges_text;
 
 fn opt(x: Option<u64>) -> String {
@@ -11,129 +11,144 @@ fn opt(x: Option<u64>) -> String {
 pub fn to_text(s: &Summary) -> String {
     let mut o = String::new();
     for r in &s.runs {
-        o += &format!(
-            "{}: {}, seed {}, {} of {} trials (cgrail {})\n",
-            r.file.display(),
-            r.system,
-            r.seed,
-            r.trials,
-            r.requested,
-            r.cgrail_version
-        );
-        if !r.lost.is_empty() {
-            o += &format!(
-                "  intact trials {}; lost {} (the figures below use the intact trials only)\n",
-                ranges_text(&r.intact),
-                ranges_text(&r.lost)
-            );
-        }
-        if let Some(w) = &r.warning {
-            o += &format!("  warning: {w}\n");
-        }
-        if let Some(ev) = &r.eval {
-            o += "  eval (success over all 512 contexts, L/C/R):";
-            for p in ev {
-                o += &format!(
-                    " {}: {:.2}/{:.2}/{:.2};",
-                    p.trials, p.perf[0], p.perf[1], p.perf[2]
-                );
-            }
-            o += "\n";
-        }
-        if r.outside {
-            o += &format!(
-                "  steps {}; an outside agent: a goal counts from the first episode that declares it\n",
-                r.learning_steps
-            );
-        } else {
-            o += &format!(
-                "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
-                r.learning_steps,
-                r.contexts_created,
-                r.experts_created,
-                r.transfers,
-                r.transfers_copied
-            );
-        }
-        o += if r.outside {
-            "  goal    declared  "
-        } else {
-            "  goal    discovered"
-        };
-        o += "  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
-        for g in &r.goals {
-            let feats = if g.relevant_features.is_empty() {
-                "-".to_string()
-            } else {
-                g.relevant_features
-                    .iter()
-                    .map(|f| f.to_string())
-                    .collect::<Vec<_>>()
-                    .join(",")
-            };
-            o += &format!(
-                "  {:<7} {:<11} {:<9} {:<10} {:<11.3} {:<8} {:<8} {:<9} {:<8} {}\n",
-                g.name,
-                g.discovered_at
-                    .map_or("never".into(), |t| format!("trial {t}")),
-                g.attempts,
-                g.successes,
-                g.final_performance,
-                opt(g.trials_to_0_5),
-                opt(g.trials_to_0_9),
-                g.contexts,
-                g.experts,
-                feats
-            );
-        }
-        if !s.aggregates.iter().any(|a| a.group == r.group) {
-            o += &format!(
-                "  performance per goal (success over the last {} attempts per context, mean over contexts):\n",
-                s.window
-            );
-            o += "  trials    left    centre  right\n";
-            for p in &r.curve {
-                o += &format!(
-                    "  {:<9} {:<7.3} {:<7.3} {:.3}\n",
-                    p.trials, p.perf[0], p.perf[1], p.perf[2]
-                );
-            }
-        }
+        o += &run_text(s, r);
     }
     o += &groups_text(s);
     for a in &s.aggregates {
+        o += &aggregate_text(a);
+    }
+    o
+}
+
+/// One run of the summary: what it is, its goals and (when no aggregate
+/// shows it) its curve.
+fn run_text(s: &Summary, r: &RunSummary) -> String {
+    let mut o = String::new();
+    o += &format!(
+        "{}: {}, seed {}, {} of {} trials (cgrail {})\n",
+        r.file.display(),
+        r.system,
+        r.seed,
+        r.trials,
+        r.requested,
+        r.cgrail_version
+    );
+    if !r.lost.is_empty() {
         o += &format!(
-            "{}: mean over {} runs (± sample sd; [95% bootstrap CI of the mean]; [min, max] for trials to reach):\n",
-            a.label, a.runs
+            "  intact trials {}; lost {} (the figures below use the intact trials only)\n",
+            ranges_text(&r.intact),
+            ranges_text(&r.lost)
         );
-        if let Some(cut) = &a.cut {
-            o += &format!("  note: {cut}\n");
-        }
-        for r in &a.reach {
-            let t = match &r.trials {
-                Some(t) => format!("{:.0} ± {:.0} [{:.0}, {:.0}]", t.mean, t.sd, t.min, t.max),
-                None => "-".into(),
-            };
+    }
+    if let Some(w) = &r.warning {
+        o += &format!("  warning: {w}\n");
+    }
+    if let Some(ev) = &r.eval {
+        o += "  eval (success over all 512 contexts, L/C/R):";
+        for p in ev {
             o += &format!(
-                "  {:<7} to {}: reached in {} of {} runs, trials {}\n",
-                SPHERE_NAMES[r.sphere], r.threshold, r.reached, a.runs, t
+                " {}: {:.2}/{:.2}/{:.2};",
+                p.trials, p.perf[0], p.perf[1], p.perf[2]
             );
         }
-        o += "  trials    left                        centre                      right\n";
-        for p in &a.curve {
-            o += &format!("  {:<9}", p.trials);
-            for (x, ci) in p.perf.iter().zip(&p.ci) {
-                o += &format!(
-                    " {:<27}",
-                    format!(
-                        "{:.3} ± {:.3} [{:.3}, {:.3}]",
-                        x.mean, x.sd, ci.low, ci.high
-                    )
-                );
-            }
-            o = o.trim_end().to_string();
-            o += "\n";
+        o += "\n";
+    }
+    if r.outside {
+        o += &format!(
+            "  steps {}; an outside agent: a goal counts from the first episode that declares it\n",
+            r.learning_steps
+        );
+    } else {
+        o += &format!(
+            "  learning steps {}; contexts created {}; experts created {}; transfers {} ({} copied)\n",
+            r.learning_steps,
+            r.contexts_created,
+            r.experts_created,
+            r.transfers,
+            r.transfers_copied
+        );
+    }
+    o += if r.outside {
+        "  goal    declared  "
+    } else {
+        "  goal    discovered"
+    };
+    o += "  attempts  successes  final perf  to 0.5   to 0.9   contexts  experts  relevant features\n";
+    for g in &r.goals {
+        let feats = if g.relevant_features.is_empty() {
+            "-".to_string()
+        } else {
+            g.relevant_features
+                .iter()
+                .map(|f| f.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
+        };
+        o += &format!(
+            "  {:<7} {:<11} {:<9} {:<10} {:<11.3} {:<8} {:<8} {:<9} {:<8} {}\n",
+            g.name,
+            g.discovered_at
+                .map_or("never".into(), |t| format!("trial {t}")),
+            g.attempts,
+            g.successes,
+            g.final_performance,
+            opt(g.trials_to_0_5),
+            opt(g.trials_to_0_9),
+            g.contexts,
+            g.experts,
+            feats
+        );
+    }
+    if !s.aggregates.iter().any(|a| a.group == r.group) {
+        o += &format!(
+            "  performance per goal (success over the last {} attempts per context, mean over contexts):\n",
+            s.window
+        );
+        o += "  trials    left    centre  right\n";
+        for p in &r.curve {
+            o += &format!(
+                "  {:<9} {:<7.3} {:<7.3} {:.3}\n",
+                p.trials, p.perf[0], p.perf[1], p.perf[2]
+            );
         }
+    }
+    o
+}
+
+/// One aggregate of runs: reach per goal and the mean curve.
+fn aggregate_text(a: &Aggregate) -> String {
+    let mut o = String::new();
+    o += &format!(
+        "{}: mean over {} runs (± sample sd; [95% bootstrap CI of the mean]; [min, max] for trials to reach):\n",
+        a.label, a.runs
+    );
+    if let Some(cut) = &a.cut {
+        o += &format!("  note: {cut}\n");
+    }
+    for r in &a.reach {
+        let t = match &r.trials {
+            Some(t) => format!("{:.0} ± {:.0} [{:.0}, {:.0}]", t.mean, t.sd, t.min, t.max),
+            None => "-".into(),
+        };
+        o += &format!(
+            "  {:<7} to {}: reached in {} of {} runs, trials {}\n",
+            SPHERE_NAMES[r.sphere], r.threshold, r.reached, a.runs, t
+        );
+    }
+    o += "  trials    left                        centre                      right\n";
+    for p in &a.curve {
+        o += &format!("  {:<9}", p.trials);
+        for (x, ci) in p.perf.iter().zip(&p.ci) {
+            o += &format!(
+                " {:<27}",
+                format!(
+                    "{:.3} ± {:.3} [{:.3}, {:.3}]",
+                    x.mean, x.sd, ci.low, ci.high
+                )
+            );
+        }
+        o = o.trim_end().to_string();
+        o += "\n";
     }
     o
 }

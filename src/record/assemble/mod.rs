@@ -23,10 +23,14 @@ use std::path::Path;
 
 use mcap::records::{Channel, Metadata, Record, SchemaHeader};
 
+mod damage;
+mod trials;
+
+pub(super) use trials::{chunk_open_trials, chunk_trials};
+
 use super::checkpoint::Checkpoint;
 use super::damage::{Damage, PartName, TrialRange};
-use super::outside::OpenTrial;
-use super::scan::{self, DATA_END_LEN, DataCrc, Flip, FoundChunk, Scan, Status};
+use super::scan::{self, DataCrc, Flip, FoundChunk, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
@@ -452,61 +456,6 @@ impl<'a> Assembly<'a> {
         Ok(())
     }
 
-    /// Stage 7: every damaged part, in file order.
-    fn list_damage(&mut self) {
-        self.region_damage();
-        self.damage.extend(flip_damage(self.s));
-        self.damage.extend(data_crc_damage(self.s));
-        self.summary_damage();
-        if self.s.data_end.is_none() {
-            self.damage.push(cut_damage(self.s.len));
-        }
-        self.damage.sort_by_key(|d| (d.offset, d.len));
-    }
-
-    /// Every region that is damaged, inconsistent or not used.
-    fn region_damage(&mut self) {
-        let s = self.s;
-        for (i, r) in s.regions.iter().enumerate() {
-            let message = match (&r.status, self.rejected.get(&i)) {
-                (_, Some(m)) => m.clone(),
-                (Status::Damaged(m) | Status::Inconsistent(m), None) => m.clone(),
-                _ => continue,
-            };
-            self.damage.push(Damage {
-                part: PartName::of(s, r),
-                offset: r.offset,
-                len: r.len,
-                lost: vec![],
-                message,
-                corrected: false,
-            });
-        }
-    }
-
-    /// A file with a data end record but no intact summary.
-    fn summary_damage(&mut self) {
-        let s = self.s;
-        let Some(de) = s.data_end else {
-            return;
-        };
-        if s.summary.is_some() || self.damage.iter().any(|d| d.part == PartName::Summary) {
-            return;
-        }
-        let start = de + DATA_END_LEN as u64;
-        self.damage.push(Damage {
-            part: PartName::Summary,
-            offset: start,
-            len: s.len - start.min(s.len),
-            lost: vec![],
-            message: s
-                .summary_problem
-                .clone()
-                .unwrap_or_else(|| "the summary and footer are missing".into()),
-            corrected: false,
-        });
-    }
-
     /// Stage 8: each lost trial range goes to the damaged part between the
     /// chunks around it (else to a `trials` part of its own).
     fn assign_lost(&mut self) {
@@ -629,80 +578,6 @@ fn damaged_hint(s: &Scan) -> &'static str {
     }
 }
 
-/// The flipped bit the scan located and undid, as a corrected damage.
-fn flip_damage(s: &Scan) -> Option<Damage> {
-    let f = s.corrected?;
-    Some(Damage {
-        part: PartName::at(s, f.offset),
-        offset: f.offset,
-        len: 1,
-        lost: vec![],
-        message: format!(
-            "bit {} of byte {} was flipped; located with the data-section CRC and undone \
-             while reading",
-            f.bit, f.offset
-        ),
-        corrected: true,
-    })
-}
-
-/// A data-section CRC that does not match although every chunk and
-/// attachment is intact: the stored CRC (one byte off) or the bytes only
-/// it covers are damaged.
-fn data_crc_damage(s: &Scan) -> Option<Damage> {
-    let (DataCrc::Mismatch { stored, computed }, Some(de)) = (&s.data_crc, s.data_end) else {
-        return None;
-    };
-    let elsewhere = s
-        .regions
-        .iter()
-        .any(|r| r.offset < de && !matches!(r.status, Status::Intact | Status::Unchecked));
-    if elsewhere {
-        return None;
-    }
-    let single = (0..4).any(|i| (stored ^ computed) & !(0xffu32 << (8 * i)) == 0);
-    Some(if single {
-        Damage {
-            part: PartName::DataEnd,
-            offset: de,
-            len: DATA_END_LEN as u64,
-            lost: vec![],
-            message: format!(
-                "the data-section CRC it stores ({stored:08x}) is one byte off the CRC of \
-                 the data section ({computed:08x}): the stored CRC itself is damaged; every \
-                 chunk and attachment is intact"
-            ),
-            corrected: false,
-        }
-    } else {
-        Damage {
-            part: PartName::DataSection,
-            offset: 0,
-            len: de,
-            lost: vec![],
-            message: format!(
-                "the data-section CRC does not match (stored {stored:08x}, computed \
-                 {computed:08x}): bytes that no other CRC covers (the header, the metadata, \
-                 a chunk's header or the stored CRC) are damaged; every chunk and attachment \
-                 is intact"
-            ),
-            corrected: false,
-        }
-    })
-}
-
-/// A file of `len` bytes that ends before its data end record.
-fn cut_damage(len: u64) -> Damage {
-    Damage {
-        part: PartName::EndOfFile,
-        offset: len,
-        len: 0,
-        lost: vec![],
-        message: format!("the file ends at byte {len}, before its data end record: it was cut"),
-        corrected: false,
-    }
-}
-
 fn check_schema(header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<(), String> {
     if encoding == schema::TRIAL_SCHEMA_ENCODING && data == schema::schema_of(header).1.as_slice() {
         return Ok(());
@@ -738,78 +613,4 @@ pub(super) fn not_empty(path: &Path, bytes: &[u8]) -> Result<()> {
         });
     }
     Ok(())
-}
-
-/// The trials of one intact chunk's `records`, or why the chunk is not
-/// used: every message on `channel` must decode as a trial record whose
-/// trial is its log time, after the previous one (the first at `next` or
-/// later) and below the `requested` trial count. An outside agent's
-/// recording (`open`) holds [`super::outside::OpenTrial`]s: their
-/// views ([`super::outside::OpenTrial::view`]).
-pub(super) fn chunk_trials(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-    requested: u64,
-    open: bool,
-) -> std::result::Result<Vec<TrialRecord>, String> {
-    if open {
-        let got = chunk_messages(records, channel, next, requested, |d| {
-            schema::decode_open_trial(d).map(|t| (t.trial, t))
-        })?;
-        return Ok(got.iter().map(|t| t.view()).collect());
-    }
-    chunk_messages(records, channel, next, requested, |d| {
-        schema::decode_trial(d).map(|t| (t.trial, t))
-    })
-}
-
-/// [`chunk_trials`] of an outside agent's recording, with every command.
-pub(super) fn chunk_open_trials(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-) -> std::result::Result<Vec<OpenTrial>, String> {
-    chunk_messages(records, channel, next, u64::MAX, |d| {
-        schema::decode_open_trial(d).map(|t| (t.trial, t))
-    })
-}
-
-fn chunk_messages<T>(
-    records: &[Record<'_>],
-    channel: Option<u16>,
-    next: u64,
-    requested: u64,
-    decode: impl Fn(&[u8]) -> std::result::Result<(u64, T), postcard::Error>,
-) -> std::result::Result<Vec<T>, String> {
-    let mut got: Vec<T> = Vec::new();
-    let mut last: Option<u64> = None;
-    for rec in records {
-        let Record::Message { header: mh, data } = rec else {
-            continue;
-        };
-        if Some(mh.channel_id) != channel {
-            continue;
-        }
-        let due = last.map_or(next, |t| t + 1);
-        match decode(data) {
-            Err(e) => return Err(format!("trial {} does not decode: {e}", mh.log_time)),
-            Ok((t, _)) if t != mh.log_time || t < due || t >= requested => {
-                return Err(format!(
-                    "found trial {t} (log time {}) where one of trials {due}..{} was due",
-                    mh.log_time,
-                    if requested == u64::MAX {
-                        "".to_string()
-                    } else {
-                        requested.to_string()
-                    }
-                ));
-            }
-            Ok((t, r)) => {
-                last = Some(t);
-                got.push(r);
-            }
-        }
-    }
-    Ok(got)
 }
