@@ -852,3 +852,100 @@ fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_cont
     let r = record::read_bytes(Path::new("bad.mcap"), &b).unwrap();
     assert_eq!(r.trials(), 1500, "every trial is read");
 }
+
+/// The summary section of `b`: (its start, the footer's offset).
+fn summary_of(b: &[u8]) -> (usize, usize) {
+    let footer = b.len() - 8 - 29;
+    let start = u64::from_le_bytes(b[footer + 9..footer + 17].try_into().unwrap());
+    (start as usize, footer)
+}
+
+/// `b` with its summary records replaced by what `edit` makes of each
+/// (opcode, record bytes), the footer and its summary CRC made to match.
+fn edit_summary(b: &[u8], edit: impl Fn(u8, &[u8]) -> Vec<u8>) -> Vec<u8> {
+    let (start, footer) = summary_of(b);
+    let offsets = u64::from_le_bytes(b[footer + 17..footer + 25].try_into().unwrap()) as usize;
+    let (mut records, mut p, mut offsets_at) = (Vec::new(), start, None);
+    while p < footer {
+        let len = u64::from_le_bytes(b[p + 1..p + 9].try_into().unwrap()) as usize;
+        if p == offsets {
+            offsets_at = Some(start + records.len());
+        }
+        records.extend(edit(b[p], &b[p..p + 9 + len]));
+        p += 9 + len;
+    }
+    let mut out = [&b[..start], &records[..], &b[footer..]].concat();
+    let footer = out.len() - 8 - 29;
+    let offsets = offsets_at.map_or(0, |o| o as u64);
+    out[footer + 17..footer + 25].copy_from_slice(&offsets.to_le_bytes());
+    let crc = crc32fast::hash(&out[start..footer + 25]);
+    out[footer + 25..footer + 29].copy_from_slice(&crc.to_le_bytes());
+    out
+}
+
+/// Issue #31: the summary was not checked against the data section. A file
+/// whose statistics said 2^64-1 messages, or whose attachment indexes were
+/// removed (the summary CRC made to match), or whose header named another
+/// profile (the data-section CRC made to match) was called intact by
+/// `doctor` and verified by `replay`. Now each is damage; `repair` rebuilds
+/// the summary (the header's original bytes are unknown: it refuses).
+#[test]
+fn issue_31_a_summary_or_header_that_does_not_describe_the_data_is_damage() {
+    let f = fixture();
+    let huge = edit_summary(&f.bytes, |op, r| {
+        let mut r = r.to_vec();
+        if op == mcap::records::op::STATISTICS {
+            r[9..17].copy_from_slice(&u64::MAX.to_le_bytes());
+        }
+        r
+    });
+    let unindexed = edit_summary(&f.bytes, |op, r| {
+        if op == mcap::records::op::ATTACHMENT_INDEX {
+            vec![]
+        } else {
+            r.to_vec()
+        }
+    });
+    let mut profile = f.bytes.clone();
+    let at = find(&profile, b"cgrail");
+    profile[at..at + 6].copy_from_slice(b"foobar");
+    let de = summary_of(&profile).0 - 13;
+    let crc = crc32fast::hash(&profile[..de]);
+    profile[de + 9..de + 13].copy_from_slice(&crc.to_le_bytes());
+
+    for (what, b, part, says) in [
+        (
+            "statistics",
+            &huge,
+            "summary",
+            "18446744073709551615 messages",
+        ),
+        (
+            "attachment indexes",
+            &unindexed,
+            "summary",
+            "no attachment index",
+        ),
+        ("profile", &profile, "header", "its profile is 'foobar'"),
+    ] {
+        let d = cgrail::doctor::doctor_bytes(Path::new("bad.mcap"), b);
+        assert!(!d.intact, "{what}: doctor says intact");
+        let named: Vec<String> = d.damage.iter().map(|x| x.part.to_string()).collect();
+        assert_eq!(named, [part], "{what}");
+        assert!(d.damage[0].message.contains(says), "{what}: {:?}", d.damage);
+        let r = record::read_bytes(Path::new("bad.mcap"), b).unwrap();
+        assert_eq!(r.records, f.records, "{what}: every trial is read");
+        let plan = ReplayPlan {
+            path: "bad.mcap".into(),
+            ..Default::default()
+        };
+        let rep = replay::replay_recording(&r, &plan, &mut |_, _| {}).unwrap();
+        assert_ne!(rep.status, Status::Verified, "{what}");
+        let repaired = record::repair_bytes(Path::new("bad.mcap"), b, &mut |_, _| {});
+        match (part, repaired) {
+            ("summary", Ok((Some(out), _))) => assert!(out == f.bytes, "{what}: other bytes"),
+            ("header", Err(e)) => assert!(e.to_string().contains("cannot repair"), "{e}"),
+            (_, other) => panic!("{what}: repair gave {other:?}"),
+        }
+    }
+}

@@ -33,7 +33,7 @@
 use std::io::Cursor;
 use std::path::PathBuf;
 
-use super::reader::{self, Checkpoint, Recording, TrialRange};
+use super::reader::{self, Checkpoint, PartName, Recording, TrialRange};
 use super::recorder::Budget;
 use super::scan::{self, DataCrc, Part, Status};
 use super::writer::{RecordingWriter, compress_checkpoint};
@@ -175,7 +175,9 @@ pub fn repair_bytes(
     report.header_check = if rec.header.is_open() && rec.is_cut() {
         verify_cut_outside(&fixed, &s, &candidate, rec.end()).map_err(refuse)?
     } else {
-        verify(&fixed, &s, &candidate).map_err(refuse)?
+        // A summary that does not describe the data section is rebuilt.
+        let summary = !rec.damage.iter().any(|d| d.part == PartName::Summary);
+        verify(&fixed, &s, &candidate, summary).map_err(refuse)?
     };
     report.rebuilt_checkpoints = stats.checkpoints;
     report.reexecuted = stats.reexecuted;
@@ -467,12 +469,21 @@ fn verify_cut_outside(
     ))
 }
 
-fn verify(fixed: &[u8], s: &scan::Scan, candidate: &[u8]) -> Result<String, String> {
+/// With `summary`, the rebuilt summary must equal the file's (else the
+/// file's is damage the reader found, and the rebuilt one replaces it).
+fn verify(fixed: &[u8], s: &scan::Scan, candidate: &[u8], summary: bool) -> Result<String, String> {
     let c = scan::scan(candidate);
     if !c.is_intact() {
         return Err("the rebuilt file does not check (a bug in cgrail: please report it)".into());
     }
-    for r in s.regions.iter().filter(|r| r.status == Status::Intact) {
+    // The summary and footer are written from the data section: checked
+    // through it (the data-section CRC below) when they are damage.
+    let derived = |r: &&scan::Region| !summary && matches!(r.part, Part::Summary | Part::Footer);
+    for r in s
+        .regions
+        .iter()
+        .filter(|r| r.status == Status::Intact && !derived(r))
+    {
         let range = r.offset as usize..(r.offset + r.len) as usize;
         if candidate.get(range.clone()) != fixed.get(range) {
             return Err(format!(
@@ -520,6 +531,11 @@ fn verify(fixed: &[u8], s: &scan::Scan, candidate: &[u8]) -> Result<String, Stri
                  used as read (every intact trial re-executed identically under them)"
             .to_string(),
     };
+    if !summary {
+        return Ok(format!(
+            "{check}; the summary is rebuilt from the data section"
+        ));
+    }
     if let (Some(a), Some(b)) = (&s.summary, &c.summary)
         && a.start == b.start
     {

@@ -13,6 +13,7 @@ impl Assembly<'_> {
         self.damage.extend(flip_damage(self.s));
         self.damage.extend(data_crc_damage(self.s));
         self.summary_damage();
+        self.summary_and_header_damage();
         if self.s.data_end.is_none() {
             self.damage.push(cut_damage(self.s.len));
         }

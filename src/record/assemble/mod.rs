@@ -24,6 +24,7 @@ use std::path::Path;
 use mcap::records::{Channel, Metadata, Record, SchemaHeader};
 
 mod damage;
+mod summary;
 mod trials;
 
 pub(super) use trials::{chunk_open_trials, chunk_trials};
