@@ -886,9 +886,9 @@ fn edit_summary(b: &[u8], edit: impl Fn(u8, &[u8]) -> Vec<u8>) -> Vec<u8> {
 /// Issue #31: the summary was not checked against the data section. A file
 /// whose statistics said 2^64-1 messages, or whose attachment indexes were
 /// removed (the summary CRC made to match), or whose header named another
-/// profile (the data-section CRC made to match) was called intact by
-/// `doctor` and verified by `replay`. Now each is damage; `repair` rebuilds
-/// the summary (the header's original bytes are unknown: it refuses).
+/// profile (an empty one, every CRC made to match) was called intact by
+/// `doctor` and verified by `replay`. Now each is damage, and `repair`
+/// gives back the original bytes.
 #[test]
 fn issue_31_a_summary_or_header_that_does_not_describe_the_data_is_damage() {
     let f = fixture();
@@ -906,32 +906,53 @@ fn issue_31_a_summary_or_header_that_does_not_describe_the_data_is_damage() {
             r.to_vec()
         }
     });
-    let mut profile = f.bytes.clone();
-    let at = find(&profile, b"cgrail");
-    profile[at..at + 6].copy_from_slice(b"foobar");
-    let de = summary_of(&profile).0 - 13;
-    let crc = crc32fast::hash(&profile[..de]);
-    profile[de + 9..de + 13].copy_from_slice(&crc.to_le_bytes());
+    // An empty profile: the header 6 bytes shorter, every later record
+    // moved, the footer, the data-section CRC and the summary CRC made to
+    // match (the summary's indexes still point where the records were).
+    assert_eq!(&f.bytes[21..27], b"cgrail");
+    let header_len = u64::from_le_bytes(f.bytes[9..17].try_into().unwrap());
+    let mut profile = [
+        &f.bytes[..9],
+        &(header_len - 6).to_le_bytes(),
+        &0u32.to_le_bytes(),
+        &f.bytes[27..],
+    ]
+    .concat();
+    let footer = profile.len() - 8 - 29;
+    for at in [footer + 9, footer + 17] {
+        let v = u64::from_le_bytes(profile[at..at + 8].try_into().unwrap());
+        profile[at..at + 8].copy_from_slice(&v.saturating_sub(6).to_le_bytes());
+    }
+    let (start, _) = summary_of(&profile);
+    let crc = crc32fast::hash(&profile[..start - 13]);
+    profile[start - 4..start].copy_from_slice(&crc.to_le_bytes());
+    let crc = crc32fast::hash(&profile[start..footer + 25]);
+    profile[footer + 25..footer + 29].copy_from_slice(&crc.to_le_bytes());
 
-    for (what, b, part, says) in [
+    for (what, b, parts, says) in [
         (
             "statistics",
             &huge,
-            "summary",
+            &["summary"][..],
             "18446744073709551615 messages",
         ),
         (
             "attachment indexes",
             &unindexed,
-            "summary",
+            &["summary"],
             "no attachment index",
         ),
-        ("profile", &profile, "header", "its profile is 'foobar'"),
+        (
+            "profile",
+            &profile,
+            &["header", "summary"],
+            "its profile is ''",
+        ),
     ] {
         let d = cgrail::doctor::doctor_bytes(Path::new("bad.mcap"), b);
         assert!(!d.intact, "{what}: doctor says intact");
         let named: Vec<String> = d.damage.iter().map(|x| x.part.to_string()).collect();
-        assert_eq!(named, [part], "{what}");
+        assert_eq!(named, parts, "{what}");
         assert!(d.damage[0].message.contains(says), "{what}: {:?}", d.damage);
         let r = record::read_bytes(Path::new("bad.mcap"), b).unwrap();
         assert_eq!(r.records, f.records, "{what}: every trial is read");
@@ -941,11 +962,7 @@ fn issue_31_a_summary_or_header_that_does_not_describe_the_data_is_damage() {
         };
         let rep = replay::replay_recording(&r, &plan, &mut |_, _| {}).unwrap();
         assert_ne!(rep.status, Status::Verified, "{what}");
-        let repaired = record::repair_bytes(Path::new("bad.mcap"), b, &mut |_, _| {});
-        match (part, repaired) {
-            ("summary", Ok((Some(out), _))) => assert!(out == f.bytes, "{what}: other bytes"),
-            ("header", Err(e)) => assert!(e.to_string().contains("cannot repair"), "{e}"),
-            (_, other) => panic!("{what}: repair gave {other:?}"),
-        }
+        let (out, _) = record::repair_bytes(Path::new("bad.mcap"), b, &mut |_, _| {}).unwrap();
+        assert!(out.unwrap() == f.bytes, "{what}: repair wrote other bytes");
     }
 }

@@ -36,6 +36,7 @@ use std::path::PathBuf;
 use super::reader::{self, Checkpoint, PartName, Recording, TrialRange};
 use super::recorder::Budget;
 use super::scan::{self, DataCrc, Part, Status};
+use super::schema;
 use super::writer::{RecordingWriter, compress_checkpoint};
 use crate::error::{Error, Result};
 use crate::experiment::{Experiment, TrialRecord};
@@ -177,7 +178,10 @@ pub fn repair_bytes(
     } else {
         // A summary that does not describe the data section is rebuilt.
         let summary = !rec.damage.iter().any(|d| d.part == PartName::Summary);
-        verify(&fixed, &s, &candidate, summary).map_err(refuse)?
+        match s.header.as_ref().filter(|h| h.profile != schema::PROFILE) {
+            Some(h) => verify_header(&fixed, &s, &candidate, &h.profile).map_err(refuse)?,
+            None => verify(&fixed, &s, &candidate, summary).map_err(refuse)?,
+        }
     };
     report.rebuilt_checkpoints = stats.checkpoints;
     report.reexecuted = stats.reexecuted;
@@ -466,6 +470,47 @@ fn verify_cut_outside(
          again (the header and metadata are used as read)",
         s.len,
         end.saturating_sub(1)
+    ))
+}
+
+/// [`verify`] of a file whose header names another profile than cgrail's
+/// (`profile`), with the data-section CRC it stores computed over that
+/// header (else its other bytes would be unknown): every byte of the data
+/// section after the header must be the rebuilt file's (its records hold
+/// no absolute offset), and the header and summary are rebuilt.
+fn verify_header(
+    fixed: &[u8],
+    s: &scan::Scan,
+    candidate: &[u8],
+    profile: &str,
+) -> Result<String, String> {
+    let c = scan::scan(candidate);
+    let after_header = |s: &scan::Scan| {
+        let header = s.regions.iter().find(|r| r.part == Part::Header)?;
+        Some(header.offset as usize + header.len as usize..s.data_end? as usize)
+    };
+    let (Some(a), Some(b)) = (after_header(s), after_header(&c)) else {
+        return Err("its header or data end record is not where a recording has them".into());
+    };
+    let stored = fixed
+        .get(a.end + scan::RECORD_PREFIX_LEN..a.end + scan::DATA_END_LEN)
+        .map(|b| u32::from_le_bytes(b.try_into().expect("four bytes")));
+    if !c.is_intact()
+        || s.data_crc != DataCrc::Match
+        || stored != Some(crc32fast::hash(&fixed[..a.end]))
+        || fixed.get(a.clone()) != candidate.get(b)
+    {
+        return Err(format!(
+            "its header names the profile '{profile}', not '{}', and the rest of its data \
+             section is not the rebuilt file's (or no CRC vouches for it)",
+            schema::PROFILE
+        ));
+    }
+    Ok(format!(
+        "its header named the profile '{profile}', not '{}' (the data-section CRC it stores \
+         was computed over that header): every other byte of the data section is the \
+         rebuilt file's; the header and the summary are rebuilt",
+        schema::PROFILE
     ))
 }
 
