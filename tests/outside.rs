@@ -203,6 +203,18 @@ fn an_abandoned_episode_is_a_trial_and_replays() {
     assert!(ts[1].fields.is_empty());
     let (code, stdout, stderr) = out(cgrail().arg("replay").arg(&p));
     assert_eq!(code, 0, "{stdout}{stderr}");
+    // Exports say it was given up on, and leave what the agent does not have null.
+    let (code, jsonl, _) = out(cgrail()
+        .args(["export", "--format", "jsonl", "-o", "-"])
+        .arg(&p));
+    assert_eq!(code, 0);
+    let rows: Vec<serde_json::Value> = jsonl
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows[0]["outcome"], "abandoned");
+    assert!(rows[0]["prior"].is_null() && rows[1]["contexts_total"].is_null());
+    assert_ne!(rows[1]["outcome"], "abandoned");
     // Creating it again without overwriting is refused.
     let e = Recorder::create(&p, "quitter", &Config::default(), 3, false)
         .err()

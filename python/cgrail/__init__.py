@@ -131,18 +131,24 @@ _PANDAS_NULLABLE = {
 }
 
 
-def _pandas_metadata(names) -> bytes:
+# The integer columns an outside agent's trials do not have (null there).
+_OUTSIDE_NULLABLE = {"new_contexts": "UInt32", "contexts_total": "UInt32", "experts_total": "UInt32"}
+
+
+def _pandas_metadata(names, outside: bool = False) -> bytes:
+    nullable = {**_PANDAS_NULLABLE, **(_OUTSIDE_NULLABLE if outside else {})}
     columns = [
-        {"name": n, "field_name": n, "pandas_type": _PANDAS_NULLABLE[n].lower(), "numpy_type": _PANDAS_NULLABLE[n], "metadata": None}
+        {"name": n, "field_name": n, "pandas_type": nullable[n].lower(), "numpy_type": nullable[n], "metadata": None}
         for n in names
-        if n in _PANDAS_NULLABLE
+        if n in nullable
     ]
     return json.dumps({"index_columns": [], "column_indexes": [], "columns": columns, "creator": {"library": "cgrail"}}).encode()
 
 
-def _with_pandas(table):
+def _with_pandas(table, outside: bool = False):
     meta = dict(table.schema.metadata or {})
-    meta[b"pandas"] = _pandas_metadata(table.column_names)
+    outside = outside or meta.get(b"cgrail.outside") == b"true"
+    meta[b"pandas"] = _pandas_metadata(table.column_names, outside)
     return table.replace_schema_metadata(meta)
 
 
@@ -166,7 +172,13 @@ def read(path: Union[PathLike, Iterable[PathLike]], partial: bool = False) -> "p
     ``cgrail.seed``, ``cgrail.trials``, ``cgrail.config_fingerprint``,
     ``cgrail.config`` (the TOML), ``cgrail.version`` (that recorded it),
     ``cgrail.format_version``, ``cgrail.path`` and, for a cut or damaged file,
-    ``cgrail.warning`` (bytes keys and values, as Arrow keeps them).
+    ``cgrail.warning`` (bytes keys and values, as Arrow keeps them). An
+    outside agent's recording (``cgrail.RecordTrials``) adds
+    ``cgrail.outside`` (``true``); the columns of what C-GRAIL's agent
+    decides (``prior``, ``posterior``, ``delta_c``, ``goal_value``,
+    ``new_contexts``, ``noise_sd``, ``contexts_total``, ``experts_total``)
+    are null there, and an episode reset before it ended has the outcome
+    ``abandoned``.
 
     Several recordings (a list, or a folder: its ``*.mcap`` by name) give one
     table whose first columns say each row's run (``RUN_COLUMNS``: ``path``,
@@ -205,11 +217,14 @@ def read(path: Union[PathLike, Iterable[PathLike]], partial: bool = False) -> "p
         for i, name in enumerate(RUN_COLUMNS):
             t = t.add_column(i, pa.field(name, columns[name].type, nullable=False), columns[name])
         tables.append(t.replace_schema_metadata(None))
-    table = pa.concat_tables(tables)
+    # An outside agent's table has nullable columns where cgrail's own has
+    # none: the combined table takes the nullable field.
+    fields = [pa.field(f.name, f.type, any(t.schema.field(f.name).nullable for t in tables)) for f in tables[0].schema]
+    table = pa.concat_tables([t.cast(pa.schema(fields)) for t in tables])
     shared = {k: v for k, v in runs[0].items() if all(r.get(k) == v for r in runs)}
     meta = {f"cgrail.{k}".encode(): v.encode() for k, v in shared.items() if k not in ("path", "warning")}
     meta[b"cgrail.runs"] = json.dumps(runs).encode()
-    return _with_pandas(table.replace_schema_metadata(meta))
+    return _with_pandas(table.replace_schema_metadata(meta), any(r.get("outside") == "true" for r in runs))
 
 
 def _interactive() -> bool:

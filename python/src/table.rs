@@ -46,7 +46,9 @@ use arrow_array::{
 use arrow_buffer::OffsetBuffer;
 use arrow_schema::{ArrowError, DataType, Field, FieldRef, Fields, Schema, SchemaRef};
 use cgrail::experiment::TrialRecord;
-use cgrail::export::{CSV_COLUMNS, Tracker, digest_text, outcome_parts, rcf_text};
+use cgrail::export::{
+    CSV_COLUMNS, OWN_ONLY_COLUMNS, Tracker, digest_text, outcome_parts, outcome_text, rcf_text,
+};
 use cgrail::record::Index;
 use pyo3::prelude::*;
 use pyo3::types::PyCapsule;
@@ -86,6 +88,28 @@ fn pair_fields(a: &str, b: &str, bt: DataType) -> Fields {
 }
 
 /// The table's schema: the CSV columns, then [`LIST_COLUMNS`].
+/// [`schema`] of an outside agent's recording (`open`): the columns it
+/// does not have ([`OWN_ONLY_COLUMNS`]) are nullable, and null.
+pub fn schema_of(open: bool) -> SchemaRef {
+    let s = schema();
+    if !open {
+        return s;
+    }
+    let fields: Vec<Field> = s
+        .fields()
+        .iter()
+        .map(|f| {
+            let f = f.as_ref().clone();
+            if OWN_ONLY_COLUMNS.contains(&f.name().as_str()) {
+                f.with_nullable(true)
+            } else {
+                f
+            }
+        })
+        .collect();
+    Arc::new(Schema::new(fields))
+}
+
 pub fn schema() -> SchemaRef {
     use DataType::*;
     let csv: [(DataType, bool); 26] = [
@@ -284,7 +308,13 @@ impl Rows {
 
     /// Add `r`'s row; `perf` and `sphere` are the export annotations
     /// ([`Tracker::observe`] of `r`, then [`Tracker::sphere`] of its goal).
-    fn push(&mut self, r: &TrialRecord, perf: [f64; 3], sphere: Option<u8>) {
+    fn push(
+        &mut self,
+        header: &cgrail::record::RecordingHeader,
+        r: &TrialRecord,
+        perf: [f64; 3],
+        sphere: Option<u8>,
+    ) {
         self.trial.push(r.trial);
         self.context.push(r.context);
         self.goal.push(r.goal);
@@ -299,8 +329,8 @@ impl Rows {
             .push(r.transfer.as_ref().map(|t| t.teacher));
         self.transfer_copied
             .push(r.transfer.as_ref().map(|t| t.copied));
-        let (outcome, object) = outcome_parts(r.outcome);
-        self.outcome.append_value(outcome);
+        let (_, object) = outcome_parts(r.outcome);
+        self.outcome.append_value(outcome_text(header, r));
         self.object.push(object);
         self.success.push(r.success);
         self.steps.push(r.steps);
@@ -391,6 +421,12 @@ impl Rows {
         columns.push(goal_pairs::<UInt16Type>(self.rcf_added_list, "bits")?);
         columns.push(goal_pairs::<UInt8Type>(self.discovered_goals, "sphere")?);
         columns.push(a::<_, UInt16Array>(self.transfer_teacher_context));
+        // An outside agent's: what it does not have is null.
+        for (column, field) in columns.iter_mut().zip(schema.fields()) {
+            if field.is_nullable() && OWN_ONLY_COLUMNS.contains(&field.name().as_str()) {
+                *column = arrow_array::new_null_array(field.data_type(), column.len());
+            }
+        }
         RecordBatch::try_new(schema.clone(), columns)
     }
 }
@@ -455,7 +491,7 @@ impl Iterator for Batches {
             while let Some(r) = self.trials.next() {
                 let perf = self.tracker.observe(&r);
                 let sphere = self.tracker.sphere(r.goal);
-                self.rows.push(&r, perf, sphere);
+                self.rows.push(&self.source.index.header, &r, perf, sphere);
                 if self.rows.len() == BATCH_ROWS {
                     return Some(self.hand_over());
                 }
@@ -501,8 +537,9 @@ pub struct Table {
 /// `cgrail.system`, `cgrail.seed`, `cgrail.trials` (asked for),
 /// `cgrail.config_fingerprint` ([`cgrail::Config::fingerprint`]),
 /// `cgrail.config` (its TOML), `cgrail.version` (of the cgrail that
-/// recorded it), `cgrail.format_version`, `cgrail.path` and, for a cut,
-/// damaged or interrupted file, `cgrail.warning`.
+/// recorded it), `cgrail.format_version`, `cgrail.path`, for an outside
+/// agent's recording `cgrail.outside` (`true`) and, for a cut, damaged or
+/// interrupted file, `cgrail.warning`.
 fn run_metadata(index: &Index, path: &str) -> std::collections::HashMap<String, String> {
     let h = &index.header;
     let mut m = std::collections::HashMap::new();
@@ -515,6 +552,9 @@ fn run_metadata(index: &Index, path: &str) -> std::collections::HashMap<String, 
     put("version", h.cgrail_version.clone());
     put("format_version", h.format_version.to_string());
     put("path", path.to_string());
+    if h.is_open() {
+        put("outside", "true".to_string());
+    }
     if let Some(w) = index.warning() {
         put("warning", w);
     }
@@ -525,7 +565,7 @@ impl Table {
     /// The table of `source`'s intact trials, read from `path`.
     pub fn new(source: Source, path: String) -> Self {
         let meta = run_metadata(&source.index, &path);
-        let fields = schema().fields().clone();
+        let fields = schema_of(source.index.header.is_open()).fields().clone();
         Table {
             schema: Arc::new(Schema::new_with_metadata(fields, meta)),
             warning: source.index.warning(),

@@ -92,7 +92,7 @@ def test_fields_and_an_abandoned_episode_are_in_the_record(tmp_path):
     assert out.stdout.strip() == "verified"
     df = cgrail.read(p).to_pandas()
     assert int(df["steps"][7]) == 12
-    assert df["outcome"][7] == "timeout"  # the view of a trial without an end
+    assert df["outcome"][7] == "abandoned"  # a trial without an end
     assert not bool(df["success"][7])
 
 
@@ -154,3 +154,27 @@ def test_ctrl_c_leaves_a_closed_valid_file(tmp_path, cli, how):
     rep = cgrail.replay(p)
     assert rep["status"] == "verified", rep
     assert rep["checked"] > 10
+
+
+def test_tables_leave_what_an_outside_agent_does_not_have_null(tmp_path, cli):
+    p = tmp_path / "mine.mcap"
+    record(p, episodes=10)
+    t = cgrail.read(p)
+    assert t.schema.metadata[b"cgrail.outside"] == b"true"
+    for name in ("prior", "posterior", "delta_c", "goal_value", "new_contexts", "noise_sd", "contexts_total", "experts_total"):
+        assert t.column(name).null_count == 10, name
+    df = t.to_pandas()
+    assert str(df["contexts_total"].dtype) == "UInt32"
+    assert df["outcome"][7] == "abandoned"
+    assert df["outcome"][0] != "abandoned"
+    # The CSV says the same (an empty cell is a null).
+    csv = cli("export", "--format", "csv", "-o", "-", p).stdout.splitlines()
+    header = csv[0].split(",")
+    row7 = dict(zip(header, csv[8].split(",")))
+    assert row7["outcome"] == "abandoned" and row7["prior"] == "" and row7["contexts_total"] == ""
+    # One table with a C-GRAIL run: its columns keep their values.
+    c = tmp_path / "c-grail.mcap"
+    cgrail.run(system="c-grail", seed=0, trials=20, out=c)
+    both = cgrail.read([p, c]).to_pandas()
+    assert both["contexts_total"][both["system"] == "c-grail"].notna().all()
+    assert both["contexts_total"][both["system"] == "scripted"].isna().all()

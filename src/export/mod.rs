@@ -83,6 +83,35 @@ pub const CSV_COLUMNS: [&str; 26] = [
     "state_digest",
 ];
 
+/// The columns an outside agent's trials do not have (what C-GRAIL's
+/// agent decides: its predictions, values, contexts, experts, noise): in an
+/// outside agent's recording they are empty in CSV, null in JSON lines and
+/// in `cgrail.read`'s table, never a 0 that reads as a value.
+pub const OWN_ONLY_COLUMNS: [&str; 8] = [
+    "prior",
+    "posterior",
+    "delta_c",
+    "goal_value",
+    "new_contexts",
+    "noise_sd",
+    "contexts_total",
+    "experts_total",
+];
+
+/// The `outcome` column of trial `r` of a recording: [`outcome_parts`],
+/// and `abandoned` for an outside agent's episode that was reset before it
+/// ended (its view reads as a time-out of fewer than `world.max_steps`
+/// steps).
+pub fn outcome_text(header: &crate::record::RecordingHeader, r: &TrialRecord) -> &'static str {
+    if header.is_open()
+        && r.outcome == Outcome::Timeout
+        && r.steps < header.spec.config.world.max_steps
+    {
+        return "abandoned";
+    }
+    outcome_parts(r.outcome).0
+}
+
 /// The CSV's `outcome` and `object` columns of a trial's outcome: what
 /// ended it, and which sphere or obstacle (none for a time-out).
 pub fn outcome_parts(o: Outcome) -> (&'static str, Option<u8>) {
@@ -149,14 +178,17 @@ impl Tracker {
     }
 }
 
-/// One CSV row per trial, with the header [`CSV_COLUMNS`].
+/// One CSV row per trial, with the header [`CSV_COLUMNS`] (an outside
+/// agent's: [`OWN_ONLY_COLUMNS`] empty, `abandoned` outcomes).
 pub fn to_csv(rec: &Recording) -> String {
     let mut out = CSV_COLUMNS.join(",");
     out.push('\n');
     let mut tr = Tracker::new();
+    let own = !rec.header.is_open();
+    let mine = |x: String| if own { x } else { String::new() };
     for r in &rec.records {
         let perf = tr.observe(r);
-        let (outcome, object) = outcome_parts(r.outcome);
+        let (_, object) = outcome_parts(r.outcome);
         let row = [
             r.trial.to_string(),
             r.context.to_string(),
@@ -164,22 +196,22 @@ pub fn to_csv(rec: &Recording) -> String {
             opt(tr.sphere(r.goal)),
             r.arm.to_string(),
             opt(r.expert),
-            r.prior.to_string(),
-            r.posterior.to_string(),
-            r.delta_c.to_string(),
-            r.goal_value.to_string(),
+            mine(r.prior.to_string()),
+            mine(r.posterior.to_string()),
+            mine(r.delta_c.to_string()),
+            mine(r.goal_value.to_string()),
             opt(r.transfer.as_ref().map(|t| t.teacher)),
             opt(r.transfer.as_ref().map(|t| t.copied)),
-            outcome.to_string(),
+            outcome_text(&rec.header, r).to_string(),
             opt(object),
             r.success.to_string(),
             r.steps.to_string(),
-            r.new_contexts.len().to_string(),
+            mine(r.new_contexts.len().to_string()),
             rcf_text(&r.rcf_added),
             opt(r.discovered_goals.first().map(|&(_, s)| s)),
-            r.noise_sd.to_string(),
-            r.contexts_total.to_string(),
-            r.experts_total.to_string(),
+            mine(r.noise_sd.to_string()),
+            mine(r.contexts_total.to_string()),
+            mine(r.experts_total.to_string()),
             perf[0].to_string(),
             perf[1].to_string(),
             perf[2].to_string(),
@@ -191,7 +223,9 @@ pub fn to_csv(rec: &Recording) -> String {
     out
 }
 
-/// One JSON object per line per trial: the record's fields plus `perf_*`.
+/// One JSON object per line per trial: the record's fields plus `perf_*`
+/// (an outside agent's: [`OWN_ONLY_COLUMNS`] null, and its `outcome` says
+/// `"abandoned"` for an episode reset before it ended).
 pub fn to_jsonl(rec: &Recording) -> String {
     let mut out = String::new();
     let mut tr = Tracker::new();
@@ -199,6 +233,14 @@ pub fn to_jsonl(rec: &Recording) -> String {
         let perf = tr.observe(r);
         let mut v = serde_json::to_value(r).expect("a trial record is JSON");
         if let Value::Object(m) = &mut v {
+            if rec.header.is_open() {
+                for k in OWN_ONLY_COLUMNS {
+                    m.insert(k.into(), Value::Null);
+                }
+                if outcome_text(&rec.header, r) == "abandoned" {
+                    m.insert("outcome".into(), json!("abandoned"));
+                }
+            }
             m.insert("perf_left".into(), json!(perf[0]));
             m.insert("perf_centre".into(), json!(perf[1]));
             m.insert("perf_right".into(), json!(perf[2]));
