@@ -373,6 +373,17 @@ fn summarize_diff_export_and_eval_say_what_they_can_do() {
         .map(|c| c.topic.as_str())
         .collect();
     assert!(topics.contains(&"/scene"), "{topics:?}");
+    let first = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .find(|m| m.channel.topic == "/trial")
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&first.data).unwrap();
+    assert!(
+        v.get("prior").is_none() && v.get("contexts_total").is_none(),
+        "{v}"
+    );
+    assert_eq!(v["context"], 64);
     // eval: refused, naming what evaluates a policy.
     let (code, _, stderr) = out(cgrail().arg("eval").arg(&p));
     assert_eq!(code, 2, "{stderr}");

@@ -130,7 +130,21 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
             log_time: time,
             publish_time: time,
         };
-        let data = serde_json::to_vec(r).expect("a record serialises");
+        let data = if rec.header.is_open() {
+            // An outside agent's: without what only C-GRAIL's agent decides.
+            let mut v = serde_json::to_value(r).expect("a record serialises");
+            if let Value::Object(m) = &mut v {
+                for k in super::OWN_ONLY_COLUMNS {
+                    m.remove(k);
+                }
+                if super::outcome_text(&rec.header, r) == "abandoned" {
+                    m.insert("abandoned".into(), Value::Bool(true));
+                }
+            }
+            serde_json::to_vec(&v).expect("a record serialises")
+        } else {
+            serde_json::to_vec(r).expect("a record serialises")
+        };
         w.write_to_known_channel(&header(trial_ch), &data)
             .map_err(err)?;
         let [left, centre, right] = perf.values();
