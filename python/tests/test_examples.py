@@ -12,9 +12,9 @@ import cgrail  # noqa: E402
 
 
 def test_the_baseline_beside_c_grail_in_one_table_and_one_figure(tmp_path, capsys):
-    assert compare_baseline.main(["--trials", "1500", "--dir", str(tmp_path), "--episodes", "1"]) == 0
+    assert compare_baseline.main(["--trials", "2000", "--dir", str(tmp_path), "--episodes", "1"]) == 0
     out = capsys.readouterr().out
-    assert "replay verified (1500 trials re-simulated)" in out
+    assert "replay verified (2000 trials re-simulated)" in out
     table = (tmp_path / "table.md").read_text().splitlines()
     assert len(table) == 2 + 6, table
     assert {r.split("|")[1].strip() for r in table[2:]} == {"competence-baseline", "c-grail"}
@@ -26,5 +26,5 @@ def test_the_baseline_beside_c_grail_in_one_table_and_one_figure(tmp_path, capsy
         assert '"format": "cgrail-eval/1"' in doc
     # The recording is an outside agent's, with the agent's own fields.
     t = cgrail.read(tmp_path / "competence-baseline.mcap")
-    assert t.num_rows == 1500
+    assert t.num_rows == 2000
     assert t.schema.metadata[b"cgrail.system"] == b"competence-baseline"
