@@ -54,6 +54,11 @@ class RecordTrials(gym.Wrapper):
         from .open_ended import OpenEndedEnv
 
         base = env.unwrapped
+        if type(base).__name__ == "OpenEndedVectorEnv":
+            raise TypeError(
+                "RecordTrials records one world's run: wrap single cgrail/OpenEnded-v0 envs "
+                "(gym.make, one recording each), not the vector env"
+            )
         if not isinstance(base, OpenEndedEnv):
             raise TypeError(
                 f"RecordTrials records cgrail/OpenEnded-v0 episodes; got {type(base).__name__} "

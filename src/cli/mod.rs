@@ -76,7 +76,10 @@ Exit codes:
     /// the file is whole. A cut, damaged or unfinished file exits 2 with one
     /// line saying which trials were verified and which are missing; trials
     /// after a damaged part are still verified. --partial accepts verifying
-    /// the trials that survived (exit 0 when they match).
+    /// the trials that survived (exit 0 when they match). An outside agent's
+    /// recording (`cgrail.RecordTrials`, docs/agents.md) is re-simulated
+    /// from its recorded commands: every trial's context, end, steps,
+    /// reward and world digest are verified.
     Replay(replay::ReplayArgs),
     /// Check every CRC of a recording: intact and lost trials, usable checkpoints (exit 0 intact, 2 damaged).
     ///

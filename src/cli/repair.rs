@@ -13,6 +13,10 @@ Examples:
   cgrail repair run.mcap -o run.fixed.mcap    # rebuild it
   cgrail replay run.fixed.mcap                # exit 0: every trial verified
 
+An outside agent's recording (docs/agents.md) is rebuilt from its intact trials, each
+re-simulated and checked: byte for byte when none is lost; a cut one closed after its last
+intact trial; refused (exit 2) when trials are lost in its middle, their commands with them.
+
 Exit codes:
   0  repaired (OUT is byte-identical to the undamaged recording), or nothing to repair
   2  refused: the header or config is unreadable, another cgrail version made the file,
