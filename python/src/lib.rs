@@ -34,6 +34,7 @@
 mod env;
 mod image;
 mod open;
+mod open_worlds;
 mod table;
 
 /// The command line, compiled from its own source (`src/cli/`): the
@@ -440,7 +441,7 @@ fn _cgrail(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<table::Table>()?;
     m.add_class::<env::Worlds>()?;
     m.add_class::<open::OpenWorld>()?;
-    m.add_class::<open::OpenWorlds>()?;
+    m.add_class::<open_worlds::OpenWorlds>()?;
     m.add_function(wrap_pyfunction!(open::open_reference, m)?)?;
     m.add_function(wrap_pyfunction!(open::evaluate_policy, m)?)?;
     m.add_function(wrap_pyfunction!(read, m)?)?;
