@@ -136,7 +136,11 @@ fn replay_verifies_every_trial_and_catches_a_changed_command_or_outcome() {
 
     // A changed command: the world it makes differs from the record.
     let c = d.path("command.mcap");
-    forge(&p, &c, 40, |t| t.commands[2][0][1] += 1e-9);
+    forge(&p, &c, 40, |t| {
+        let mut v = t.commands.to_vec();
+        v[2][0][1] += 1e-9;
+        t.commands = cgrail::record::outside::CommandLog::F64(v);
+    });
     let (code, json, _) = out(cgrail().args(["replay", "--format", "json"]).arg(&c));
     assert_eq!(code, 1, "{json}");
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();

@@ -1,6 +1,7 @@
 """What recording costs: cgrail/OpenEnded-v0's step with and without cgrail.RecordTrials, and the bytes per trial.
 
     python python/benches/record_steps.py [--episodes N] [--reps K] [--raw]
+    python python/benches/record_steps.py --num-envs 64 [--steps S] [--reps K]
 
 Each rep runs the same N episodes (seed 0, random commands drawn
 beforehand, one per step, a declared goal in every other episode, so the
@@ -11,7 +12,9 @@ hits both, and the fastest rep of each is compared. ``--raw`` times the
 unwrapped env (no Gymnasium wrappers), where the recording's share is
 largest. Target (issue #29): recording costs at most 20% of the env's step
 time. Prints each rep, then the overhead and the file's bytes per trial
-and per step.
+and per step. With ``--num-envs N`` it times the vector env (next-step
+autoreset, one thread) for ``--steps`` steps of N worlds, bare and through
+``cgrail.RecordTrials`` (one file per world), the same way.
 """
 
 import argparse
@@ -43,12 +46,43 @@ def episodes(env, n):
     return steps
 
 
+def vector(n, steps, reps):
+    """The vector env of n worlds, bare and recorded (one file per world)."""
+    d = tempfile.mkdtemp()
+    acts = TABLE[: (len(TABLE) // n) * n].reshape(-1, n, 2, 4)
+    best_bare = best_rec = float("inf")
+    for rep in range(reps):
+        times = []
+        for recorded in (False, True):
+            env = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, change_map=False)
+            if recorded:
+                env = cgrail.RecordTrials(env, os.path.join(d, "w-{i}.mcap"), system="bench", force=True)
+            env.reset(seed=0)
+            t = time.perf_counter()
+            for k in range(steps):
+                env.step(acts[k % len(acts)])
+            env.close()
+            times.append(time.perf_counter() - t)
+        best_bare, best_rec = min(best_bare, times[0]), min(best_rec, times[1])
+        print(f"rep {rep}: bare {times[0]:.3f} s, recorded {times[1]:.3f} s ({100 * (times[1] / times[0] - 1):+.1f}%)")
+    size = sum(os.path.getsize(os.path.join(d, f"w-{i}.mcap")) for i in range(n))
+    print(
+        f"{n} worlds x {steps} steps: bare {n * steps / best_bare / 1e6:.2f} M env-steps/s, recorded "
+        f"{n * steps / best_rec / 1e6:.2f} M; overhead {100 * (best_rec / best_bare - 1):+.1f}% (fastest of {reps}); "
+        f"{size} bytes in {n} files, {size / (n * steps):.2f} bytes/step"
+    )
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--episodes", type=int, default=300)
     p.add_argument("--reps", type=int, default=5)
     p.add_argument("--raw", action="store_true", help="time the unwrapped env (no Gymnasium wrappers)")
+    p.add_argument("--num-envs", type=int, default=1, help="time the vector env of this many worlds")
+    p.add_argument("--steps", type=int, default=4000, help="vector env: steps of every world")
     a = p.parse_args()
+    if a.num_envs > 1:
+        return vector(a.num_envs, a.steps, a.reps)
     path = os.path.join(tempfile.mkdtemp(), "bench.mcap")
     best_bare = best_rec = float("inf")
     for rep in range(a.reps):

@@ -505,16 +505,17 @@ def _register_envs() -> None:
     except ImportError:
         return
     from . import envs, open_ended
-    from .record import RecordTrials
+    from .record import RecordTrials, RecordVectorTrials
 
     envs.register()
     open_ended.register()
     globals()["RecordTrials"] = RecordTrials
-    __all__.append("RecordTrials")
+    globals()["RecordVectorTrials"] = RecordVectorTrials
+    __all__.extend(["RecordTrials", "RecordVectorTrials"])
 
 
 def __getattr__(name: str) -> Any:
-    if name == "RecordTrials":
+    if name in ("RecordTrials", "RecordVectorTrials"):
         raise AttributeError("cgrail.RecordTrials needs Gymnasium: pip install gymnasium")
     raise AttributeError(f"module 'cgrail' has no attribute {name!r}")
 

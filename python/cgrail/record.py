@@ -1,4 +1,4 @@
-"""Recording an agent of your own: ``cgrail.RecordTrials``.
+"""Recording an agent of your own: ``cgrail.RecordTrials`` (and ``RecordVectorTrials``).
 
 >>> import gymnasium as gym, cgrail
 >>> with cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), "mine.mcap", system="my-agent") as env:
@@ -33,11 +33,11 @@ second or so is intact, ``cgrail replay --partial`` verifies them and
 from __future__ import annotations
 
 import os
-from typing import Optional, Union
+from typing import Any, List, Optional, Sequence, Union
 
 import gymnasium as gym
 
-__all__ = ["RecordTrials"]
+__all__ = ["RecordTrials", "RecordVectorTrials"]
 
 
 class RecordTrials(gym.Wrapper):
@@ -47,18 +47,20 @@ class RecordTrials(gym.Wrapper):
     ``path`` (the recording), ``system`` (your agent's name: 1 to 64
     letters, digits, ``-``, ``_``, ``.``; not one of cgrail's own systems),
     ``force`` (overwrite ``path`` if it exists; otherwise that is a
-    ``FileExistsError``, raised here, before anything runs).
+    ``FileExistsError``, raised here, before anything runs). Given the
+    vector env (``gym.make_vec("cgrail/OpenEnded-v0", ...)``) it returns a
+    ``RecordVectorTrials``: one recording per world.
     """
+
+    def __new__(cls, env: Any, *args: Any, **kwargs: Any) -> Any:
+        if type(getattr(env, "unwrapped", env)).__name__ == "OpenEndedVectorEnv":
+            return RecordVectorTrials(env, *args, **kwargs)
+        return super().__new__(cls)
 
     def __init__(self, env: gym.Env, path: Union[str, "os.PathLike[str]"], system: str, force: bool = False):
         from .open_ended import OpenEndedEnv
 
         base = env.unwrapped
-        if type(base).__name__ == "OpenEndedVectorEnv":
-            raise TypeError(
-                "RecordTrials records one world's run: wrap single cgrail/OpenEnded-v0 envs "
-                "(gym.make, one recording each), not the vector env"
-            )
         if not isinstance(base, OpenEndedEnv):
             raise TypeError(
                 f"RecordTrials records cgrail/OpenEnded-v0 episodes; got {type(base).__name__} "
@@ -100,5 +102,75 @@ class RecordTrials(gym.Wrapper):
             if not getattr(self, "_closed", True):
                 self._closed = True
                 self._world.finish_recording()
+        except Exception:
+            pass
+
+
+class RecordVectorTrials(gym.vector.VectorWrapper):
+    """Record every world of ``cgrail/OpenEnded-v0``'s vector env: one recording per world (see the module doc).
+
+    ``path`` names world ``i``'s file with ``{i}`` (``"runs/mine-{i}.mcap"``);
+    world ``i`` runs seed ``seed + i`` (the vector env's seeding), so each
+    file is what ``RecordTrials`` of a single env reset with that seed
+    would write, trial for trial. ``set_fields`` takes one ``bytes`` (or
+    ``None``) per world; ``trials_recorded`` is a list; ``close()`` closes
+    every file. ``cgrail.RecordTrials(vector_env, ...)`` makes one.
+    """
+
+    def __init__(self, env: Any, path: Union[str, "os.PathLike[str]"], system: str, force: bool = False):
+        from .open_ended import OpenEndedVectorEnv
+
+        base = env.unwrapped
+        if not isinstance(base, OpenEndedVectorEnv):
+            raise TypeError(f"RecordVectorTrials records cgrail/OpenEnded-v0's vector env; got {type(base).__name__}")
+        if not isinstance(system, str):
+            raise TypeError(f"system={system!r}: give your agent's name as a str")
+        pattern = os.fspath(path)
+        if "{i}" not in pattern:
+            raise ValueError(
+                f"path={pattern!r}: a vector env writes one recording per world: give a path with {{i}}, "
+                "e.g. 'runs/mine-{i}.mcap' (world i runs seed + i)"
+            )
+        super().__init__(env)
+        self._worlds = base._worlds
+        #: Each world's recording, by world.
+        self.paths: List[str] = [pattern.replace("{i}", str(i)) for i in range(base.num_envs)]
+        self.system = system
+        for i, p in enumerate(self.paths):
+            self._worlds.record_to(i, p, system, bool(force))
+        self._closed = False
+        self._written: Optional[List[int]] = None
+
+    def set_fields(self, fields: Sequence[Optional[Union[bytes, bytearray, memoryview]]]) -> None:
+        """Your agent's own fields for each world's episode under way (one ``bytes`` or ``None`` per world)."""
+        if len(fields) != len(self.paths):
+            raise ValueError(f"{len(fields)} fields for {len(self.paths)} worlds: give one bytes (or None) per world")
+        for i, f in enumerate(fields):
+            if f is None:
+                continue
+            if not isinstance(f, (bytes, bytearray, memoryview)):
+                raise TypeError(f"fields[{i}] of type {type(f).__name__}: give bytes or None")
+            self._worlds.set_fields(i, bytes(f))
+
+    @property
+    def trials_recorded(self) -> List[int]:
+        """Trials written so far, per world."""
+        if self._written is not None:
+            return list(self._written)
+        return [int(self._worlds.trials_recorded(i)) for i in range(len(self.paths))]
+
+    def close(self, **kwargs: Any) -> None:
+        """Write every world's episode under way and close every recording; then close the env."""
+        if not self._closed:
+            self._closed = True
+            self._written = [int(self._worlds.finish_recording(i) or 0) for i in range(len(self.paths))]
+        super().close(**kwargs)
+
+    def __del__(self) -> None:
+        try:
+            if not getattr(self, "_closed", True):
+                self._closed = True
+                for i in range(len(self.paths)):
+                    self._worlds.finish_recording(i)
         except Exception:
             pass

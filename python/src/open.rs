@@ -34,39 +34,60 @@ pub struct OpenWorld {
     pending: Option<(std::path::PathBuf, String, bool)>,
 }
 
-/// The world, bare or driven by a recorder (in a mutex: its zstd and lz4
-/// contexts are `Send` but not `Sync`, as a Python class must be).
-enum Driver {
+/// A world, bare or driven by a recorder (`cgrail.RecordTrials`).
+pub(crate) enum Driver {
     Bare(Box<OpenEnded>),
-    Recording(Box<std::sync::Mutex<Recorder>>),
+    Recording(Box<Recorder>),
 }
 
 impl Driver {
-    /// The recorder (a poisoned lock still holds it: nothing panics while
-    /// holding it but the recorder's own code).
-    fn recorder(m: &mut std::sync::Mutex<Recorder>) -> &mut Recorder {
-        m.get_mut().unwrap_or_else(|p| p.into_inner())
+    /// A bare world of `config` for `seed`, or, with `record` (path,
+    /// system, force), one whose episodes are recorded from now on.
+    pub(crate) fn new(
+        config: &cgrail::Config,
+        seed: u64,
+        record: Option<(std::path::PathBuf, String, bool)>,
+    ) -> cgrail::Result<Self> {
+        Ok(match record {
+            None => Driver::Bare(Box::new(OpenEnded::new(config, seed)?)),
+            Some((path, system, force)) => Driver::Recording(Box::new(Recorder::create(
+                &path, &system, config, seed, force,
+            )?)),
+        })
     }
 
-    fn env(&mut self) -> &OpenEnded {
+    pub(crate) fn env(&self) -> &OpenEnded {
         match self {
             Driver::Bare(e) => e,
-            Driver::Recording(r) => Driver::recorder(r).env(),
+            Driver::Recording(r) => r.env(),
         }
     }
 
-    fn reset(&mut self, opts: Reset) -> cgrail::Result<u16> {
+    pub(crate) fn reset(&mut self, opts: Reset) -> cgrail::Result<u16> {
         match self {
             Driver::Bare(e) => e.reset(opts),
-            Driver::Recording(r) => Driver::recorder(r).reset(opts),
+            Driver::Recording(r) => r.reset(opts),
         }
     }
 
-    fn step(&mut self, c: &cgrail::open::Commands) -> cgrail::Result<cgrail::open::Step> {
+    pub(crate) fn step(
+        &mut self,
+        c: &cgrail::open::Commands,
+    ) -> cgrail::Result<cgrail::open::Step> {
         match self {
             Driver::Bare(e) => e.step(c),
-            Driver::Recording(r) => Driver::recorder(r).step(c),
+            Driver::Recording(r) => r.step(c),
         }
+    }
+
+    /// Close the recording (if any) and go on bare; the trials written.
+    pub(crate) fn finish(&mut self) -> cgrail::Result<Option<u64>> {
+        let Driver::Recording(r) = self else {
+            return Ok(None);
+        };
+        let n = r.finish()?;
+        *self = Driver::Bare(Box::new(r.env().clone()));
+        Ok(Some(n))
     }
 }
 
@@ -100,7 +121,7 @@ impl OpenWorld {
 
     fn recorder(&mut self) -> PyResult<&mut Recorder> {
         match &mut self.env {
-            Some(Driver::Recording(r)) => Ok(Driver::recorder(r)),
+            Some(Driver::Recording(r)) => Ok(r),
             _ => Err(PyRuntimeError::new_err(
                 "this world is not recording (RecordTrials starts it at a reset with a seed)",
             )),
@@ -139,22 +160,15 @@ impl OpenWorld {
     /// Start over with `seed`'s contexts stream (episode 0 next, digest 0);
     /// a recording asked for ([`OpenWorld::record_to`]) starts here.
     fn seed(&mut self, seed: u64) -> PyResult<()> {
-        if let Some(Driver::Recording(r)) = &mut self.env {
+        if let Some(Driver::Recording(r)) = &self.env {
             return Err(PyRuntimeError::new_err(format!(
                 "{} holds one seed's run: close the recording (env.close()) before a reset with \
                  another seed",
-                Driver::recorder(r).path().display()
+                r.path().display()
             )));
         }
-        self.env = Some(match self.pending.take() {
-            None => Driver::Bare(Box::new(
-                OpenEnded::new(&self.config, seed).map_err(crate::py_err)?,
-            )),
-            Some((path, system, force)) => Driver::Recording(Box::new(std::sync::Mutex::new(
-                Recorder::create(&path, &system, &self.config, seed, force)
-                    .map_err(crate::py_err)?,
-            ))),
-        });
+        self.env =
+            Some(Driver::new(&self.config, seed, self.pending.take()).map_err(crate::py_err)?);
         Ok(())
     }
 
@@ -190,9 +204,9 @@ impl OpenWorld {
 
     /// Trials the recording has written so far (0 when not recording).
     #[getter]
-    fn trials_recorded(&mut self) -> u64 {
-        match &mut self.env {
-            Some(Driver::Recording(r)) => Driver::recorder(r).trials_written(),
+    fn trials_recorded(&self) -> u64 {
+        match &self.env {
+            Some(Driver::Recording(r)) => r.trials_written(),
             _ => 0,
         }
     }
@@ -202,15 +216,11 @@ impl OpenWorld {
     /// written (None when it was not recording).
     fn finish_recording(&mut self) -> PyResult<Option<u64>> {
         self.pending = None;
-        let Some(Driver::Recording(r)) = &mut self.env else {
-            return Ok(None);
-        };
-        let r = Driver::recorder(r);
-        let n = r.finish().map_err(crate::py_err)?;
-        // The world goes on where it is, unrecorded.
-        let world = r.env().clone();
-        self.env = Some(Driver::Bare(Box::new(world)));
-        Ok(Some(n))
+        match &mut self.env {
+            // The world goes on where it is, unrecorded.
+            Some(d) => d.finish().map_err(crate::py_err),
+            None => Ok(None),
+        }
     }
 
     /// Steps after which an episode ends without a touch.

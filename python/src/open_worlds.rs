@@ -3,6 +3,7 @@
 //! (`python/cgrail/open_ended.py`). The single world is [`crate::open`]'s.
 
 use crate::image::{self, GoalImages, PACKED};
+use crate::open::Driver;
 use cgrail::open::{End, OpenEnded, Reset};
 use cgrail::sim::{HEIGHT, Touch};
 use numpy::ndarray::{Array1, Array2};
@@ -49,9 +50,11 @@ struct OpenTask {
 }
 
 /// One world and whether its episode ended (as Gymnasium sees it).
-#[derive(Clone, Debug)]
 struct OpenSlot {
-    env: Option<OpenEnded>,
+    env: Option<Driver>,
+    /// A recording asked for, to start at the world's next seed: path,
+    /// system, force.
+    pending: Option<(std::path::PathBuf, String, bool)>,
     ended: bool,
     /// The change map of the episode's last step, if it lit a sphere (the
     /// world's observation until its next reset, as a single env's last
@@ -264,16 +267,32 @@ impl OpenBatch {
 }
 
 impl OpenWorlds {
-    fn env(&mut self, i: usize) -> PyResult<&mut OpenEnded> {
+    fn slot(&mut self, i: usize) -> PyResult<&mut OpenSlot> {
         let n = self.slots.len();
         self.slots
             .get_mut(i)
-            .ok_or_else(|| PyValueError::new_err(format!("world {i}: there are {n}")))?
-            .env
-            .as_mut()
-            .ok_or_else(|| {
-                PyValueError::new_err(format!("world {i} is not seeded: call seed({i}, s) first"))
-            })
+            .ok_or_else(|| PyValueError::new_err(format!("world {i}: there are {n}")))
+    }
+
+    fn env(&mut self, i: usize) -> PyResult<&mut Driver> {
+        let slot = self.slot(i)?;
+        if slot.pending.is_some() {
+            return Err(PyRuntimeError::new_err(format!(
+                "world {i}'s recording starts at trial 0 of a seed's run: reset(seed=...) first"
+            )));
+        }
+        slot.env.as_mut().ok_or_else(|| {
+            PyValueError::new_err(format!("world {i} is not seeded: call seed({i}, s) first"))
+        })
+    }
+
+    fn recorder(&mut self, i: usize) -> PyResult<&mut cgrail::record::outside::Recorder> {
+        match &mut self.slot(i)?.env {
+            Some(Driver::Recording(r)) => Ok(r),
+            _ => Err(PyRuntimeError::new_err(format!(
+                "world {i} is not recording (RecordTrials starts it at a reset with a seed)"
+            ))),
+        }
     }
 
     /// Run `f` on each run of consecutive worlds (see [`crate::env::each_run`]), joined.
@@ -351,14 +370,14 @@ impl OpenWorlds {
             },
             images: GoalImages::new(probe.world()),
             config,
-            slots: vec![
-                OpenSlot {
+            slots: (0..n)
+                .map(|_| OpenSlot {
                     env: None,
+                    pending: None,
                     ended: false,
                     change: None,
-                };
-                n
-            ],
+                })
+                .collect(),
             pool: crate::env::pool(threads)?,
             threads,
         })
@@ -386,14 +405,19 @@ impl OpenWorlds {
         crate::env::goal_of_image(&self.images, packed)
     }
 
-    /// Start world `i` over with `seed`'s contexts stream.
+    /// Start world `i` over with `seed`'s contexts stream; a recording
+    /// asked for ([`OpenWorlds::record_to`]) starts here.
     fn seed(&mut self, i: usize, seed: u64) -> PyResult<()> {
-        let n = self.slots.len();
-        let slot = self
-            .slots
-            .get_mut(i)
-            .ok_or_else(|| PyValueError::new_err(format!("world {i}: there are {n}")))?;
-        slot.env = Some(OpenEnded::new(&self.config, seed).map_err(crate::py_err)?);
+        let config = self.config.clone();
+        let slot = self.slot(i)?;
+        if let Some(Driver::Recording(r)) = &slot.env {
+            return Err(PyRuntimeError::new_err(format!(
+                "world {i}: {} holds one seed's run: close the recording (env.close()) before a \
+                 reset with another seed",
+                r.path().display()
+            )));
+        }
+        slot.env = Some(Driver::new(&config, seed, slot.pending.take()).map_err(crate::py_err)?);
         slot.ended = false;
         slot.change = None;
         Ok(())
@@ -401,7 +425,63 @@ impl OpenWorlds {
 
     /// Is world `i` seeded?
     fn seeded(&self, i: usize) -> bool {
-        self.slots.get(i).is_some_and(|s| s.env.is_some())
+        self.slots
+            .get(i)
+            .is_some_and(|s| s.env.is_some() && s.pending.is_none())
+    }
+
+    /// Record world `i`'s episodes from its next seed on to `path` as
+    /// outside agent `system` (`cgrail.RecordTrials` of the vector env);
+    /// checked now: the name, the config, that `path` does not exist
+    /// (unless `force`).
+    #[pyo3(signature = (i, path, system, force=false))]
+    fn record_to(
+        &mut self,
+        i: usize,
+        path: std::path::PathBuf,
+        system: String,
+        force: bool,
+    ) -> PyResult<()> {
+        cgrail::record::outside::header(&system, &self.config, 0).map_err(crate::py_err)?;
+        let slot = self.slot(i)?;
+        if slot.pending.is_some() || matches!(slot.env, Some(Driver::Recording(_))) {
+            return Err(PyRuntimeError::new_err(format!(
+                "world {i} is recording already"
+            )));
+        }
+        if !force && path.exists() {
+            return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
+                "{} exists: choose another path, or give force=True to overwrite it",
+                path.display()
+            )));
+        }
+        slot.pending = Some((path, system, force));
+        Ok(())
+    }
+
+    /// The agent's own fields (bytes, at most 4096) for world `i`'s episode
+    /// under way.
+    fn set_fields(&mut self, i: usize, fields: &[u8]) -> PyResult<()> {
+        self.recorder(i)?.set_fields(fields).map_err(crate::py_err)
+    }
+
+    /// Trials world `i`'s recording has written so far (0 when not recording).
+    fn trials_recorded(&self, i: usize) -> u64 {
+        match self.slots.get(i).and_then(|s| s.env.as_ref()) {
+            Some(Driver::Recording(r)) => r.trials_written(),
+            _ => 0,
+        }
+    }
+
+    /// Close world `i`'s recording (the episode under way written); the
+    /// trials written, None when it was not recording.
+    fn finish_recording(&mut self, i: usize) -> PyResult<Option<u64>> {
+        let slot = self.slot(i)?;
+        slot.pending = None;
+        match &mut slot.env {
+            Some(d) => d.finish().map_err(crate::py_err),
+            None => Ok(None),
+        }
     }
 
     /// Steps after which an episode ends without a touch.
@@ -458,7 +538,7 @@ impl OpenWorlds {
                 let mut b = OpenBatch::new(run.len(), task.change_map);
                 for slot in run.iter() {
                     let env = slot.env.as_ref().expect("checked seeded");
-                    b.push(env, None, slot.change.as_ref());
+                    b.push(env.env(), None, slot.change.as_ref());
                 }
                 Ok(b)
             })
@@ -488,7 +568,7 @@ impl OpenWorlds {
                 None => "it was never reset",
                 Some(_) if s.ended && autoreset => continue,
                 Some(_) if s.ended => "its episode ended (terminated or truncated)",
-                Some(e) if !e.running() => "it was never reset",
+                Some(e) if !e.env().running() => "it was never reset",
                 Some(_) => continue,
             };
             return Err(PyRuntimeError::new_err(format!(
@@ -513,12 +593,12 @@ impl OpenWorlds {
                         .map_err(|e| (first + k, e))?;
                         slot.ended = false;
                         slot.change = None;
-                        b.push(env, None, None);
+                        b.push(env.env(), None, None);
                         continue;
                     }
                     let o = task.step(slot, c).map_err(|e| (first + k, e))?;
                     let env = slot.env.as_ref().expect("checked seeded");
-                    b.push(env, Some(&o), slot.change.as_ref());
+                    b.push(env.env(), Some(&o), slot.change.as_ref());
                 }
                 Ok(b)
             })

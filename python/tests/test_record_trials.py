@@ -178,3 +178,65 @@ def test_tables_leave_what_an_outside_agent_does_not_have_null(tmp_path, cli):
     both = cgrail.read([p, c]).to_pandas()
     assert both["contexts_total"][both["system"] == "c-grail"].notna().all()
     assert both["contexts_total"][both["system"] == "scripted"].isna().all()
+
+
+@pytest.mark.parametrize("mode", ["NEXT_STEP", "SAME_STEP"])
+def test_a_vector_env_records_one_file_per_world_as_single_envs_would(tmp_path, mode):
+    from gymnasium.vector import AutoresetMode
+
+    n, steps = 3, 2500
+    rng = np.random.default_rng(1)
+    actions = rng.uniform(-1, 1, (steps, n, 2, 4)).astype(np.float32)
+    vec = gym.make_vec("cgrail/OpenEnded-v0", num_envs=n, goal="right", autoreset_mode=AutoresetMode[mode])
+    rec = cgrail.RecordTrials(vec, tmp_path / "w-{i}.mcap", system="vec")
+    assert isinstance(rec, cgrail.RecordVectorTrials)
+    obs, info = rec.reset(seed=10)
+    # What each world's single env gets: its commands, but not the step
+    # that (in next-step mode) only resets it.
+    per_world = [[] for _ in range(n)]
+    resetting = np.zeros(n, bool)
+    for t in range(steps):
+        obs, reward, term, trunc, info = rec.step(actions[t])
+        for i in range(n):
+            if not resetting[i]:
+                per_world[i].append(actions[t, i])
+        ended = term | trunc
+        resetting = ended if mode == "NEXT_STEP" else np.zeros(n, bool)
+        if mode == "SAME_STEP":
+            for i in np.flatnonzero(ended):
+                per_world[i].append(None)  # an episode ends here; the next starts at once
+    rec.close()
+    assert all(k > 0 for k in rec.trials_recorded)
+    for i in range(n):
+        path = tmp_path / f"w-{i}.mcap"
+        assert cgrail.replay(path)["status"] == "verified"
+        # The same world as a single env, seed 10 + i, the same commands.
+        single = tmp_path / f"single-{i}.mcap"
+        with cgrail.RecordTrials(gym.make("cgrail/OpenEnded-v0"), single, system="vec") as env:
+            env.reset(seed=10 + i, options={"goal": "right"})
+            for a in per_world[i]:
+                if a is None:
+                    continue
+                _, _, term, trunc, _ = env.step(a)
+                if term or trunc:
+                    env.reset(options={"goal": "right"})
+        a, b = cgrail.read(path).to_pandas(), cgrail.read(single).to_pandas()
+        m = min(len(a), len(b))
+        assert m >= rec.trials_recorded[i] - 1
+        assert list(a["state_digest"][:m]) == list(b["state_digest"][:m])
+
+
+def test_a_vector_env_s_recordings_are_named_per_world(tmp_path):
+    vec = gym.make_vec("cgrail/OpenEnded-v0", num_envs=2)
+    with pytest.raises(ValueError, match="{i}"):
+        cgrail.RecordTrials(vec, tmp_path / "one.mcap", system="vec")
+    rec = cgrail.RecordTrials(vec, tmp_path / "w-{i}.mcap", system="vec")
+    rec.reset(seed=0)
+    rec.set_fields([b"a", None])
+    with pytest.raises(ValueError, match="one bytes"):
+        rec.set_fields([b"a"])
+    rec.step(np.zeros((2, 2, 4), np.float32))
+    rec.close()
+    assert rec.trials_recorded == [1, 1]
+    df = cgrail.read(tmp_path / "w-1.mcap").to_pandas()
+    assert len(df) == 1

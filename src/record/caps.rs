@@ -33,16 +33,17 @@
 //!   decompressing all the chunks of a file costs at most about 1,170
 //!   times its size (a real recording decompresses to a few times its size).
 //! - **An outside agent's recording** (format 5, [`Kind::Outside`]): its
-//!   trial records hold every step's commands (64 bytes a step) and up to
-//!   [`super::outside::MAX_FIELDS_BYTES`] of the agent's own fields; an
-//!   episode takes at most [`super::outside::MAX_RECORDED_STEPS`]
-//!   steps. The writer closes a chunk after 1,024 trials or once its trials
-//!   took 262,144 steps, so a chunk holds at most 1,024 records without
-//!   their commands and 262,144 + 10,000 steps of commands:
-//!   [`max_chunk_bytes_of`] (about 22 MB). An agent's commands can be as
-//!   compressible as it likes (a policy that outputs zeros), so no ratio
-//!   holds for them: such a chunk is capped by that size alone, and
-//!   decompressing a file of outside trials costs at most 22 MB per chunk.
+//!   trial records hold every step's commands (32 or 64 bytes a step) and
+//!   up to [`super::outside::MAX_FIELDS_BYTES`] of the agent's own fields;
+//!   an episode takes at most [`super::outside::MAX_RECORDED_STEPS`] steps.
+//!   The writer also closes such a chunk once its records take
+//!   [`OPEN_FLUSH_BYTES`] (1 MiB), so a chunk holds at most that, one
+//!   largest record more, and the framing of 1,024 messages:
+//!   [`max_chunk_bytes_of`] (about 1.7 MB, in memory per recorded world).
+//!   An agent's commands can be as compressible as it likes (a policy that
+//!   outputs zeros), so no ratio holds for them: such a chunk is capped by
+//!   that size alone, and decompressing a file of outside trials costs at
+//!   most 1.7 MB per chunk.
 //! - **A checkpoint's state** ([`max_state_bytes`]) is the postcard
 //!   encoding of the experiment: the run and its streams, the agent's
 //!   config and switches (under 1 kB together), one change image per goal
@@ -77,7 +78,7 @@
 use std::sync::OnceLock;
 
 use super::schema;
-use super::writer::{FLUSH_STEPS, FLUSH_TRIALS};
+use super::writer::FLUSH_TRIALS;
 use crate::experiment::{NewContext, Outcome, Transfer, TrialRecord};
 
 /// Goals a run can have: goal indices are `u8`.
@@ -187,7 +188,7 @@ pub fn max_open_trial_fixed_bytes() -> u64 {
         }),
         steps: u32::MAX,
         reward: f64::MAX,
-        commands: Vec::new(),
+        commands: super::outside::CommandLog::F64(Vec::new()),
         digest: u64::MAX,
         fields: vec![u8::MAX; MAX_FIELDS_BYTES],
     };
@@ -195,7 +196,13 @@ pub fn max_open_trial_fixed_bytes() -> u64 {
     schema::encode_open_trial(&t).len() as u64 + 2
 }
 
-/// Bytes of one step's commands in an outside agent's trial record.
+/// An outside agent's recording closes a chunk once the trial records in
+/// it take this many bytes (besides [`FLUSH_TRIALS`] and the step budget):
+/// its records hold every step's commands, so the step budget alone would
+/// let a chunk grow to 16 MB in memory, per recorded world.
+pub const OPEN_FLUSH_BYTES: u64 = 1 << 20;
+
+/// Bytes of one step's commands in an outside agent's trial record (at most).
 pub const COMMAND_BYTES: u64 = 64;
 
 /// The largest uncompressed chunk of `kind` cgrail can write.
@@ -203,10 +210,9 @@ pub fn max_chunk_bytes_of(kind: Kind) -> u64 {
     match kind {
         Kind::Own => max_chunk_bytes(),
         Kind::Outside => {
-            let steps = FLUSH_STEPS + u64::from(super::outside::MAX_RECORDED_STEPS);
-            open_chunk_head_bytes()
-                + FLUSH_TRIALS * (MESSAGE_FRAMING + max_open_trial_fixed_bytes())
-                + steps * COMMAND_BYTES
+            let largest = max_open_trial_fixed_bytes()
+                + u64::from(super::outside::MAX_RECORDED_STEPS) * COMMAND_BYTES;
+            open_chunk_head_bytes() + OPEN_FLUSH_BYTES + largest + FLUSH_TRIALS * MESSAGE_FRAMING
         }
     }
 }
@@ -309,7 +315,7 @@ mod tests {
         assert!((9_500_000..10_000_000).contains(&m), "{m}");
         assert!(max_uncompressed(1000) > 1000 * 1000);
         let open = max_chunk_bytes_of(Kind::Outside);
-        assert!((20_000_000..24_000_000).contains(&open), "{open}");
+        assert!((1_600_000..1_800_000).contains(&open), "{open}");
         assert_eq!(max_uncompressed_of(Kind::Outside, 10), open);
     }
 }

@@ -38,6 +38,66 @@ pub const MAX_FIELDS_BYTES: usize = 4096;
 /// [`crate::record::caps`]).
 pub const MAX_RECORDED_STEPS: u32 = 10_000;
 
+/// Every step's commands of one trial, to the bit: as float32 when every
+/// one of them is exactly a float32 (Python's actions are), which halves
+/// what is stored and compressed, else as given (float64).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum CommandLog {
+    /// Each command exactly a float32.
+    F32(Vec<[[f32; 4]; 2]>),
+    /// As given.
+    F64(Vec<Commands>),
+}
+
+impl Default for CommandLog {
+    fn default() -> Self {
+        CommandLog::F32(Vec::new())
+    }
+}
+
+impl CommandLog {
+    /// The log of `commands`: float32 when that loses no bit.
+    pub fn of(commands: Vec<Commands>) -> Self {
+        let exact = |x: f64| f64::from(x as f32).to_bits() == x.to_bits();
+        if commands.iter().flatten().flatten().all(|&x| exact(x)) {
+            CommandLog::F32(
+                commands
+                    .iter()
+                    .map(|c| c.map(|arm| arm.map(|x| x as f32)))
+                    .collect(),
+            )
+        } else {
+            CommandLog::F64(commands)
+        }
+    }
+
+    /// Steps logged.
+    pub fn len(&self) -> usize {
+        match self {
+            CommandLog::F32(v) => v.len(),
+            CommandLog::F64(v) => v.len(),
+        }
+    }
+
+    /// No step logged?
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Step `k`'s commands, as the world took them.
+    pub fn get(&self, k: usize) -> Option<Commands> {
+        match self {
+            CommandLog::F32(v) => v.get(k).map(|c| c.map(|arm| arm.map(f64::from))),
+            CommandLog::F64(v) => v.get(k).copied(),
+        }
+    }
+
+    /// Every step's commands, in order.
+    pub fn to_vec(&self) -> Vec<Commands> {
+        (0..self.len()).filter_map(|k| self.get(k)).collect()
+    }
+}
+
 /// How an episode of an outside agent ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OpenEnd {
@@ -75,7 +135,7 @@ pub struct OpenTrial {
     pub reward: f64,
     /// Both arms' commands at every step, exactly as given to
     /// [`OpenEnded::step`] (`[left, right]`, each pitch, roll, yaw, elbow).
-    pub commands: Vec<Commands>,
+    pub commands: CommandLog,
     /// The chained world-state digest after its last step
     /// ([`OpenEnded::digest`]).
     pub digest: u64,
@@ -191,9 +251,18 @@ pub fn header(agent: &str, config: &Config, seed: u64) -> Result<RecordingHeader
 /// the world itself) and writes every episode as one trial.
 pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
     env: OpenEnded,
-    writer: Option<RecordingWriter<W>>,
+    /// In a mutex only so that a recorder can be shared between threads
+    /// (its compressors are `Send`, not `Sync`): every use is through
+    /// `&mut self`, which needs no lock.
+    writer: std::sync::Mutex<Option<RecordingWriter<W>>>,
+    /// Trials written so far.
+    written: u64,
+    /// Has [`Recorder::finish`] closed the file?
+    finished: bool,
     path: PathBuf,
     current: Option<OpenTrial>,
+    /// The current episode's commands (its log is made when it is written).
+    log: Vec<Commands>,
     fields: Vec<u8>,
     pending_fields: bool,
     declared: [bool; N_SPHERES],
@@ -232,10 +301,13 @@ impl<W: Write + Seek> Recorder<W> {
     /// [`header`]) in `env`, a fresh [`OpenEnded`] of the same config and seed.
     pub fn on(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
         Ok(Recorder {
-            writer: Some(RecordingWriter::new(w, path, &h)?),
+            writer: std::sync::Mutex::new(Some(RecordingWriter::new(w, path, &h)?)),
+            written: 0,
+            finished: false,
             env,
             path: path.to_path_buf(),
             current: None,
+            log: Vec::new(),
             fields: Vec::new(),
             pending_fields: false,
             declared: [false; N_SPHERES],
@@ -265,7 +337,7 @@ impl<W: Write + Seek> Recorder<W> {
             end: None,
             steps: 0,
             reward: 0.0,
-            commands: Vec::new(),
+            commands: CommandLog::default(),
             digest: self.env.digest(),
             fields: Vec::new(),
         });
@@ -279,7 +351,7 @@ impl<W: Write + Seek> Recorder<W> {
             .current
             .as_mut()
             .expect("OpenEnded::step succeeded, so an episode is running");
-        t.commands.push(*commands);
+        self.log.push(*commands);
         t.steps = step.steps;
         t.reward = step.reward;
         t.end = step.end.map(open_end);
@@ -309,7 +381,7 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Trials written so far.
     pub fn trials_written(&self) -> u64 {
-        self.writer.as_ref().map_or(0, |w| w.trials_written())
+        self.written
     }
 
     fn write_current(&mut self) -> Result<()> {
@@ -319,8 +391,18 @@ impl<W: Write + Seek> Recorder<W> {
         if std::mem::take(&mut self.pending_fields) {
             t.fields = std::mem::take(&mut self.fields);
         }
-        match self.writer.as_mut() {
-            Some(w) => w.write_open_trial(&t),
+        t.commands = CommandLog::of(std::mem::take(&mut self.log));
+        match self
+            .writer
+            .get_mut()
+            .unwrap_or_else(|p| p.into_inner())
+            .as_mut()
+        {
+            Some(w) => {
+                w.write_open_trial(&t)?;
+                self.written += 1;
+                Ok(())
+            }
             None => Err(Error::Invalid(format!(
                 "{}: the recording is finished",
                 self.path.display()
@@ -332,9 +414,15 @@ impl<W: Write + Seek> Recorder<W> {
     /// indexes, footer. Returns the trials written.
     pub fn finish(&mut self) -> Result<u64> {
         self.write_current()?;
-        let Some(w) = self.writer.take() else {
+        let Some(w) = self
+            .writer
+            .get_mut()
+            .unwrap_or_else(|p| p.into_inner())
+            .take()
+        else {
             return Ok(0);
         };
+        self.finished = true;
         let n = w.trials_written();
         let mut out = w.finish()?;
         out.flush().map_err(|e| Error::io(&self.path, e))?;
@@ -343,7 +431,7 @@ impl<W: Write + Seek> Recorder<W> {
 
     /// Is the file still open for trials?
     pub fn is_open(&self) -> bool {
-        self.writer.is_some()
+        !self.finished
     }
 
     /// The file being written.
@@ -357,7 +445,7 @@ impl<W: Write + Seek> Recorder<W> {
 /// closed and valid. Errors are lost here: call [`Recorder::finish`] to see them.
 impl<W: Write + Seek> Drop for Recorder<W> {
     fn drop(&mut self) {
-        if self.writer.is_some() {
+        if !self.finished {
             let _ = self.finish();
         }
     }
@@ -437,11 +525,13 @@ pub fn resimulate_traced(
         end: None,
         steps: 0,
         reward: 0.0,
-        commands: Vec::with_capacity(t.commands.len()),
+        commands: CommandLog::default(),
         digest: env.digest(),
         fields: t.fields.clone(),
     };
-    for c in &t.commands {
+    let recorded = t.commands.to_vec();
+    let mut taken = Vec::with_capacity(recorded.len());
+    for c in &recorded {
         if out.end.is_some() {
             break;
         }
@@ -457,12 +547,13 @@ pub fn resimulate_traced(
                 });
             }
         }
-        out.commands.push(*c);
+        taken.push(*c);
         out.steps = step.steps;
         out.reward = step.reward;
         out.end = step.end.map(open_end);
         out.digest = env.digest();
     }
+    out.commands = CommandLog::of(taken);
     if out.end.is_some() && out.commands.len() < t.commands.len() {
         // The world ended the episode before the recorded commands did:
         // keep them all, so the difference shows where the ends part.

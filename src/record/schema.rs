@@ -147,7 +147,8 @@ pub fn open_trial_layout() -> serde_reflection::Registry {
     let mut tracer = Tracer::new(TracerConfig::default());
     let traced = tracer
         .trace_simple_type::<OpenTrial>()
-        .and_then(|_| tracer.trace_simple_type::<Outcome>());
+        .and_then(|_| tracer.trace_simple_type::<Outcome>())
+        .and_then(|_| tracer.trace_simple_type::<super::outside::CommandLog>());
     if let Err(e) = traced {
         panic!("record schema: cannot trace OpenTrial: {e}");
     }

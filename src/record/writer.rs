@@ -46,6 +46,7 @@ pub struct RecordingWriter<W: Write + Seek> {
     steps: u64,
     pending_trials: u64,
     pending_steps: u64,
+    pending_bytes: u64,
 }
 
 /// The options every cgrail recording of this version's format is written
@@ -131,6 +132,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
             steps: 0,
             pending_trials: 0,
             pending_steps: 0,
+            pending_bytes: 0,
         })
     }
 
@@ -192,7 +194,9 @@ impl<W: Write + Seek> RecordingWriter<W> {
         self.steps += u64::from(steps);
         self.pending_trials += 1;
         self.pending_steps += u64::from(steps);
-        if self.pending_trials >= FLUSH_TRIALS || self.pending_steps >= FLUSH_STEPS {
+        self.pending_bytes += data.len() as u64;
+        let full = self.open && self.pending_bytes >= super::caps::OPEN_FLUSH_BYTES;
+        if self.pending_trials >= FLUSH_TRIALS || self.pending_steps >= FLUSH_STEPS || full {
             self.flush()?;
         }
         Ok(())
@@ -202,6 +206,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
     pub fn flush(&mut self) -> Result<()> {
         self.pending_trials = 0;
         self.pending_steps = 0;
+        self.pending_bytes = 0;
         self.mcap.flush().map_err(|e| mcap_err(&self.path, e))
     }
 
@@ -224,6 +229,7 @@ impl<W: Write + Seek> RecordingWriter<W> {
         }
         self.pending_trials = 0;
         self.pending_steps = 0;
+        self.pending_bytes = 0;
         self.mcap
             .attach(&mcap::Attachment {
                 log_time: trials,
