@@ -136,7 +136,11 @@ fn replay_verifies_every_trial_and_catches_a_changed_command_or_outcome() {
 
     // A changed command: the world it makes differs from the record.
     let c = d.path("command.mcap");
-    forge(&p, &c, 40, |t| t.commands[2][0][1] += 1e-9);
+    forge(&p, &c, 40, |t| {
+        let mut v = t.commands.to_vec();
+        v[2][0][1] += 1e-9;
+        t.commands = cgrail::record::outside::CommandLog::F64(v);
+    });
     let (code, json, _) = out(cgrail().args(["replay", "--format", "json"]).arg(&c));
     assert_eq!(code, 1, "{json}");
     let v: serde_json::Value = serde_json::from_str(&json).unwrap();
@@ -203,6 +207,18 @@ fn an_abandoned_episode_is_a_trial_and_replays() {
     assert!(ts[1].fields.is_empty());
     let (code, stdout, stderr) = out(cgrail().arg("replay").arg(&p));
     assert_eq!(code, 0, "{stdout}{stderr}");
+    // Exports say it was given up on, and leave what the agent does not have null.
+    let (code, jsonl, _) = out(cgrail()
+        .args(["export", "--format", "jsonl", "-o", "-"])
+        .arg(&p));
+    assert_eq!(code, 0);
+    let rows: Vec<serde_json::Value> = jsonl
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(rows[0]["outcome"], "abandoned");
+    assert!(rows[0]["prior"].is_null() && rows[1]["contexts_total"].is_null());
+    assert_ne!(rows[1]["outcome"], "abandoned");
     // Creating it again without overwriting is refused.
     let e = Recorder::create(&p, "quitter", &Config::default(), 3, false)
         .err()
@@ -361,6 +377,17 @@ fn summarize_diff_export_and_eval_say_what_they_can_do() {
         .map(|c| c.topic.as_str())
         .collect();
     assert!(topics.contains(&"/scene"), "{topics:?}");
+    let first = mcap::MessageStream::new(&bytes)
+        .unwrap()
+        .map(Result::unwrap)
+        .find(|m| m.channel.topic == "/trial")
+        .unwrap();
+    let v: serde_json::Value = serde_json::from_slice(&first.data).unwrap();
+    assert!(
+        v.get("prior").is_none() && v.get("contexts_total").is_none(),
+        "{v}"
+    );
+    assert_eq!(v["context"], 64);
     // eval: refused, naming what evaluates a policy.
     let (code, _, stderr) = out(cgrail().arg("eval").arg(&p));
     assert_eq!(code, 2, "{stderr}");

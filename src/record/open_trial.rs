@@ -19,6 +19,66 @@ pub const MAX_FIELDS_BYTES: usize = 4096;
 /// [`crate::record::caps`]).
 pub const MAX_RECORDED_STEPS: u32 = 10_000;
 
+/// Every step's commands of one trial, to the bit: as float32 when every
+/// one of them is exactly a float32 (Python's actions are), which halves
+/// what is stored and compressed, else as given (float64).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum CommandLog {
+    /// Each command exactly a float32.
+    F32(Vec<[[f32; 4]; 2]>),
+    /// As given.
+    F64(Vec<Commands>),
+}
+
+impl Default for CommandLog {
+    fn default() -> Self {
+        CommandLog::F32(Vec::new())
+    }
+}
+
+impl CommandLog {
+    /// The log of `commands`: float32 when that loses no bit.
+    pub fn of(commands: Vec<Commands>) -> Self {
+        let exact = |x: f64| f64::from(x as f32).to_bits() == x.to_bits();
+        if commands.iter().flatten().flatten().all(|&x| exact(x)) {
+            CommandLog::F32(
+                commands
+                    .iter()
+                    .map(|c| c.map(|arm| arm.map(|x| x as f32)))
+                    .collect(),
+            )
+        } else {
+            CommandLog::F64(commands)
+        }
+    }
+
+    /// Steps logged.
+    pub fn len(&self) -> usize {
+        match self {
+            CommandLog::F32(v) => v.len(),
+            CommandLog::F64(v) => v.len(),
+        }
+    }
+
+    /// No step logged?
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Step `k`'s commands, as the world took them.
+    pub fn get(&self, k: usize) -> Option<Commands> {
+        match self {
+            CommandLog::F32(v) => v.get(k).map(|c| c.map(|arm| arm.map(f64::from))),
+            CommandLog::F64(v) => v.get(k).copied(),
+        }
+    }
+
+    /// Every step's commands, in order.
+    pub fn to_vec(&self) -> Vec<Commands> {
+        (0..self.len()).filter_map(|k| self.get(k)).collect()
+    }
+}
+
 /// How an episode of an outside agent ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 pub struct OpenEnd {
@@ -56,7 +116,7 @@ pub struct OpenTrial {
     pub reward: f64,
     /// Both arms' commands at every step, exactly as given to
     /// [`OpenEnded::step`] (`[left, right]`, each pitch, roll, yaw, elbow).
-    pub commands: Vec<Commands>,
+    pub commands: CommandLog,
     /// The chained world-state digest after its last step
     /// ([`OpenEnded::digest`]).
     pub digest: u64,
