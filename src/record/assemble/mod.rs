@@ -14,7 +14,9 @@
 //!    place a chunk's messages become trials, or a reason it is not used);
 //! 5. [`Assembly::read_checkpoints`];
 //! 6. [`Assembly::count_expected`]: how many trials the file should hold;
-//! 7. [`Assembly::list_damage`]: every damaged part, in file order;
+//! 7. [`Assembly::list_damage`]: every damaged part, in file order
+//!    (`damage.rs`; the intact summary and the header checked against the
+//!    data section in `summary.rs`);
 //! 8. [`Assembly::assign_lost`]: which part lost which trials.
 
 use std::collections::BTreeMap;
