@@ -49,7 +49,8 @@ def episodes(env, n):
 def vector(n, steps, reps):
     """The vector env of n worlds, bare and recorded (one file per world)."""
     d = tempfile.mkdtemp()
-    acts = TABLE[: (len(TABLE) // n) * n].reshape(-1, n, 2, 4)
+    # Random commands for every world and step, drawn beforehand (none repeats).
+    acts = np.random.default_rng(0).uniform(-1, 1, (steps, n, 2, 4)).astype(np.float32)
     best_bare = best_rec = float("inf")
     for rep in range(reps):
         times = []

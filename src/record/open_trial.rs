@@ -24,11 +24,17 @@ pub const MAX_RECORDED_STEPS: u32 = 10_000;
 /// what is stored and compressed, else as given (float64).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum CommandLog {
-    /// Each command exactly a float32.
-    F32(Vec<[[f32; 4]; 2]>),
+    /// Each command exactly a float32: 32 bytes a step, little-endian, in
+    /// the order of [`Commands`] (left arm's pitch, roll, yaw, elbow, then
+    /// the right arm's), stored as one byte string (encoded by copying,
+    /// not number by number).
+    F32(#[serde(with = "serde_bytes")] Vec<u8>),
     /// As given.
     F64(Vec<Commands>),
 }
+
+/// Bytes of one step of [`CommandLog::F32`].
+const F32_STEP: usize = 32;
 
 impl Default for CommandLog {
     fn default() -> Self {
@@ -39,23 +45,30 @@ impl Default for CommandLog {
 impl CommandLog {
     /// The log of `commands`: float32 when that loses no bit.
     pub fn of(commands: Vec<Commands>) -> Self {
+        Self::f32_of(&commands).unwrap_or(CommandLog::F64(commands))
+    }
+
+    /// [`CommandLog::of`] a slice (copied only when it must be float64).
+    pub fn of_slice(commands: &[Commands]) -> Self {
+        Self::f32_of(commands).unwrap_or_else(|| CommandLog::F64(commands.to_vec()))
+    }
+
+    fn f32_of(commands: &[Commands]) -> Option<Self> {
         let exact = |x: f64| f64::from(x as f32).to_bits() == x.to_bits();
-        if commands.iter().flatten().flatten().all(|&x| exact(x)) {
-            CommandLog::F32(
-                commands
-                    .iter()
-                    .map(|c| c.map(|arm| arm.map(|x| x as f32)))
-                    .collect(),
-            )
-        } else {
-            CommandLog::F64(commands)
+        if !commands.iter().flatten().flatten().all(|&x| exact(x)) {
+            return None;
         }
+        let mut bytes = Vec::with_capacity(commands.len() * F32_STEP);
+        for &x in commands.iter().flatten().flatten() {
+            bytes.extend_from_slice(&(x as f32).to_le_bytes());
+        }
+        Some(CommandLog::F32(bytes))
     }
 
     /// Steps logged.
     pub fn len(&self) -> usize {
         match self {
-            CommandLog::F32(v) => v.len(),
+            CommandLog::F32(b) => b.len() / F32_STEP,
             CommandLog::F64(v) => v.len(),
         }
     }
@@ -68,7 +81,21 @@ impl CommandLog {
     /// Step `k`'s commands, as the world took them.
     pub fn get(&self, k: usize) -> Option<Commands> {
         match self {
-            CommandLog::F32(v) => v.get(k).map(|c| c.map(|arm| arm.map(f64::from))),
+            CommandLog::F32(b) => {
+                let step = b.get(k * F32_STEP..(k + 1) * F32_STEP)?;
+                let x = |i: usize| {
+                    let w = [
+                        step[4 * i],
+                        step[4 * i + 1],
+                        step[4 * i + 2],
+                        step[4 * i + 3],
+                    ];
+                    f64::from(f32::from_le_bytes(w))
+                };
+                Some(std::array::from_fn(|arm| {
+                    std::array::from_fn(|j| x(4 * arm + j))
+                }))
+            }
             CommandLog::F64(v) => v.get(k).copied(),
         }
     }

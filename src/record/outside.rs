@@ -204,7 +204,8 @@ impl<W: Write + Seek> Recorder<W> {
         if std::mem::take(&mut self.pending_fields) {
             t.fields = std::mem::take(&mut self.fields);
         }
-        t.commands = CommandLog::of(std::mem::take(&mut self.log));
+        t.commands = CommandLog::of_slice(&self.log);
+        self.log.clear();
         match self
             .writer
             .get_mut()
