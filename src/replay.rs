@@ -263,17 +263,7 @@ pub fn replay_recording(
         bad_checkpoints,
         ..
     } = run;
-    let mut missing: Vec<TrialRange> = Vec::new();
-    let mut at = from;
-    for v in &verified {
-        if v.from > at {
-            missing.push((at..v.from).into());
-        }
-        at = at.max(v.to);
-    }
-    if divergence.is_none() && to > at {
-        missing.push((at..to).into());
-    }
+    let missing = missing_of(from, to, &verified, divergence.is_some());
     let mut damage = rec.damage.clone();
     let mut warning = rec.warning();
     if !bad_checkpoints.is_empty() {
@@ -288,15 +278,13 @@ pub fn replay_recording(
     }
     damage.extend(bad_checkpoints);
     damage.sort_by_key(|d| (d.offset, d.len));
-    let whole = damage.is_empty() && missing.is_empty();
-    let header_suspect = damage.iter().any(Damage::is_header_damage);
-    let status = match (&divergence, whole, plan.partial) {
-        (Some(_), _, _) if header_suspect => Status::Damaged,
-        (Some(_), _, _) => Status::Diverged,
-        (None, true, _) => Status::Verified,
-        (None, false, true) if checked > 0 || from == to => Status::Partial,
-        (None, false, _) => Status::Incomplete,
-    };
+    let status = verdict(
+        &damage,
+        &missing,
+        divergence.is_some(),
+        plan.partial,
+        checked > 0 || from == to,
+    );
     Ok(ReplayReport {
         status,
         path: plan.path.clone(),
@@ -311,6 +299,48 @@ pub fn replay_recording(
         divergence,
         earlier_version: EarlierVersion::of(&rec.header),
     })
+}
+
+/// The ranges of `from..to` that `verified` leaves out (up to a divergence,
+/// which stops the run).
+pub(crate) fn missing_of(
+    from: u64,
+    to: u64,
+    verified: &[TrialRange],
+    diverged: bool,
+) -> Vec<TrialRange> {
+    let mut missing: Vec<TrialRange> = Vec::new();
+    let mut at = from;
+    for v in verified {
+        if v.from > at {
+            missing.push((at..v.from).into());
+        }
+        at = at.max(v.to);
+    }
+    if !diverged && to > at {
+        missing.push((at..to).into());
+    }
+    missing
+}
+
+/// What a replay found, from the file's `damage`, the trials `missing`,
+/// whether a trial `diverged`, whether the plan accepts a `partial` check
+/// and whether it `checked_some` (or had nothing to check).
+pub(crate) fn verdict(
+    damage: &[Damage],
+    missing: &[TrialRange],
+    diverged: bool,
+    partial: bool,
+    checked_some: bool,
+) -> Status {
+    let whole = damage.is_empty() && missing.is_empty();
+    match (diverged, whole, partial) {
+        (true, _, _) if damage.iter().any(Damage::is_header_damage) => Status::Damaged,
+        (true, _, _) => Status::Diverged,
+        (false, true, _) => Status::Verified,
+        (false, false, true) if checked_some => Status::Partial,
+        (false, false, _) => Status::Incomplete,
+    }
 }
 
 /// A re-execution of a recording, every intact trial compared with the

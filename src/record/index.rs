@@ -90,23 +90,33 @@ impl Index {
     /// and decoded again from `bytes`, the file the index was read from.
     /// Other bytes than those give an error.
     pub fn chunk_trials(&self, bytes: &[u8], i: usize) -> Result<Vec<TrialRecord>> {
-        let changed = |why: String| self.changed(i, why);
+        let (requested, open) = (self.requested(), self.header.is_open());
+        self.read_chunk(
+            bytes,
+            i,
+            |records, next| chunk_trials(records, self.channel, next, requested, open),
+            |r| r.trial,
+        )
+    }
+
+    /// Chunk `i`'s records opened again from `bytes`, decoded by `decode`
+    /// (given where its trials must start) and checked against the index.
+    fn read_chunk<T>(
+        &self,
+        bytes: &[u8],
+        i: usize,
+        decode: impl Fn(&[mcap::records::Record<'_>], u64) -> std::result::Result<Vec<T>, String>,
+        trial: impl Fn(&T) -> u64,
+    ) -> Result<Vec<T>> {
         let u = self.used(i)?;
         let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
         let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected, self.kind())
-            .map_err(&changed)?;
-        let got = chunk_trials(
-            &records,
-            self.channel,
-            next,
-            self.requested(),
-            self.header.is_open(),
-        )
-        .map_err(&changed)?;
+            .map_err(|w| self.changed(i, w))?;
+        let got = decode(&records, next).map_err(|w| self.changed(i, w))?;
         self.check_chunk(
             i,
-            got.first().map(|r| r.trial),
-            got.last().map(|r| r.trial + 1),
+            got.first().map(&trial),
+            got.last().map(|r| trial(r) + 1),
             got.len(),
         )?;
         Ok(got)
@@ -140,19 +150,12 @@ impl Index {
                 self.header.spec.system
             )));
         }
-        let u = self.used(i)?;
-        let next = i.checked_sub(1).map_or(0, |j| self.chunks[j].trials.end);
-        let records = scan::open_chunk(bytes, u.bytes.clone(), self.corrected, self.kind())
-            .map_err(|w| self.changed(i, w))?;
-        let got =
-            chunk_open_trials(&records, self.channel, next).map_err(|w| self.changed(i, w))?;
-        self.check_chunk(
+        self.read_chunk(
+            bytes,
             i,
-            got.first().map(|r| r.trial),
-            got.last().map(|r| r.trial + 1),
-            got.len(),
-        )?;
-        Ok(got)
+            |records, next| chunk_open_trials(records, self.channel, next),
+            |t| t.trial,
+        )
     }
 
     fn changed(&self, i: usize, why: String) -> Error {

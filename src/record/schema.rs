@@ -137,21 +137,39 @@ pub fn trial_schema() -> Vec<u8> {
 /// The `/trial` schema record of an outside agent's recording of
 /// `format_version`: the serde layout of [`super::open_trial::OpenTrial`].
 pub fn open_trial_schema_of(format_version: u32) -> Vec<u8> {
+    describe(
+        format_version,
+        "OpenTrial",
+        "layout traced by serde-reflection; structs list fields in wire order; an outside \
+         agent's episode: its commands re-simulate the world (docs/agents.md)",
+        open_trial_layout(),
+    )
+}
+
+/// A schema record: the format version, postcard with one `root` per
+/// message, a note, and the root's serde `layout` (JSON with sorted keys).
+fn describe(
+    format_version: u32,
+    root: &'static str,
+    note: &'static str,
+    layout: serde_reflection::Registry,
+) -> Vec<u8> {
     #[derive(Serialize)]
     struct Description {
         format_version: u32,
-        encoding: &'static str,
+        encoding: String,
         root: &'static str,
         note: &'static str,
         layout: serde_reflection::Registry,
     }
     let d = Description {
         format_version,
-        encoding: "postcard 1 (https://postcard.jamesmunns.com/wire-format): one OpenTrial per message",
-        root: "OpenTrial",
-        note: "layout traced by serde-reflection; structs list fields in wire order; an outside \
-               agent's episode: its commands re-simulate the world (docs/agents.md)",
-        layout: open_trial_layout(),
+        encoding: format!(
+            "postcard 1 (https://postcard.jamesmunns.com/wire-format): one {root} per message"
+        ),
+        root,
+        note,
+        layout,
     };
     serde_json::to_vec_pretty(&d).expect("the schema description serialises")
 }
@@ -190,22 +208,12 @@ pub fn schema_of(header: &RecordingHeader) -> (&'static str, Vec<u8>) {
 /// The `/trial` schema record of a file of `format_version` (the layout of
 /// [`TrialRecord`] is the same in every version this build reads).
 pub fn trial_schema_of(format_version: u32) -> Vec<u8> {
-    #[derive(Serialize)]
-    struct Description {
-        format_version: u32,
-        encoding: &'static str,
-        root: &'static str,
-        note: &'static str,
-        layout: serde_reflection::Registry,
-    }
-    let d = Description {
+    describe(
         format_version,
-        encoding: "postcard 1 (https://postcard.jamesmunns.com/wire-format): one TrialRecord per message",
-        root: "TrialRecord",
-        note: "layout traced by serde-reflection; structs list fields in wire order",
-        layout: trial_layout(),
-    };
-    serde_json::to_vec_pretty(&d).expect("the schema description serialises")
+        "TrialRecord",
+        "layout traced by serde-reflection; structs list fields in wire order",
+        trial_layout(),
+    )
 }
 
 /// The serde layout of [`TrialRecord`].

@@ -16,13 +16,13 @@
 use std::collections::VecDeque;
 use std::path::Path;
 
-use super::{Divergence, EarlierVersion, ReplayPlan, ReplayReport, Status};
+use super::{Divergence, EarlierVersion, ReplayPlan, ReplayReport};
 use crate::compare::{CONTEXT_TRIALS, first_difference};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 use crate::open::OpenEnded;
 use crate::record::outside::{OpenTrial, resimulate};
-use crate::record::{Damage, Index, TrialRange};
+use crate::record::{Index, TrialRange};
 use crate::sim::N_SPHERES;
 
 /// Where the replay stands.
@@ -130,27 +130,16 @@ pub fn replay_open(
             }
         }
     }
-    let mut missing: Vec<TrialRange> = Vec::new();
-    let mut at = from;
-    for r in &v.verified {
-        if r.from > at {
-            missing.push((at..r.from).into());
-        }
-        at = at.max(r.to);
-    }
-    if v.divergence.is_none() && to > at {
-        missing.push((at..to).into());
-    }
+    let missing = super::missing_of(from, to, &v.verified, v.divergence.is_some());
     let damage = index.damage.clone();
-    let whole = damage.is_empty() && missing.is_empty();
-    let header_suspect = damage.iter().any(Damage::is_header_damage);
-    let status = match (&v.divergence, whole, plan.partial) {
-        (Some(_), _, _) if header_suspect => Status::Damaged,
-        (Some(_), _, _) => Status::Diverged,
-        (None, true, _) => Status::Verified,
-        (None, false, true) if v.checked > 0 || from == to => Status::Partial,
-        (None, false, _) => Status::Incomplete,
-    };
+    let checked_some = v.checked > 0 || from == to;
+    let status = super::verdict(
+        &damage,
+        &missing,
+        v.divergence.is_some(),
+        plan.partial,
+        checked_some,
+    );
     Ok(ReplayReport {
         status,
         path: plan.path.clone(),
