@@ -15,7 +15,7 @@
 //! recorded to a file (commands kept, postcard encoding, zstd chunks,
 //! flushes, the summary); the two alternate so that load from elsewhere on
 //! the machine hits both, and the fastest repetition of each is compared.
-//! Target (issue #29): recording costs at most 20% of the world's step time.
+//! Target: recording costs at most 20% of the world's step time.
 
 use std::time::Instant;
 

@@ -10,7 +10,7 @@ episodes through ``cgrail.RecordTrials`` to a file (commands kept, zstd
 chunks, the summary at close); the two alternate so that load from elsewhere
 hits both, and the fastest rep of each is compared. ``--raw`` times the
 unwrapped env (no Gymnasium wrappers), where the recording's share is
-largest. Target (issue #29): recording costs at most 20% of the env's step
+largest. Target: recording costs at most 20% of the env's step
 time. Prints each rep, then the overhead and the file's bytes per trial
 and per step. With ``--num-envs N`` it times the vector env (next-step
 autoreset, one thread) for ``--steps`` steps of N worlds, bare and through
