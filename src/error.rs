@@ -29,14 +29,16 @@ pub enum Error {
         /// What the parser said.
         message: String,
     },
-    /// A file could not be read or written.
-    #[error("{path}: {source}")]
+    /// A file could not be read or written. Its message holds the
+    /// operating system's error, so that error is not also its
+    /// `source()`: a report that prints an error and its sources prints it
+    /// once.
+    #[error("{path}: {cause}")]
     Io {
         /// The file.
         path: PathBuf,
-        /// The operating system's error.
-        #[source]
-        source: std::io::Error,
+        /// The operating system's error (in the message, not a source).
+        cause: std::io::Error,
     },
     /// A file is not what it should be (not a recording, damaged, too new).
     #[error("{path}: {message}")]
@@ -72,7 +74,22 @@ impl Error {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
-            source,
+            cause: source,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_io_error_says_its_cause_once_and_has_no_source() {
+        let e = Error::io(
+            "x.mcap",
+            std::io::Error::new(std::io::ErrorKind::NotFound, "No such file"),
+        );
+        assert_eq!(e.to_string(), "x.mcap: No such file");
+        assert!(std::error::Error::source(&e).is_none());
     }
 }

@@ -633,3 +633,15 @@ fn export_writes_a_json_copy_that_mcap_readers_decode() {
     // And it never overwrites.
     assert_eq!(code(&run(&["export", p.to_str().unwrap()])), 2);
 }
+
+#[test]
+fn a_missing_file_is_named_with_the_os_error_once() {
+    let o = crate::util::cgrail()
+        .args(["replay", "/nonexistent/cgrail-missing.mcap"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(err.matches("No such file or directory").count(), 1, "{err}");
+    assert!(err.contains("/nonexistent/cgrail-missing.mcap"), "{err}");
+}

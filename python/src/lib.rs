@@ -91,7 +91,7 @@ fn py_err(e: cgrail::Error) -> PyErr {
     use std::io::ErrorKind;
     let msg = e.to_string();
     match &e {
-        cgrail::Error::Io { source, .. } => match source.kind() {
+        cgrail::Error::Io { cause, .. } => match cause.kind() {
             ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
             ErrorKind::AlreadyExists => PyFileExistsError::new_err(msg),
             ErrorKind::PermissionDenied => PyPermissionError::new_err(msg),

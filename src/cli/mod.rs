@@ -286,8 +286,9 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 }
 
 /// The error and its causes, each cause once: a cause whose text the
-/// message already holds (an I/O error that our error also displays) is
-/// not repeated.
+/// message already holds is not repeated (cgrail's own errors name their
+/// cause in their message and return none as `source()`; this guards the
+/// errors of the crates under them).
 fn message(e: &anyhow::Error) -> String {
     let mut out = e.to_string();
     for cause in e.chain().skip(1) {
