@@ -139,6 +139,20 @@ fn main() {
             sphere_hits[m] as f64 / f
         );
     }
+    print_candidates(&cands, &rates, &sphere_hits, f, top, bound);
+}
+
+/// The `top` plate candidates that exploration touches at most `bound`
+/// times as often as it touches the sphere, ranked by the threshold
+/// motion's touches (shares of `f` rollouts).
+fn print_candidates(
+    cands: &[Candidate],
+    rates: &[Vec<u32>],
+    sphere_hits: &[u32],
+    f: f64,
+    top: usize,
+    bound: f64,
+) {
     // Exploration may touch the plate at most BOUND times as often as the
     // more often exploring arm touches the sphere.
     let explore_bound = sphere_hits[2].max(sphere_hits[3]) as f64 * bound;

@@ -40,6 +40,25 @@ pub(crate) enum Driver {
     Recording(Box<Recorder>),
 }
 
+/// Can a recording of `system` in the world of `config` be written to
+/// `path`? The name, the config (`world.max_steps`) and, unless `force`,
+/// that `path` does not exist: checked before anything runs.
+pub(crate) fn check_recording(
+    config: &cgrail::Config,
+    path: &std::path::Path,
+    system: &str,
+    force: bool,
+) -> PyResult<()> {
+    cgrail::record::outside::header(system, config, 0).map_err(crate::py_err)?;
+    if !force && path.exists() {
+        return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
+            "{} exists: choose another path, or give force=True to overwrite it",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 impl Driver {
     /// A bare world of `config` for `seed`, or, with `record` (path,
     /// system, force), one whose episodes are recorded from now on.
@@ -185,13 +204,7 @@ impl OpenWorld {
         if self.pending.is_some() || matches!(self.env, Some(Driver::Recording(_))) {
             return Err(PyRuntimeError::new_err("this world is recording already"));
         }
-        cgrail::record::outside::header(&system, &self.config, 0).map_err(crate::py_err)?;
-        if !force && path.exists() {
-            return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
-                "{} exists: choose another path, or give force=True to overwrite it",
-                path.display()
-            )));
-        }
+        crate::open::check_recording(&self.config, &path, &system, force)?;
         self.pending = Some((path, system, force));
         Ok(())
     }

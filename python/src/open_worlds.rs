@@ -442,17 +442,11 @@ impl OpenWorlds {
         system: String,
         force: bool,
     ) -> PyResult<()> {
-        cgrail::record::outside::header(&system, &self.config, 0).map_err(crate::py_err)?;
+        crate::open::check_recording(&self.config, &path, &system, force)?;
         let slot = self.slot(i)?;
         if slot.pending.is_some() || matches!(slot.env, Some(Driver::Recording(_))) {
             return Err(PyRuntimeError::new_err(format!(
                 "world {i} is recording already"
-            )));
-        }
-        if !force && path.exists() {
-            return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
-                "{} exists: choose another path, or give force=True to overwrite it",
-                path.display()
             )));
         }
         slot.pending = Some((path, system, force));

@@ -147,41 +147,11 @@ pub fn run(args: SummarizeArgs) -> anyhow::Result<ExitCode> {
             eprintln!("cgrail: note: {}: {cut}", a.label);
         }
     }
-    let mut evals: Vec<Vec<cgrail::metrics::CurvePoint>> = Vec::new();
-    if args.eval {
-        for (f, run) in files.iter().zip(s.runs.iter_mut()) {
-            if run.outside {
-                eprintln!(
-                    "cgrail: note: {}: an outside agent's recording has no checkpoints of an \
-                     agent cgrail can run: no eval curve (cgrail.evaluate evaluates its policy)",
-                    f.display()
-                );
-                evals.push(Vec::new());
-                continue;
-            }
-            let plan = cgrail::eval::EvalPlan {
-                path: f.clone(),
-                at: None,
-                checkpoints: true,
-                options: cgrail::eval::EvalOptions {
-                    episodes: args.eval_episodes,
-                    ..Default::default()
-                },
-                // summarize uses the intact trials of a damaged file (and
-                // warns): the eval curve does the same.
-                partial: true,
-            };
-            let bar = super::progress::Progress::counting(
-                format!("evaluating {}", f.display()),
-                "goal-contexts",
-            );
-            let report = cgrail::eval::run_with_progress(&plan, &|d, t| bar.update(d, t));
-            bar.finish();
-            let curve = report?.curve();
-            run.eval = Some(curve.clone());
-            evals.push(curve);
-        }
-    }
+    let evals = if args.eval {
+        eval_curves(&files, &mut s.runs, args.eval_episodes)?
+    } else {
+        Vec::new()
+    };
     match format {
         _ if !print_summary => {}
         Format::Text => print!("{}", summary::to_text(&s)),
@@ -260,4 +230,48 @@ fn expand(args: &[PathBuf]) -> anyhow::Result<Vec<PathBuf>> {
         }
     }
     Ok(out)
+}
+
+/// `--eval`: each file's eval curve (at its checkpoints and its end), set
+/// on its run too; an outside agent's recording has none (an empty curve,
+/// with a note).
+fn eval_curves(
+    files: &[PathBuf],
+    runs: &mut [summary::RunSummary],
+    episodes: u32,
+) -> anyhow::Result<Vec<Vec<cgrail::metrics::CurvePoint>>> {
+    let mut evals = Vec::new();
+    for (f, run) in files.iter().zip(runs.iter_mut()) {
+        if run.outside {
+            eprintln!(
+                "cgrail: note: {}: an outside agent's recording has no checkpoints of an \
+                 agent cgrail can run: no eval curve (cgrail.evaluate evaluates its policy)",
+                f.display()
+            );
+            evals.push(Vec::new());
+            continue;
+        }
+        let plan = cgrail::eval::EvalPlan {
+            path: f.clone(),
+            at: None,
+            checkpoints: true,
+            options: cgrail::eval::EvalOptions {
+                episodes,
+                ..Default::default()
+            },
+            // summarize uses the intact trials of a damaged file (and
+            // warns): the eval curve does the same.
+            partial: true,
+        };
+        let bar = super::progress::Progress::counting(
+            format!("evaluating {}", f.display()),
+            "goal-contexts",
+        );
+        let report = cgrail::eval::run_with_progress(&plan, &|d, t| bar.update(d, t));
+        bar.finish();
+        let curve = report?.curve();
+        run.eval = Some(curve.clone());
+        evals.push(curve);
+    }
+    Ok(evals)
 }

@@ -77,7 +77,6 @@ pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
     /// The current episode's commands (its log is made when it is written).
     log: Vec<Commands>,
     fields: Vec<u8>,
-    pending_fields: bool,
     declared: [bool; N_SPHERES],
 }
 
@@ -122,7 +121,6 @@ impl<W: Write + Seek> Recorder<W> {
             current: None,
             log: Vec::new(),
             fields: Vec::new(),
-            pending_fields: false,
             declared: [false; N_SPHERES],
         })
     }
@@ -165,10 +163,8 @@ impl<W: Write + Seek> Recorder<W> {
             .as_mut()
             .expect("OpenEnded::step succeeded, so an episode is running");
         self.log.push(*commands);
-        t.steps = step.steps;
         t.reward = step.reward;
         t.end = step.end.map(open_end);
-        t.digest = self.env.digest();
         Ok(step)
     }
 
@@ -188,7 +184,6 @@ impl<W: Write + Seek> Recorder<W> {
         }
         self.fields.clear();
         self.fields.extend_from_slice(fields);
-        self.pending_fields = true;
         Ok(())
     }
 
@@ -201,9 +196,10 @@ impl<W: Write + Seek> Recorder<W> {
         let Some(mut t) = self.current.take() else {
             return Ok(());
         };
-        if std::mem::take(&mut self.pending_fields) {
-            t.fields = std::mem::take(&mut self.fields);
-        }
+        // The world is still where the episode left it.
+        t.steps = self.env.steps();
+        t.digest = self.env.digest();
+        t.fields = std::mem::take(&mut self.fields);
         t.commands = CommandLog::of_slice(&self.log);
         self.log.clear();
         match self

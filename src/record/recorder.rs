@@ -110,6 +110,34 @@ pub fn record(
     })
 }
 
+/// Can this build continue `old` (read from `input`) at all? Not an
+/// outside agent's recording (cgrail does not have the agent), nor another
+/// cgrail version's (whose dynamics and writer may differ).
+fn check_resumable(old: &reader::Recording, input: &std::path::Path) -> Result<()> {
+    if old.header.is_open() {
+        return Err(Error::Invalid(format!(
+            "{} is the recording of an outside agent ('{}'): cgrail does not have the agent, \
+             so it cannot continue it; `cgrail repair` closes a cut one after its last intact \
+             trial",
+            input.display(),
+            old.header.system_name()
+        )));
+    }
+    let ours = env!("CARGO_PKG_VERSION");
+    if old.header.cgrail_version != ours {
+        return Err(Error::Invalid(format!(
+            "{} was made by cgrail {} (format version {}), this is cgrail {ours}: another \
+             version's dynamics and writer may differ, so this one cannot continue it as that \
+             version would; resume it with cgrail {}, or record the run again with this one",
+            input.display(),
+            old.header.cgrail_version,
+            old.header.format_version,
+            old.header.cgrail_version
+        )));
+    }
+    Ok(())
+}
+
 /// Continue a cut or interrupted recording from its last checkpoint.
 ///
 /// The result is the recording an uncut run would have written (same bytes,
@@ -122,27 +150,7 @@ pub fn resume(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<RecordReport> {
     let old = reader::read(&plan.input)?;
-    if old.header.is_open() {
-        return Err(Error::Invalid(format!(
-            "{} is the recording of an outside agent ('{}'): cgrail does not have the agent, \
-             so it cannot continue it; `cgrail repair` closes a cut one after its last intact \
-             trial",
-            plan.input.display(),
-            old.header.system_name()
-        )));
-    }
-    let ours = env!("CARGO_PKG_VERSION");
-    if old.header.cgrail_version != ours {
-        return Err(Error::Invalid(format!(
-            "{} was made by cgrail {} (format version {}), this is cgrail {ours}: another \
-             version's dynamics and writer may differ, so this one cannot continue it as that \
-             version would; resume it with cgrail {}, or record the run again with this one",
-            plan.input.display(),
-            old.header.cgrail_version,
-            old.header.format_version,
-            old.header.cgrail_version
-        )));
-    }
+    check_resumable(&old, &plan.input)?;
     let mut header = old.header.clone();
     header.provenance = RecordingHeader::new(&header.spec, header.checkpoints).provenance;
     if let Some(t) = plan.trials {
