@@ -330,10 +330,15 @@ pub fn table(runs: &[RunSummary], trials: u64, every: u64) -> Result<Table> {
         return Err(Error::Invalid("no runs to judge the claims on".into()));
     }
     if let Some(r) = runs.iter().find(|r| r.curve.is_empty()) {
-        return Err(Error::Invalid(format!(
-            "{} seed {}: {} trials give no curve point every {} trials: give a smaller --every",
-            r.system, r.seed, r.trials, r.every
-        )));
+        return Err(Error::parameter(
+            "every",
+            r.every,
+            format!(
+                "{} seed {}: {} trials give no curve point every {} trials: give a smaller \
+                 interval",
+                r.system, r.seed, r.trials, r.every
+            ),
+        ));
     }
     let at = |c: &[[f64; SPHERES]], trial: u64| c[((trial / every) as usize).clamp(1, c.len()) - 1];
     let mut seeds: Vec<u64> = runs.iter().map(|r| r.seed).collect();

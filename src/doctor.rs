@@ -114,9 +114,9 @@ pub fn doctor_bytes(path: &Path, bytes: &[u8]) -> DoctorReport {
     let s = scan::scan(bytes);
     let mut report = DoctorReport::of_scan(path, bytes.len() as u64, &s);
     let read = if bytes.is_empty() {
-        Err(Error::Format {
+        Err(Error::NotRecording {
             path: path.to_path_buf(),
-            message: "the file is empty".into(),
+            what: "the file is empty".into(),
         })
     } else {
         crate::record::read_scanned(path, &s)
@@ -175,10 +175,7 @@ impl DoctorReport {
 
     /// A file the reader refuses (`e`): nothing but its regions is known.
     fn unreadable(&mut self, e: Error) {
-        let msg = match e {
-            Error::Format { message, .. } => message,
-            other => other.to_string(),
-        };
+        let msg = e.detail();
         self.header.message = format!("unreadable: {msg}");
         self.config.message = "unknown: the header is unreadable".into();
         self.error = Some(msg);
@@ -276,9 +273,10 @@ impl DoctorReport {
             // Only checkpoints that do not restore although their CRC matches.
             let names: Vec<String> = unusable.iter().map(|d| d.part.to_string()).collect();
             return format!(
-                "damaged: {} cannot be restored (see above); every trial is intact, so `cgrail \
-                 replay` still checks them all, and `replay --from` and `eval --at` start from \
-                 an earlier checkpoint instead; record the run again to replace it",
+                "damaged: {} cannot be restored (see above); every trial is intact, so \
+                 `cgrail replay` still checks them all, and `cgrail replay --from` and \
+                 `cgrail eval --at` start from an earlier checkpoint instead; record the run \
+                 again to replace it",
                 names.join(", ")
             );
         }

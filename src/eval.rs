@@ -166,10 +166,11 @@ pub fn evaluate_with_progress(
 ) -> Result<Evaluation> {
     use rayon::prelude::*;
     if opts.episodes == 0 || opts.episodes > 100_000 {
-        return Err(Error::Invalid(format!(
-            "--episodes {} is out of range: give 1..=100000",
-            opts.episodes
-        )));
+        return Err(Error::parameter(
+            "episodes",
+            opts.episodes,
+            "out of range: give 1..=100000",
+        ));
     }
     let world = World::new(world_cfg)?;
     let n_goals = agent.goals().len();
@@ -511,14 +512,19 @@ pub fn run_with_progress(
         )));
     }
     let p = plan.path.display();
-    // `what` names the file and the damage.
-    let damaged = |what: &str| {
-        Error::Invalid(format!(
-            "{what}; eval re-executes the run up to the evaluated trial and checks every \
-             trial on the way against the file: pass --partial to evaluate only states the \
-             intact trials ({}) check",
+    // `what` is the reader's warning, which names the file first.
+    let damaged = |what: &str| Error::Damaged {
+        path: plan.path.clone(),
+        message: format!(
+            "{}; eval re-executes the run up to the evaluated trial and checks every \
+             trial on the way against the file, so only states its intact trials ({}) check \
+             can be evaluated",
+            what.strip_prefix(&format!("{}: ", plan.path.display()))
+                .unwrap_or(what)
+                .replacen("; using its ", "; it holds ", 1),
             crate::record::reader::ranges_text(&rec.intact())
-        ))
+        ),
+        partial: true,
     };
     let mut partial = None;
     if let Some(w) = rec.warning().filter(|_| rec.is_damaged()) {
@@ -543,14 +549,18 @@ pub fn run_with_progress(
     };
     let at = plan.at.unwrap_or(n);
     if !checked(at) && at <= rec.expected {
-        return Err(Error::Invalid(format!(
-            "--at {at}: {p} lost trial {} (lost: {}), so the agent after {at} trials \
-             cannot be checked against the file; choose --at at the end of an intact range \
-             ({}), or `cgrail repair {p} -o FIXED.mcap` first",
-            at - 1,
-            crate::record::reader::ranges_text(&rec.lost),
-            crate::record::reader::ranges_text(&rec.intact()),
-        )));
+        return Err(Error::parameter(
+            "at",
+            at,
+            format!(
+                "{p} lost trial {} (lost: {}), so the agent after {at} trials cannot be \
+                 checked against the file; evaluate at the end of an intact range ({}), or \
+                 `cgrail repair {p} -o FIXED.mcap` first",
+                at - 1,
+                crate::record::reader::ranges_text(&rec.lost),
+                crate::record::reader::ranges_text(&rec.intact()),
+            ),
+        ));
     }
     ats.push(at);
     ats.sort_unstable();

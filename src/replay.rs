@@ -219,22 +219,24 @@ pub fn replay(plan: &ReplayPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<R
 pub(crate) fn range_of(plan: &ReplayPlan, path: &Path, total: u64) -> Result<(u64, u64)> {
     let to = plan.to.unwrap_or(total);
     let from = plan.from.unwrap_or(0);
-    if to > total {
-        return Err(Error::Invalid(format!(
-            "--to {to}: {} records only {total} trials (0..{total})",
+    let only = || {
+        format!(
+            "{} records only {total} trials (0..{total})",
             path.display()
-        )));
+        )
+    };
+    if to > total {
+        return Err(Error::parameter("to", to, only()));
     }
     if from >= total && total > 0 {
-        return Err(Error::Invalid(format!(
-            "--from {from}: {} records only {total} trials (0..{total})",
-            path.display()
-        )));
+        return Err(Error::parameter("from", from, only()));
     }
     if from >= to && !(from == 0 && to == 0) {
-        return Err(Error::Invalid(format!(
-            "--from {from} is not before --to {to}: nothing to replay"
-        )));
+        return Err(Error::parameter(
+            "from",
+            from,
+            format!("not before the range's end {to}: nothing to replay"),
+        ));
     }
     Ok((from, to))
 }
@@ -476,10 +478,7 @@ fn checkpoint_differs(rec: &Recording, c: &Checkpoint, exp: &Experiment) -> Opti
 
 /// An error's message without the file name (the caller names the file).
 fn plain(e: Error) -> String {
-    match e {
-        Error::Format { message, .. } => message,
-        other => other.to_string(),
-    }
+    e.detail()
 }
 
 /// Restore checkpoint `c` of `rec`: the experiment, or why it is not
@@ -545,10 +544,11 @@ fn start(rec: &Recording, from: u64) -> Result<(Experiment, u64, Vec<Damage>)> {
 pub fn experiment_at(rec: &Recording, path: &Path, at: u64) -> Result<(Experiment, Vec<Damage>)> {
     let n = rec.expected;
     if at > n {
-        return Err(Error::Invalid(format!(
-            "--at {at}: {} holds only {n} trials (0..={n})",
-            path.display()
-        )));
+        return Err(Error::parameter(
+            "at",
+            at,
+            format!("{} holds only {n} trials (0..={n})", path.display()),
+        ));
     }
     let run = rerun_checked(rec, at, at, &mut |_, _| {})?;
     if let Some(d) = &run.divergence {

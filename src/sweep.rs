@@ -56,7 +56,7 @@ impl std::str::FromStr for Shard {
     fn from_str(s: &str) -> Result<Self> {
         let bad = || {
             Error::Invalid(format!(
-                "shard '{s}' is not of the form I/N with 0 <= I < N (for example 3/10; with Slurm: --shard $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"
+                "shard '{s}' is not of the form I/N with 0 <= I < N (for example 3/10; under Slurm: $SLURM_ARRAY_TASK_ID/$SLURM_ARRAY_TASK_COUNT)"
             ))
         };
         let (i, n) = s.split_once('/').ok_or_else(bad)?;
@@ -386,8 +386,10 @@ pub fn sbatch_script(plan: &SbatchPlan) -> Result<String> {
     }
     let tasks = plan.tasks.unwrap_or(all.len()).min(all.len());
     if tasks == 0 {
-        return Err(Error::Invalid(
-            "--tasks 0: an array job needs at least one task".into(),
+        return Err(Error::parameter(
+            "tasks",
+            0,
+            "an array job needs at least one task",
         ));
     }
     let per_task = all.len().div_ceil(tasks) as u64;
@@ -529,9 +531,11 @@ mod tests {
             tasks: Some(0),
             ..plan()
         })
-        .unwrap_err()
-        .to_string();
-        assert!(e.contains("--tasks 0"), "{e}");
+        .unwrap_err();
+        assert!(
+            matches!(&e, Error::Parameter { name: "tasks", value, .. } if value == "0"),
+            "{e}"
+        );
     }
 
     #[test]

@@ -556,3 +556,134 @@ fn a_missing_input_file_is_named_with_its_reason_once() {
         assert_eq!(e.matches(reason).count(), 1, "{args:?}: {e}");
     }
 }
+
+// ---- errors: the library names no option of the call that failed ----------
+
+/// The options of the call that failed named outside a backticked command
+/// in `line` (a `--flag`, or `-o` standing alone).
+fn options_named(line: &str) -> Vec<String> {
+    let b = line.as_bytes();
+    let mut out = Vec::new();
+    for (i, _) in line.match_indices('-') {
+        let before = if i == 0 { b' ' } else { b[i - 1] };
+        if before == b'-' || before.is_ascii_alphanumeric() || before == b'_' {
+            continue;
+        }
+        let rest = &line[i..];
+        let name_len = |from: usize| {
+            rest[from..]
+                .bytes()
+                .take_while(|c| c.is_ascii_lowercase() || *c == b'-')
+                .count()
+        };
+        let flag = if rest.starts_with("--")
+            && rest[2..].starts_with(|c: char| c.is_ascii_lowercase())
+        {
+            &rest[..2 + name_len(2)]
+        } else if rest.starts_with("-o") && !rest[2..].starts_with(|c: char| c.is_alphanumeric()) {
+            "-o"
+        } else {
+            continue;
+        };
+        let in_command = line[..i].matches('`').count() % 2 == 1;
+        // A command line being built (`"--seeds".into()`), or a Slurm directive.
+        let building = rest.starts_with(&format!("{flag}\"")) && before == b'"';
+        if !in_command && !building && !line[..i].ends_with("#SBATCH ") {
+            out.push(flag.to_string());
+        }
+    }
+    out
+}
+
+/// The library words its messages for every caller (src/error.rs): a
+/// parameter by its library name, a replacement or a partial answer as
+/// something to ask for; the binary (src/cli) and the Python package word
+/// them as their flags and keywords. A whole cgrail command in backticks
+/// (`cgrail doctor FILE`, `cgrail record --resume FILE`) reads the same to
+/// every caller and is allowed.
+#[test]
+fn library_messages_name_no_option_of_the_call_that_failed() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = vec![src.clone()];
+    let mut found = Vec::new();
+    while let Some(p) = files.pop() {
+        if p.is_dir() {
+            if p.ends_with("cli") {
+                continue;
+            }
+            for e in std::fs::read_dir(&p).unwrap() {
+                files.push(e.unwrap().path());
+            }
+            continue;
+        }
+        if p.extension().is_none_or(|x| x != "rs") || p.ends_with("main.rs") {
+            continue;
+        }
+        let text = std::fs::read_to_string(&p).unwrap();
+        let code = text.split("#[cfg(test)]").next().unwrap();
+        for (n, line) in code.lines().enumerate() {
+            // Comments, and those of the shell script `sweep --sbatch` writes.
+            if line.trim_start().starts_with("//") || line.starts_with("# ") {
+                continue;
+            }
+            for flag in options_named(line) {
+                found.push(format!(
+                    "{}:{}: {flag}: {}",
+                    p.display(),
+                    n + 1,
+                    line.trim()
+                ));
+            }
+        }
+    }
+    assert!(
+        found.is_empty(),
+        "library messages name options of the call (word them in src/cli and python/src):\n{}",
+        found.join("\n")
+    );
+    // The check itself finds what it is for.
+    assert_eq!(
+        options_named(r#"  "pass --force to replace it, or -o OUT""#),
+        ["--force", "-o"]
+    );
+    assert!(options_named(r#"  "`cgrail record --resume {p}` completes it""#).is_empty());
+    assert!(options_named(r#"        "--systems".into(),"#).is_empty());
+}
+
+/// The library's parameters and requests in the command line's words
+/// (src/cli/mod.rs `in_our_words`): the flag with the value given, what to
+/// pass to replace a file or to go on with the intact trials.
+#[test]
+fn errors_name_the_command_lines_own_flags() {
+    let dir = TempDir::new("conv-words");
+    let rec = record(&dir, "run.mcap", 0, 40);
+    let r = s(&rec);
+    let cases: [(&[&str], &str); 6] = [
+        (
+            &["eval", r, "--episodes", "0"],
+            "--episodes 0: out of range",
+        ),
+        (
+            &["replay", r, "--from", "30", "--to", "20"],
+            "--from 30: not before",
+        ),
+        (&["replay", r, "--to", "99"], "--to 99: "),
+        (&["probe", "--grid", "1"], "--grid 1: out of range"),
+        (&["probe", "--rollouts", "0"], "--rollouts 0: out of range"),
+        (
+            &["record", "--trials", "5", "-o", r],
+            "pass --force to replace it",
+        ),
+    ];
+    for (args, want) in cases {
+        let e = refused(&run(args));
+        assert!(e.contains(want), "{args:?}: {e}");
+        assert!(!e.contains(" = "), "{args:?} in the library's words: {e}");
+    }
+    // A cut recording that eval needs whole: pass --partial.
+    let bytes = std::fs::read(&rec).unwrap();
+    let cut = dir.path("cut.mcap");
+    std::fs::write(&cut, &bytes[..bytes.len() * 2 / 3]).unwrap();
+    let e = refused(&run(&["eval", s(&cut), "--episodes", "1"]));
+    assert!(e.contains("pass --partial"), "{e}");
+}

@@ -531,6 +531,7 @@ fn the_index_streams_exactly_the_trials_read_of_intact_cut_damaged_and_interrupt
         .unwrap()
         .require_trials()
         .unwrap_err();
+    assert!(matches!(e, cgrail::Error::NoTrials { .. }), "{e:?}");
     assert!(e.to_string().contains("no intact trial"), "{e}");
     assert!(check_index(b"", "empty").is_err());
     assert!(check_index(b"trial,context\n0,1\n", "csv").is_err());

@@ -294,7 +294,7 @@ fn claims_and_paper_refuse_bad_inputs_with_exit_2() {
             .args(["claims", s(&mixed), "--trials", "80"])
             .output()
             .unwrap(),
-        &["fewer than --trials 80"],
+        &["--trials 80:", "holds 60 trials, fewer: give at most 60"],
     );
 
     // Other seeds for one system.

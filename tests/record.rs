@@ -177,7 +177,12 @@ fn bad_input_is_a_one_line_error() {
     for (name, bytes, needle) in cases {
         let p = dir.path(name);
         std::fs::write(&p, bytes).unwrap();
-        let e = record::read(&p).unwrap_err().to_string();
+        let err = record::read(&p).unwrap_err();
+        assert!(
+            matches!(&err, cgrail::Error::NotRecording { path, .. } if *path == p),
+            "{name}: {err:?}"
+        );
+        let e = err.to_string();
         assert!(e.contains(needle), "{name}: {e}");
         assert!(!e.contains('\n'), "{name}: {e}");
     }
@@ -192,7 +197,9 @@ fn bad_input_is_a_one_line_error() {
             .unwrap();
         w.finish().unwrap();
     }
-    let e = record::read(&p).unwrap_err().to_string();
+    let err = record::read(&p).unwrap_err();
+    assert!(matches!(err, cgrail::Error::NotRecording { .. }), "{err:?}");
+    let e = err.to_string();
     assert!(
         e.contains("profile 'ros2'") && e.contains("not a cgrail recording"),
         "{e}"
@@ -202,8 +209,13 @@ fn bad_input_is_a_one_line_error() {
     let mut h = record::RecordingHeader::new(&spec(0), policy());
     h.format_version = record::schema::NEWEST_READABLE + 1;
     record::write_recording(&p, &h, &[], &[]).unwrap();
-    let e = record::read(&p).unwrap_err().to_string();
-    assert!(e.contains("upgrade cgrail"), "{e}");
+    let err = record::read(&p).unwrap_err();
+    let newer = record::schema::NEWEST_READABLE + 1;
+    assert!(
+        matches!(&err, cgrail::Error::OtherVersion { format, .. } if *format == newer),
+        "{err:?}"
+    );
+    assert!(err.to_string().contains("upgrade cgrail"), "{err}");
 }
 
 #[test]
@@ -304,9 +316,21 @@ fn record_never_overwrites_without_force() {
         checkpoints: policy(),
     };
     let e = record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap_err();
-    assert!(e.to_string().contains("--force"), "{e}");
+    assert!(
+        matches!(&e, cgrail::Error::Exists { path, cut: false } if *path == dir.path("a.mcap")),
+        "{e}"
+    );
+    assert!(
+        !e.to_string().contains("--"),
+        "the library names no flag: {e}"
+    );
     assert_eq!(std::fs::read(dir.path("a.mcap")).unwrap(), b"precious");
     assert!(!dir.path("a.mcap.tmp").exists());
+    // A cut recording's temporary file: the same refusal, saying so.
+    std::fs::rename(dir.path("a.mcap"), dir.path("a.mcap.tmp")).unwrap();
+    let e = record::record(&plan, &AtomicBool::new(false), &mut |_, _| {}).unwrap_err();
+    assert!(matches!(&e, cgrail::Error::Exists { cut: true, .. }), "{e}");
+    assert_eq!(std::fs::read(dir.path("a.mcap.tmp")).unwrap(), b"precious");
 }
 
 #[test]

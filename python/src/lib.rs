@@ -86,11 +86,43 @@ create_exception!(
 /// How often a record run looks at Ctrl-C and reports progress.
 pub const POLL: Duration = Duration::from_millis(100);
 
-/// A library error as the Python exception its kind calls for.
+/// A library error as the Python exception its kind calls for, in
+/// Python's words: a parameter as its keyword (`episodes=0`), a
+/// replacement as `force=True`, the intact trials alone as `partial=True`.
 fn py_err(e: cgrail::Error) -> PyErr {
     use std::io::ErrorKind;
     let msg = e.to_string();
     match &e {
+        cgrail::Error::Exists { path, cut: false } => PyFileExistsError::new_err(format!(
+            "{} exists: pass force=True to replace it, or choose another name",
+            path.display()
+        )),
+        cgrail::Error::Exists { path, cut: true } => PyFileExistsError::new_err(format!(
+            "{p} exists (a cut recording?): continue it with `cgrail record --resume {p}`, \
+             or pass force=True to start over",
+            p = path.display()
+        )),
+        cgrail::Error::Parameter {
+            name,
+            value,
+            problem,
+        } => PyValueError::new_err(format!("{}={value}: {problem}", keyword(name))),
+        cgrail::Error::Damaged {
+            path,
+            message,
+            partial,
+        } => DamagedRecording::new_err(format!(
+            "{}: {message}{}",
+            path.display(),
+            if *partial {
+                ": pass partial=True to go on with the intact trials alone"
+            } else {
+                ""
+            }
+        )),
+        cgrail::Error::NotRecording { .. }
+        | cgrail::Error::OtherVersion { .. }
+        | cgrail::Error::NoTrials { .. } => RecordingError::new_err(msg),
         cgrail::Error::Io { cause, .. } => match cause.kind() {
             ErrorKind::NotFound => PyFileNotFoundError::new_err(msg),
             ErrorKind::AlreadyExists => PyFileExistsError::new_err(msg),
@@ -103,6 +135,16 @@ fn py_err(e: cgrail::Error) -> PyErr {
             ConfigError::new_err(msg)
         }
         cgrail::Error::Invalid(_) => PyValueError::new_err(msg),
+    }
+}
+
+/// The Python keyword of the library's parameter `name` (a field of its
+/// request): `replay`'s range is `start`/`stop`, the rest keep their names.
+fn keyword(name: &str) -> &str {
+    match name {
+        "from" => "start",
+        "to" => "stop",
+        n => n,
     }
 }
 
@@ -143,9 +185,7 @@ fn read(py: Python<'_>, path: PathBuf, partial: bool) -> PyResult<table::Table> 
         }
         // The library's refusal of a file without trials, with its message.
         let index = index.require_trials().map_err(|e| match e {
-            cgrail::Error::Format { message, .. } if damaged => {
-                ReadError::Damaged(format!("{}: {message}", path.display()))
-            }
+            e @ cgrail::Error::NoTrials { .. } if damaged => ReadError::Damaged(e.to_string()),
             e => ReadError::Cgrail(e),
         })?;
         Ok(table::Table::new(
@@ -191,23 +231,7 @@ fn check_output(out: &Path, force: bool) -> PyResult<()> {
             "{p} is a folder, not a file name: name the output file, e.g. {p}/NAME.mcap"
         )));
     }
-    if !force {
-        if out.exists() {
-            return Err(PyFileExistsError::new_err(format!(
-                "{p} exists: pass force=True to replace it, or choose another name"
-            )));
-        }
-        let tmp = record::recorder::temp_path(out);
-        if tmp.exists() {
-            return Err(PyFileExistsError::new_err(format!(
-                "{} exists (a cut recording?): continue it with `cgrail record --resume {}`, \
-                 or pass force=True to start over",
-                tmp.display(),
-                tmp.display()
-            )));
-        }
-    }
-    Ok(())
+    record::recorder::check_output(out, force).map_err(py_err)
 }
 
 /// Run an experiment and record it, as `cgrail record` does (the same

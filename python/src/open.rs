@@ -51,10 +51,10 @@ pub(crate) fn check_recording(
 ) -> PyResult<()> {
     cgrail::record::outside::header(system, config, 0).map_err(crate::py_err)?;
     if !force && path.exists() {
-        return Err(pyo3::exceptions::PyFileExistsError::new_err(format!(
-            "{} exists: choose another path, or give force=True to overwrite it",
-            path.display()
-        )));
+        return Err(crate::py_err(cgrail::Error::Exists {
+            path: path.to_path_buf(),
+            cut: false,
+        }));
     }
     Ok(())
 }

@@ -102,14 +102,18 @@ pub fn from_recordings(plan: &ClaimsPlan) -> Result<Table> {
         Some(t) => t,
         None => {
             if let Some(r) = read.iter().find(|r| r.held != first.held) {
-                return Err(Error::Invalid(format!(
-                    "{} holds {} trials and {} holds {}: judge the same trials of every run \
-                     with --trials N (at most the fewest), or finish the short ones",
-                    name(first),
-                    first.held,
-                    name(r),
-                    r.held
-                )));
+                return Err(Error::parameter(
+                    "trials",
+                    "not given",
+                    format!(
+                        "{} holds {} trials and {} holds {}: give how many trials of every \
+                         run to judge (at most the fewest), or finish the short ones",
+                        name(first),
+                        first.held,
+                        name(r),
+                        r.held
+                    ),
+                ));
             }
             first.held
         }
@@ -163,15 +167,17 @@ fn read_one(path: &Path, system: System, seed: u64, plan: &ClaimsPlan) -> Result
     if held < spec.trials {
         return Err(Error::Invalid(format!(
             "{p} holds {held} of its {} trials (the recording was interrupted): \
-             `cgrail record --resume {p}` (or the sweep again with --skip-existing) completes it",
+             `cgrail record --resume {p}` (or `cgrail sweep ... --skip-existing` again) completes it",
             spec.trials
         )));
     }
     let trials = plan.trials.unwrap_or(held);
     if trials > held {
-        return Err(Error::Invalid(format!(
-            "{p} holds {held} trials, fewer than --trials {trials}: give at most {held}"
-        )));
+        return Err(Error::parameter(
+            "trials",
+            trials,
+            format!("{p} holds {held} trials, fewer: give at most {held}"),
+        ));
     }
     Ok(Read {
         summary: summarise(system, seed, &rec.records[..trials as usize], plan.every),

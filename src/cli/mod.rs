@@ -290,13 +290,59 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
 /// cause in their message and return none as `source()`; this guards the
 /// errors of the crates under them).
 fn message(e: &anyhow::Error) -> String {
-    let mut out = e.to_string();
+    let text = |c: &(dyn std::error::Error + 'static)| {
+        c.downcast_ref::<cgrail::Error>()
+            .map_or_else(|| c.to_string(), in_our_words)
+    };
+    let mut out = text(e.as_ref());
     for cause in e.chain().skip(1) {
-        let text = cause.to_string();
+        let text = text(cause);
         if !out.contains(&text) {
             out.push_str(": ");
             out.push_str(&text);
         }
     }
     out
+}
+
+/// A library error in the command line's words: the library names a
+/// parameter as its field (`episodes`) and a replacement or a partial
+/// answer as something to ask for; here they are this binary's flags.
+fn in_our_words(e: &cgrail::Error) -> String {
+    use cgrail::Error as E;
+    match e {
+        E::Exists { path, cut: false } => format!(
+            "{} exists: pass --force to replace it, or choose another name with -o",
+            path.display()
+        ),
+        E::Exists { path, cut: true } => format!(
+            "{p} exists (a cut recording?): continue it with `cgrail record --resume {p}`, \
+             or pass --force to start over",
+            p = path.display()
+        ),
+        E::Parameter {
+            name,
+            value,
+            problem,
+        } => format!("{} {value}: {problem}", flag(name)),
+        E::Damaged {
+            path,
+            message,
+            partial: true,
+        } => format!(
+            "{}: {message}: pass --partial to go on with the intact trials alone",
+            path.display()
+        ),
+        other => other.to_string(),
+    }
+}
+
+/// The flag of the library's parameter `name` (a field of its request).
+fn flag(name: &str) -> String {
+    match name {
+        "explore_rollouts" => "--explore".into(),
+        "reach_rollouts" => "--rollouts".into(),
+        "early_rollouts" => "--early".into(),
+        n => format!("--{}", n.replace('_', "-")),
+    }
 }

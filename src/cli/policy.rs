@@ -70,7 +70,12 @@ pub fn output(path: &Path, force: bool, folder: Folder) -> anyhow::Result<()> {
         anyhow::bail!("{p} is a folder, not a file name: name the output file, e.g. {p}/NAME");
     }
     if path.exists() && !force {
-        anyhow::bail!("{p} exists: pass --force to replace it, or choose another name");
+        // Worded as every library refusal of an existing file (`in_our_words`).
+        return Err(cgrail::Error::Exists {
+            path: path.to_path_buf(),
+            cut: false,
+        }
+        .into());
     }
     if folder == Folder::MustExist
         && let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty())

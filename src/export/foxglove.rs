@@ -58,10 +58,10 @@ pub fn export(plan: &ExportPlan) -> Result<u64> {
 pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<u64> {
     let rec = crate::record::read_with_trials(&plan.input)?;
     if !plan.force && plan.output.exists() {
-        return Err(Error::Invalid(format!(
-            "{} exists: pass --force to replace it, or choose another name with -o",
-            plan.output.display()
-        )));
+        return Err(Error::Exists {
+            path: plan.output.clone(),
+            cut: false,
+        });
     }
     let mut wanted = plan.trajectories.clone();
     wanted.sort_unstable();

@@ -147,29 +147,39 @@ impl Default for ProbeOptions {
 impl ProbeOptions {
     /// Check the options; the error names the first bad one.
     pub fn validate(&self) -> Result<()> {
-        let bad = |flag: &str, v: String, range: &str| {
-            Err(Error::Invalid(format!(
-                "{flag} {v} is out of range: give {range}"
-            )))
+        let bad = |name: &'static str, v: String, range: &str| {
+            Err(Error::parameter(
+                name,
+                v,
+                format!("out of range: give {range}"),
+            ))
         };
         if !(1..=1_000_000).contains(&self.explore_rollouts) {
             return bad(
-                "--explore",
+                "explore_rollouts",
                 self.explore_rollouts.to_string(),
                 "1..=1000000",
             );
         }
         if !(2..=15).contains(&self.grid) {
-            return bad("--grid", self.grid.to_string(), "2..=15 values per joint");
+            return bad("grid", self.grid.to_string(), "2..=15 values per joint");
         }
         if !(1..=10_000).contains(&self.reach_rollouts) {
-            return bad("--rollouts", self.reach_rollouts.to_string(), "1..=10000");
+            return bad(
+                "reach_rollouts",
+                self.reach_rollouts.to_string(),
+                "1..=10000",
+            );
         }
         if !(self.reach_sd.is_finite() && (0.0..=10.0).contains(&self.reach_sd)) {
-            return bad("--reach-sd", self.reach_sd.to_string(), "0..=10");
+            return bad("reach_sd", self.reach_sd.to_string(), "0..=10");
         }
         if !(1..=100_000).contains(&self.early_rollouts) {
-            return bad("--early", self.early_rollouts.to_string(), "1..=100000");
+            return bad(
+                "early_rollouts",
+                self.early_rollouts.to_string(),
+                "1..=100000",
+            );
         }
         Ok(())
     }

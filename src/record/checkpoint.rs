@@ -43,12 +43,13 @@ impl Checkpoint {
     /// (decompression stops there: no more memory is taken).
     pub fn state_within(&self, path: &Path, limit: u64) -> Result<Vec<u8>> {
         use std::io::Read;
-        let fail = |why: String| Error::Format {
+        let fail = |why: String| Error::Damaged {
             path: path.to_path_buf(),
             message: format!(
                 "checkpoint after {} trials does not decompress: {why}",
                 self.trials
             ),
+            partial: false,
         };
         let mut out = Vec::new();
         zstd::stream::read::Decoder::new(self.compressed.as_slice())

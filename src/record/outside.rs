@@ -98,10 +98,10 @@ impl Recorder {
             std::fs::File::create_new(path)
         };
         let file = file.map_err(|e| match e.kind() {
-            std::io::ErrorKind::AlreadyExists => Error::Invalid(format!(
-                "{} exists: choose another path, or overwrite it on purpose",
-                path.display()
-            )),
+            std::io::ErrorKind::AlreadyExists => Error::Exists {
+                path: path.to_path_buf(),
+                cut: false,
+            },
             _ => Error::io(path, e),
         })?;
         Recorder::on(BufWriter::new(file), path, h, env)

@@ -69,6 +69,26 @@ pub fn temp_path(output: &Path) -> PathBuf {
     PathBuf::from(s)
 }
 
+/// Can a recording be written to `output`? Unless `force`, neither it nor
+/// its temporary file ([`temp_path`]) may exist: [`Error::Exists`], with
+/// `cut` for the temporary file (a recording cut off, which resuming it
+/// continues).
+pub fn check_output(output: &Path, force: bool) -> Result<()> {
+    if force {
+        return Ok(());
+    }
+    let tmp = temp_path(output);
+    for (path, cut) in [(output, false), (tmp.as_path(), true)] {
+        if path.exists() {
+            return Err(Error::Exists {
+                path: path.to_path_buf(),
+                cut,
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Record `plan.spec` into `plan.output`. `stop` is polled between trials;
 /// `progress(done, total)` is called after every trial.
 pub fn record(
@@ -78,22 +98,7 @@ pub fn record(
 ) -> Result<RecordReport> {
     let exp = Experiment::new(&plan.spec)?;
     let tmp = temp_path(&plan.output);
-    if !plan.force {
-        if plan.output.exists() {
-            return Err(Error::Invalid(format!(
-                "{} exists: pass --force to replace it, or choose another name with -o",
-                plan.output.display()
-            )));
-        }
-        if tmp.exists() {
-            return Err(Error::Invalid(format!(
-                "{} exists (a cut recording?): continue it with `cgrail record --resume {}`, \
-                 or pass --force to start over",
-                tmp.display(),
-                tmp.display()
-            )));
-        }
-    }
+    check_output(&plan.output, plan.force)?;
     let header = RecordingHeader::new(&plan.spec, plan.checkpoints);
     let mut w = create(&tmp, &header)?;
     let mut budget = Budget::new(header.checkpoints);
@@ -166,7 +171,8 @@ pub fn resume(
     }
     if old.is_complete() && n == header.spec.trials {
         return Err(Error::Invalid(format!(
-            "{} is complete ({n} trials): nothing to resume (pass --trials N to extend it)",
+            "{} is complete ({n} trials): nothing to resume (resume it with more trials to \
+             extend it)",
             plan.input.display()
         )));
     }
@@ -178,10 +184,10 @@ pub fn resume(
         }
     });
     if !plan.force && output != plan.input && output.exists() {
-        return Err(Error::Invalid(format!(
-            "{} exists: pass --force to replace it, or choose another name with -o",
-            output.display()
-        )));
+        return Err(Error::Exists {
+            path: output,
+            cut: false,
+        });
     }
     // Restore from the latest checkpoint of the clean prefix; without one,
     // start from trial 0.
@@ -193,12 +199,13 @@ pub fn resume(
         None => (Experiment::new(&header.spec)?, 0),
     };
     if exp.next_trial_index() != start {
-        return Err(Error::Format {
+        return Err(Error::Damaged {
             path: plan.input.clone(),
             message: format!(
                 "its checkpoint after {start} trials restores trial {}: damaged",
                 { exp.next_trial_index() }
             ),
+            partial: false,
         });
     }
     let mut tmp = temp_path(&output);

@@ -81,15 +81,15 @@ pub fn repair(plan: &RepairPlan, progress: &mut dyn FnMut(u64, u64)) -> Result<R
     let input = &plan.input;
     if plan.output == *input {
         return Err(Error::Invalid(format!(
-            "{}: the repaired copy must go to another file: choose it with -o",
+            "{}: the repaired copy must go to another file than the damaged one",
             input.display()
         )));
     }
     if !plan.force && plan.output.exists() {
-        return Err(Error::Invalid(format!(
-            "{} exists: pass --force to replace it, or choose another name with -o",
-            plan.output.display()
-        )));
+        return Err(Error::Exists {
+            path: plan.output.clone(),
+            cut: false,
+        });
     }
     let bytes = std::fs::read(input).map_err(|e| Error::io(input, e))?;
     let (rebuilt, mut report) = repair_bytes(input, &bytes, progress)?;
@@ -114,18 +114,19 @@ pub fn repair_bytes(
     bytes: &[u8],
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<(Option<Vec<u8>>, RepairReport)> {
-    let refuse = |why: String| Error::Format {
+    let refuse = |why: String| Error::Damaged {
         path: path.to_path_buf(),
         message: format!("cannot repair it: {why}"),
+        partial: false,
     };
     if bytes.is_empty() {
-        return Err(refuse("the file is empty: record it again".into()));
+        return Err(Error::NotRecording {
+            path: path.to_path_buf(),
+            what: "cannot repair it: the file is empty: record it again".into(),
+        });
     }
     let s = scan::scan(bytes);
-    let rec = reader::read_scanned(path, &s).map_err(|e| match e {
-        Error::Format { message, .. } => refuse(message),
-        other => other,
-    })?;
+    let rec = reader::read_scanned(path, &s).map_err(as_refusal)?;
     let mut report = RepairReport {
         output: None,
         damage: rec.damage.clone(),
@@ -431,10 +432,29 @@ impl Engine<'_> {
     }
 
     fn refusal(&self, why: String) -> Error {
-        Error::Format {
+        Error::Damaged {
             path: self.rec.path.clone(),
             message: format!("cannot repair it: {why}; nothing was written"),
+            partial: false,
         }
+    }
+}
+
+/// The reader's refusal of a file, worded as repair's: of the same kind,
+/// "cannot repair it: ..." (another version's file says what to do).
+fn as_refusal(e: Error) -> Error {
+    let refused = |m: String| format!("cannot repair it: {m}");
+    match e {
+        Error::NotRecording { path, what } => Error::NotRecording {
+            path,
+            what: refused(what),
+        },
+        Error::Damaged { path, message, .. } => Error::Damaged {
+            path,
+            message: refused(message),
+            partial: false,
+        },
+        other => other,
     }
 }
 

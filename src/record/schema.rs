@@ -381,11 +381,11 @@ impl RecordingHeader {
     }
 
     /// Parse a `cgrail` metadata record (and, if present, provenance).
-    /// Errors are plain messages; the reader adds the file name.
+    /// Errors are plain: the reader adds the file name.
     pub fn from_metadata(
         m: &BTreeMap<String, String>,
         provenance: Option<&BTreeMap<String, String>>,
-    ) -> Result<Self, String> {
+    ) -> Result<Self, HeaderProblem> {
         let get = |k: &str| {
             m.get(k)
                 .ok_or_else(|| format!("the cgrail metadata record has no '{k}'"))
@@ -393,20 +393,14 @@ impl RecordingHeader {
         let format_version: u32 = get("format_version")?
             .parse()
             .map_err(|_| "the cgrail metadata has a malformed format_version".to_string())?;
-        if format_version > NEWEST_READABLE {
-            return Err(format!(
-                "recorded in format version {format_version}, but this cgrail ({}) reads up to \
-                 version {NEWEST_READABLE}: upgrade cgrail to read it",
-                env!("CARGO_PKG_VERSION")
-            ));
-        }
-        if format_version < OLDEST_READABLE {
-            return Err(format!(
-                "recorded in old format version {format_version} (this cgrail reads versions \
-                 {OLDEST_READABLE} to {NEWEST_READABLE}): read it with the cgrail version that \
-                 wrote it ({}), or record it again",
-                m.get("cgrail_version").map_or("unknown", |s| s.as_str())
-            ));
+        if !(OLDEST_READABLE..=NEWEST_READABLE).contains(&format_version) {
+            return Err(HeaderProblem::OtherVersion {
+                format: format_version,
+                written_by: m
+                    .get("cgrail_version")
+                    .map_or("unknown", |s| s.as_str())
+                    .to_string(),
+            });
         }
         let num = |k: &str| -> Result<u64, String> {
             get(k)?
@@ -420,18 +414,19 @@ impl RecordingHeader {
                 return Err(format!(
                     "the cgrail metadata says agent = '{v}'; this cgrail knows only '{}'",
                     AGENT_KEY.1
-                ));
+                )
+                .into());
             }
         };
         if outside != (format_version >= OPEN_FORMAT_VERSION) {
-            return Err(if outside {
+            return Err(HeaderProblem::Malformed(if outside {
                 format!("an outside agent's recording in format version {format_version}: damaged")
             } else {
                 format!(
                     "format version {format_version} holds outside agents' recordings, but this \
                      one has no agent = outside: damaged"
                 )
-            });
+            }));
         }
         let (system, agent) = if outside {
             let name = get("system")?;
@@ -467,6 +462,27 @@ impl RecordingHeader {
             recorded_config: Some(get("config")?.clone()),
             agent,
         })
+    }
+}
+
+/// Why a `cgrail` metadata record gives no [`RecordingHeader`].
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum HeaderProblem {
+    /// A format version outside [`OLDEST_READABLE`]..=[`NEWEST_READABLE`]
+    /// (the reader makes it [`crate::Error::OtherVersion`]).
+    OtherVersion {
+        /// The file's format version.
+        format: u32,
+        /// The cgrail version that wrote it (`unknown` if not said).
+        written_by: String,
+    },
+    /// A field missing or malformed.
+    Malformed(String),
+}
+
+impl From<String> for HeaderProblem {
+    fn from(m: String) -> Self {
+        HeaderProblem::Malformed(m)
     }
 }
 
@@ -540,6 +556,9 @@ mod tests {
         let mut m = RecordingHeader::new(&spec, CheckpointPolicy::default()).metadata();
         m.insert("format_version".into(), (NEWEST_READABLE + 1).to_string());
         let e = RecordingHeader::from_metadata(&m, None).unwrap_err();
-        assert!(e.contains("upgrade cgrail"), "{e}");
+        assert!(
+            matches!(e, HeaderProblem::OtherVersion { format, .. } if format == NEWEST_READABLE + 1),
+            "{e:?}"
+        );
     }
 }

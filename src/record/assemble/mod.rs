@@ -34,7 +34,7 @@ pub(super) use trials::{chunk_open_trials, chunk_trials};
 use super::checkpoint::Checkpoint;
 use super::damage::{Damage, PartName, TrialRange};
 use super::scan::{self, DataCrc, Flip, FoundChunk, Scan, Status};
-use super::schema::{self, RecordingHeader};
+use super::schema::{self, HeaderProblem, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 
@@ -79,7 +79,7 @@ pub(super) fn assemble(
     bytes: Option<&[u8]>,
     keep: &mut dyn FnMut(Vec<TrialRecord>),
 ) -> Result<Assembled> {
-    let (meta_region, meta) = identify(s).map_err(|m| format_error(path, m))?;
+    let (meta_region, meta) = identify(path, s)?;
     let mut a = Assembly::new(path, s, bytes, meta_region, meta)?;
     a.find_trial_channel()?;
     a.read_trials(keep);
@@ -91,30 +91,44 @@ pub(super) fn assemble(
     Ok(a.finish())
 }
 
-/// An [`Error::Format`] of the file at `path`.
-fn format_error(path: &Path, message: String) -> Error {
-    Error::Format {
+/// An [`Error::NotRecording`]: the file at `path` is `what`.
+fn not_recording(path: &Path, what: String) -> Error {
+    Error::NotRecording {
+        path: path.to_path_buf(),
+        what,
+    }
+}
+
+/// An [`Error::Damaged`] of the file at `path` that no request can go on
+/// with (its header or trial count).
+fn damaged(path: &Path, message: String) -> Error {
+    Error::Damaged {
         path: path.to_path_buf(),
         message,
+        partial: false,
     }
 }
 
 /// Stage 1: the `cgrail` metadata record (and its region), or what the
 /// file is instead of a cgrail recording.
-fn identify(s: &Scan) -> std::result::Result<(usize, &Metadata), String> {
+fn identify<'s>(path: &Path, s: &'s Scan) -> Result<(usize, &'s Metadata)> {
     if let Some(why) = &s.refused {
-        return Err(format!(
-            "{why}; nothing in it is read (if it should be a recording, record the run again)"
+        return Err(not_recording(
+            path,
+            format!(
+                "{why}; nothing in it is read (if it should be a recording, record the run again)"
+            ),
         ));
     }
     if let Some(h) = &s.header
         && h.profile == schema::EXPORT_PROFILE
     {
-        return Err(
+        return Err(not_recording(
+            path,
             "a viewing copy written by `cgrail export`, not a recording: \
-                    use the recording it was exported from"
+             use the recording it was exported from"
                 .into(),
-        );
+        ));
     }
     let meta = s
         .metadata
@@ -122,12 +136,12 @@ fn identify(s: &Scan) -> std::result::Result<(usize, &Metadata), String> {
         .find(|(_, m)| m.name == schema::METADATA_NAME);
     match meta {
         Some((region, m)) => Ok((*region, m)),
-        None => Err(not_a_recording(s)),
+        None => Err(not_a_recording(path, s)),
     }
 }
 
 /// Why a file without `cgrail` metadata is not a (usable) recording.
-fn not_a_recording(s: &Scan) -> String {
+fn not_a_recording(path: &Path, s: &Scan) -> Error {
     let why = s
         .regions
         .iter()
@@ -138,20 +152,27 @@ fn not_a_recording(s: &Scan) -> String {
         .unwrap_or_else(|| "it has no cgrail metadata record".into());
     let magic = s.regions.first().is_some_and(|r| r.status.usable());
     match &s.header {
-        Some(h) if h.profile == schema::PROFILE => format!(
-            "a cgrail recording cut or damaged before its metadata was read ({why}): \
-             without its config and seed nothing in it can be used; record it again \
-             (`cgrail doctor` shows what is left)"
+        Some(h) if h.profile == schema::PROFILE => damaged(
+            path,
+            format!(
+                "a cgrail recording cut or damaged before its metadata was read ({why}): \
+                 without its config and seed nothing in it can be used; record it again \
+                 (`cgrail doctor` shows what is left)"
+            ),
         ),
-        Some(h) => format!(
-            "an MCAP file with profile '{}' (library '{}'), not a cgrail recording",
-            h.profile, h.library
+        Some(h) => not_recording(
+            path,
+            format!(
+                "an MCAP file with profile '{}' (library '{}'), not a cgrail recording",
+                h.profile, h.library
+            ),
         ),
-        None if !magic => {
+        None if !magic => not_recording(
+            path,
             "not an MCAP file (it does not start with the MCAP magic), so not a cgrail recording"
-                .into()
-        }
-        None => format!("not a cgrail recording ({why})"),
+                .into(),
+        ),
+        None => not_recording(path, format!("not a cgrail recording ({why})")),
     }
 }
 
@@ -206,8 +227,27 @@ impl<'a> Assembly<'a> {
             .iter()
             .find(|(_, m)| m.name == schema::PROVENANCE_NAME)
             .map(|(_, m)| &m.metadata);
-        let header = RecordingHeader::from_metadata(&meta, provenance)
-            .map_err(|m| format_error(path, format!("{m}{}", damaged_hint(s))))?;
+        let header = RecordingHeader::from_metadata(&meta, provenance).map_err(|p| match p {
+            // A damaged file's version is not trusted to be another's.
+            HeaderProblem::OtherVersion { format, written_by } if damaged_hint(s).is_empty() => {
+                Error::OtherVersion {
+                    path: path.to_path_buf(),
+                    format,
+                    written_by,
+                    oldest: schema::OLDEST_READABLE,
+                    newest: schema::NEWEST_READABLE,
+                }
+            }
+            HeaderProblem::OtherVersion { format, written_by } => damaged(
+                path,
+                format!(
+                    "it says format version {format} (cgrail {written_by}), which this cgrail \
+                     does not read{}",
+                    damaged_hint(s)
+                ),
+            ),
+            HeaderProblem::Malformed(m) => damaged(path, format!("{m}{}", damaged_hint(s))),
+        })?;
         let open = header.is_open();
         let data_damaged = s
             .regions
@@ -234,8 +274,12 @@ impl<'a> Assembly<'a> {
         })
     }
 
-    fn fail(&self, message: String) -> Error {
-        format_error(self.path, message)
+    fn not_recording(&self, what: String) -> Error {
+        not_recording(self.path, what)
+    }
+
+    fn damaged(&self, message: String) -> Error {
+        damaged(self.path, message)
     }
 
     /// Stage 3: the `/trial` schema and channel, from the intact chunks,
@@ -249,7 +293,7 @@ impl<'a> Assembly<'a> {
                 && h.name == schema_name
                 && schema_id.is_none()
             {
-                check_schema(&self.header, &h.encoding, data).map_err(|m| self.fail(m))?;
+                check_schema(self.path, &self.header, &h.encoding, data)?;
                 schema_id = Some(h.id);
             }
             if let Some(c) = ch
@@ -257,7 +301,7 @@ impl<'a> Assembly<'a> {
                 && channel.is_none()
             {
                 if c.message_encoding != schema::TRIAL_MESSAGE_ENCODING {
-                    return Err(self.fail(format!(
+                    return Err(self.not_recording(format!(
                         "its /trial channel is encoded as '{}', expected '{}'",
                         c.message_encoding,
                         schema::TRIAL_MESSAGE_ENCODING
@@ -268,7 +312,7 @@ impl<'a> Assembly<'a> {
         }
         self.channel = match (channel, schema_id) {
             (Some((_, sid)), Some(known)) if sid != known => {
-                return Err(self.fail(format!(
+                return Err(self.damaged(format!(
                     "its /trial channel refers to schema {sid}, not the trial schema {known}"
                 )));
             }
@@ -372,7 +416,9 @@ impl<'a> Assembly<'a> {
             && !self.data_damaged
             && self.s.data_end.is_some()
         {
-            return Err(self.fail("it has no /trial channel, so not a cgrail recording".into()));
+            return Err(
+                self.not_recording("it has no /trial channel, so not a cgrail recording".into())
+            );
         }
         Ok(())
     }
@@ -447,7 +493,7 @@ impl<'a> Assembly<'a> {
             self.header.spec.trials = expected;
         }
         if expected > self.header.spec.trials {
-            return Err(self.fail(format!(
+            return Err(self.damaged(format!(
                 "it holds {expected} trials but says it records {}: damaged{}",
                 self.header.spec.trials,
                 damaged_hint(s)
@@ -581,39 +627,37 @@ fn damaged_hint(s: &Scan) -> &'static str {
     }
 }
 
-fn check_schema(header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<(), String> {
+/// The `/trial` schema must be the one this build writes for the file's
+/// format version: else another build (of the same format version) wrote
+/// it with another record type.
+fn check_schema(path: &Path, header: &RecordingHeader, encoding: &str, data: &[u8]) -> Result<()> {
     if encoding == schema::TRIAL_SCHEMA_ENCODING && data == schema::schema_of(header).1.as_slice() {
         return Ok(());
     }
-    Err(format!(
-        "its trial records have a different layout than this cgrail ({}) reads: it was \
-         written by cgrail {} with another record type; read it with that build, \
-         or record it again",
-        env!("CARGO_PKG_VERSION"),
-        header.cgrail_version
-    ))
+    Err(Error::OtherVersion {
+        path: path.to_path_buf(),
+        format: header.format_version,
+        written_by: header.cgrail_version.clone(),
+        oldest: schema::OLDEST_READABLE,
+        newest: schema::NEWEST_READABLE,
+    })
 }
 
 /// The refusal of [`read_with_trials`] (and [`Index::require_trials`]).
 pub(super) fn no_trial(path: &Path, warning: Option<String>) -> Error {
-    let why = warning.unwrap_or_else(|| format!("{}: holds no trial", path.display()));
-    Error::Format {
+    Error::NoTrials {
         path: path.to_path_buf(),
-        message: format!(
-            "no intact trial to work on ({why}); `cgrail doctor {}` shows why",
-            path.display()
-        ),
+        why: warning.unwrap_or_else(|| format!("{}: holds no trial", path.display())),
     }
 }
 
 pub(super) fn not_empty(path: &Path, bytes: &[u8]) -> Result<()> {
     if bytes.is_empty() {
-        return Err(Error::Format {
-            path: path.to_path_buf(),
-            message:
-                "the file is empty, not a cgrail recording (was `cgrail record` killed at once?)"
-                    .into(),
-        });
+        return Err(not_recording(
+            path,
+            "the file is empty, not a cgrail recording (was `cgrail record` killed at once?)"
+                .into(),
+        ));
     }
     Ok(())
 }
