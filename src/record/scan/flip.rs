@@ -5,7 +5,14 @@
 use std::borrow::Cow;
 use std::ops::Range;
 
-use super::Flip;
+/// A single flipped bit that [`scan`](super::scan) located and undid.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Flip {
+    /// Byte offset in the file.
+    pub offset: u64,
+    /// Bit within the byte (0 = least significant).
+    pub bit: u8,
+}
 
 /// The CRC-32 (IEEE, reflected) byte table.
 fn crc_table() -> [u32; 256] {

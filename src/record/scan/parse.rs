@@ -14,7 +14,8 @@ use mcap::records::{self, Record, op};
 
 use super::cursor::Cur;
 pub(super) use super::cursor::{read_u32, read_u64};
-use super::{DATA_END_LEN, Guess, MAGIC_LEN, Status, Summary};
+use super::flip::{Flip, undo_flip};
+use super::model::{DATA_END_LEN, Guess, MAGIC_LEN, MessageIndexPrint, Status, Summary};
 use crate::record::caps::{self, Kind};
 
 /// What failed checks have cost a walk (see [`caps::failed_work_budget`]).
@@ -112,20 +113,6 @@ pub(super) enum Content {
     /// [`CheckedChunk::message_indexes`].
     MessageIndex(MessageIndexPrint),
     DataEnd,
-}
-
-/// What identifies a message index record's body: its channel, byte length
-/// and CRC-32 (MCAP gives the record no CRC of its own; the one that would
-/// be written after an intact chunk is computed from the chunk's records,
-/// so comparing the two checks it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct MessageIndexPrint {
-    /// The channel it indexes.
-    pub channel: u16,
-    /// Bytes of the record's body.
-    pub len: u64,
-    /// CRC-32 of the body.
-    pub crc: u32,
 }
 
 /// An intact chunk, checked and decompressed.
@@ -441,13 +428,13 @@ fn parse_attachment(body: &[u8]) -> Result<(records::AttachmentHeader, Range<usi
 pub fn open_chunk(
     bytes: &[u8],
     range: Range<u64>,
-    corrected: Option<super::Flip>,
+    corrected: Option<Flip>,
     kind: Kind,
 ) -> Result<Vec<Record<'static>>, String> {
     let outside = || format!("no chunk at bytes {}..{}", range.start, range.end);
     let start = usize::try_from(range.start).map_err(|_| outside())?;
     let end = usize::try_from(range.end).map_err(|_| outside())?;
-    let record = super::flip::undo_flip(
+    let record = undo_flip(
         bytes.get(start..end).ok_or_else(outside)?,
         range.start,
         corrected,

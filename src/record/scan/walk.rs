@@ -5,13 +5,13 @@ use std::ops::Range;
 
 use mcap::records::{self, Record, op};
 
+use super::model::{
+    DATA_END_BODY_LEN, DATA_END_LEN, DataCrc, FoundAttachment, FoundChunk, Keep, MAGIC_LEN,
+    MessageIndexPrint, Part, RECORD_PREFIX_LEN, Scan, Status, region_of,
+};
 use super::parse::{
     CheckedChunk, Content, Found, Meter, Tail, guess, message_index_status, read_u32, read_u64,
     record_at, resync, tail,
-};
-use super::{
-    DATA_END_BODY_LEN, DATA_END_LEN, DataCrc, FoundAttachment, FoundChunk, Keep, MAGIC_LEN,
-    MessageIndexPrint, Part, RECORD_PREFIX_LEN, Scan, Status, region_of,
 };
 
 /// One pass over the file (no correction): the leading magic, the data
