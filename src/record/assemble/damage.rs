@@ -2,7 +2,7 @@
 //! order (the regions that are damaged, inconsistent or not used, a
 //! corrected bit, the data-section CRC, the summary, a cut).
 
-use super::Assembly;
+use super::state::Assembly;
 use crate::record::damage::{Damage, PartName};
 use crate::record::scan::{DATA_END_LEN, DataCrc, Scan, Status};
 

@@ -18,6 +18,10 @@
 //!    (`damage.rs`; the intact summary and the header checked against the
 //!    data section in `summary.rs`);
 //! 8. [`Assembly::assign_lost`]: which part lost which trials.
+//!
+//! [`Assembly`] itself lies in `state.rs`, below this driver and below
+//! the stages of `damage.rs` and `summary.rs`; `trials.rs` reads a chunk's
+//! trials. None of them uses this file.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
@@ -26,9 +30,12 @@ use std::path::Path;
 use mcap::records::{Channel, Metadata, Record, SchemaHeader};
 
 mod damage;
+mod state;
 mod summary;
 mod trials;
 
+use state::Assembly;
+pub use state::UsedChunk;
 pub(super) use trials::{chunk_open_trials, chunk_trials};
 
 use super::checkpoint::Checkpoint;
@@ -37,17 +44,6 @@ use super::scan::{self, DataCrc, Flip, FoundChunk, Scan, Status};
 use super::schema::{self, RecordingHeader};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
-
-/// A chunk whose trials a reading uses.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct UsedChunk {
-    /// Its byte range in the file.
-    pub bytes: Range<u64>,
-    /// Its first trial and one past its last.
-    pub trials: Range<u64>,
-    /// How many trials it holds.
-    pub count: u64,
-}
 
 /// What [`assemble`] found: everything a [`super::Recording`] and an
 /// [`super::Index`] say of the file but its trials.
@@ -157,37 +153,6 @@ fn not_a_recording(s: &Scan) -> String {
 
 /// A schema or a channel record, from a chunk or the summary.
 type Definition<'a> = (Option<(&'a SchemaHeader, &'a [u8])>, Option<&'a Channel>);
-
-/// The state of [`assemble`] between its stages.
-struct Assembly<'a> {
-    path: &'a Path,
-    s: &'a Scan,
-    bytes: Option<&'a [u8]>,
-    /// From the metadata, reconciled with `config.toml`.
-    header: RecordingHeader,
-    /// An outside agent's recording (says nothing of its length in advance).
-    open: bool,
-    /// The trial count below which trials are accepted.
-    requested: u64,
-    /// Every damaged part found so far.
-    damage: Vec<Damage>,
-    /// The `/trial` channel's id, when known.
-    channel: Option<u16>,
-    /// Some region of the data section is damaged.
-    data_damaged: bool,
-    /// The chunks whose trials are used.
-    chunks: Vec<UsedChunk>,
-    /// Intact regions (by index) that are not used, with why.
-    rejected: BTreeMap<usize, String>,
-    /// The trials read so far: how many, their ranges, the gaps between them.
-    count: u64,
-    intact: Vec<TrialRange>,
-    lost: Vec<TrialRange>,
-    checkpoints: Vec<Checkpoint>,
-    checkpoint_spans: Vec<(u64, Range<u64>)>,
-    /// How many trials the file should hold.
-    expected: u64,
-}
 
 impl<'a> Assembly<'a> {
     /// Stage 2: the header, from metadata `meta` (region `meta_region`),

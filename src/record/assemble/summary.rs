@@ -6,7 +6,7 @@
 //! a header that does not name cgrail's profile, is damage (as `mcap
 //! doctor` reports it), which `repair` rebuilds.
 
-use super::Assembly;
+use super::state::Assembly;
 use crate::record::damage::{Damage, PartName};
 use crate::record::scan::{Part, Region, Summary};
 use crate::record::schema;
