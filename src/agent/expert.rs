@@ -49,15 +49,13 @@
 //! - **Storage.** The critic weights are one flat `Vec<f64>` of 625; the
 //!   actor weights one flat `Vec<f64>` of `4 x 625`, output-major
 //!   (`actor[j * 625 + i]`), so each of the five rows is contiguous.
+//!
+//! The sizes ([`CENTRES`], [`JOINTS`], [`UNITS`]) lie in `expert/sizes.rs`,
+//! below both this file and its [`kernel`], which uses them.
 
 use serde::{Deserialize, Serialize};
 
-/// RBF centres per joint.
-pub const CENTRES: usize = 5;
-/// Actuated joints per arm (the percept's joint angles).
-pub use crate::percept::JOINTS;
-/// RBF units (5^4).
-pub const UNITS: usize = 625;
+pub use sizes::{CENTRES, JOINTS, UNITS};
 
 /// Per-joint activations of one state: `factors[d][k]` is unit `k` of
 /// joint `d` (Eq. 11 is their product).
@@ -374,6 +372,7 @@ pub fn dot(w: &[f64; UNITS], y: &[f64; UNITS]) -> f64 {
 }
 
 pub mod kernel;
+mod sizes;
 
 /// Smoothed exploration noise of one trial (Eq. 14-15).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

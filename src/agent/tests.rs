@@ -1,7 +1,9 @@
 //! Tests of the agent's state and trial phases (transfer, context
 //! creation, the one-pass TD step, the switches).
 
-use super::expert::UNITS;
+use super::competence::Competence;
+use super::expert::{Expert, JOINTS, UNITS};
+use super::expert_selector::ARMS;
 use super::goals::tests::Bits;
 use super::*;
 use crate::rng::{Stream, StreamId};

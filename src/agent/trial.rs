@@ -14,7 +14,8 @@ use super::competence::{self, Competence};
 use super::expert::{self, Expert, Factors, Forward, JOINTS, Noise, UNITS};
 use super::expert_selector::{self, ARMS};
 use super::goals::GoalImage;
-use super::{Agent, ContextEntry, Goal, context, goal_selector, transfer};
+use super::state::{Agent, ContextEntry, Goal};
+use super::{context, goal_selector, transfer};
 use crate::rng::Stream;
 
 /// A context created in a trial: `(goal, phi^g, expert ids)`.

@@ -17,7 +17,7 @@
               indexes the weights, the activations and the lane sums alike"
 )]
 
-use super::{JOINTS, UNITS};
+use super::sizes::{JOINTS, UNITS};
 
 const LANES: usize = 8;
 const BLOCKS: usize = UNITS / LANES; // 78; unit 624 is the tail
