@@ -4,7 +4,7 @@
 
 use serde::Serialize;
 
-use super::{PERF_AT, RunSummary, Table};
+use super::run::RunSummary;
 use crate::metrics::SPHERES;
 
 /// The performance every goal of a run must hold for [`Holds`] (`0.9`).
@@ -107,85 +107,4 @@ pub fn holds(runs: &[&RunSummary], late_after: u64) -> Holds {
             .collect(),
         per_seed,
     }
-}
-
-/// A seed's hold trial, `>N` when it does not hold within the N trials.
-fn fmt_hold(x: Option<u64>, trials: u64) -> String {
-    x.map(|t| t.to_string())
-        .unwrap_or_else(|| format!(">{trials}"))
-}
-
-/// The tail section of [`super::to_text`]: one line per system, then every seed.
-pub(super) fn to_text(t: &Table) -> String {
-    let late_after = t
-        .systems
-        .first()
-        .map_or(PERF_AT.min(t.trials), |r| r.holds_0_9.late_after);
-    let mut o = format!(
-        "When each seed's slowest goal holds 0.9 (the trial from which every goal is >= 0.9 at every \
-         later point of the seed's curve, every {} trials, to trial {}; >{} = not within the run); \
-         over the seeds, nearest rank:\n\n\
-         | system | seeds | median | 90th pct | max | seeds later than {late_after} (slowest goal, its final perf) |\n\
-         |---|---|---|---|---|---|\n",
-        t.every, t.trials, t.trials
-    );
-    for r in &t.systems {
-        let h = &r.holds_0_9;
-        let late: Vec<String> = h
-            .per_seed
-            .iter()
-            .filter(|s| h.late.contains(&s.seed))
-            .map(|s| {
-                let k = crate::metrics::SPHERE_NAMES
-                    .iter()
-                    .position(|n| *n == s.slowest_goal)
-                    .unwrap_or(0);
-                format!(
-                    "{} at {} ({} {:.2})",
-                    s.seed,
-                    fmt_hold(s.holds_from, t.trials),
-                    s.slowest_goal,
-                    s.final_perf[k]
-                )
-            })
-            .collect();
-        o += &format!(
-            "| {} | {} | {} | {} | {} | {} |\n",
-            r.system,
-            h.per_seed.len(),
-            fmt_hold(h.median, t.trials),
-            fmt_hold(h.p90, t.trials),
-            fmt_hold(h.max, t.trials),
-            if late.is_empty() {
-                "none".to_string()
-            } else {
-                format!("{}: {}", late.len(), late.join(", "))
-            }
-        );
-    }
-    o += "\nPer seed (seed: trial, slowest goal):\n";
-    for r in &t.systems {
-        let cells: Vec<String> = r
-            .holds_0_9
-            .per_seed
-            .iter()
-            .map(|s| {
-                format!(
-                    "{}: {} {}",
-                    s.seed,
-                    fmt_hold(s.holds_from, t.trials),
-                    s.slowest_goal
-                )
-            })
-            .collect();
-        for (i, line) in cells.chunks(8).enumerate() {
-            let head = if i == 0 {
-                format!("{}:", r.system)
-            } else {
-                String::new()
-            };
-            o += &format!("  {head:<16}{}\n", line.join(", "));
-        }
-    }
-    o
 }

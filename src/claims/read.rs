@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{RunSummary, Table, seeds_text, summarise, table};
+use super::run::{RunSummary, summarise};
+use super::table::{Table, seeds_text, table};
 use crate::agent::System;
 use crate::error::{Error, Result};
 

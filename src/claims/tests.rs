@@ -1,6 +1,8 @@
 //! The claims' arithmetic on hand-made curves.
 
 use super::*;
+use crate::agent::System;
+use crate::metrics::SPHERES;
 
 fn run(system: System, seed: u64, curve: Vec<[f64; SPHERES]>) -> RunSummary {
     let mut s = Summariser::new(system, seed, curve.len() as u64 * 50, 50).finish(0.0);
