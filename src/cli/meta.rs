@@ -1,11 +1,10 @@
 //! What the command line says about itself: `--version` (with the commit
 //! the binary was built from, see `build.rs`), `cgrail completions SHELL`
 //! (clap_complete) and `cgrail man` (clap_mangen), all generated from the
-//! same clap definitions as the parser.
+//! same clap definitions as the parser: [`super::main`] hands them the
+//! parser's [`clap::Command`].
 
 use std::process::ExitCode;
-
-use clap::CommandFactory;
 
 /// `cgrail --version`: the crate version and the commit, e.g.
 /// `0.1.0 (commit 1a2b3c4d5e6f)`, `0.1.0 (commit 1a2b3c4d5e6f-dirty)` when the
@@ -38,15 +37,14 @@ pub struct CompletionsArgs {
     pub shell: Shell,
 }
 
-/// Run `cgrail completions SHELL`.
-pub fn completions(args: CompletionsArgs) -> anyhow::Result<ExitCode> {
+/// Run `cgrail completions SHELL` for the command line `cmd`.
+pub fn completions(args: CompletionsArgs, mut cmd: clap::Command) -> anyhow::Result<ExitCode> {
     let shell = match args.shell {
         Shell::Bash => clap_complete::Shell::Bash,
         Shell::Zsh => clap_complete::Shell::Zsh,
         Shell::Fish => clap_complete::Shell::Fish,
         Shell::Powershell => clap_complete::Shell::PowerShell,
     };
-    let mut cmd = super::Cli::command();
     clap_complete::generate(shell, &mut cmd, "cgrail", &mut std::io::stdout());
     Ok(ExitCode::SUCCESS)
 }
@@ -59,10 +57,10 @@ pub struct ManArgs {
     pub command: Option<String>,
 }
 
-/// Run `cgrail man [SUBCOMMAND]`: the manual page of cgrail (its options
-/// and the list of subcommands), or of one subcommand.
-pub fn man(args: ManArgs) -> anyhow::Result<ExitCode> {
-    let mut cmd = super::Cli::command().disable_help_subcommand(true);
+/// Run `cgrail man [SUBCOMMAND]`: the manual page of the command line
+/// `cmd` (its options and the list of subcommands), or of one subcommand.
+pub fn man(args: ManArgs, cmd: clap::Command) -> anyhow::Result<ExitCode> {
+    let mut cmd = cmd.disable_help_subcommand(true);
     cmd.build();
     let page = match &args.command {
         None => cmd,

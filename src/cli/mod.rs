@@ -11,7 +11,7 @@ pub mod scene;
 use std::ffi::OsString;
 use std::process::ExitCode;
 
-use clap::{Parser, Subcommand};
+use clap::{CommandFactory, Parser, Subcommand};
 
 pub mod claims;
 pub mod diff;
@@ -280,8 +280,8 @@ fn run(cli: Cli) -> anyhow::Result<ExitCode> {
         Command::Eval(args) => eval::run(args),
         Command::Claims(args) => claims::run(args),
         Command::Paper(args) => paper::run(args),
-        Command::Completions(args) => meta::completions(args),
-        Command::Man(args) => meta::man(args),
+        Command::Completions(args) => meta::completions(args, Cli::command()),
+        Command::Man(args) => meta::man(args, Cli::command()),
     }
 }
 
