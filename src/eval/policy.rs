@@ -2,7 +2,7 @@
 //! truth, as `cgrail eval` evaluates a recorded agent: [`evaluate`] (what
 //! Python's `cgrail.evaluate` runs), in the world of [`crate::open`].
 
-use super::{Counts, Evaluation, goal_eval};
+use super::score::{Counts, Evaluation, goal_eval};
 use crate::config::Config;
 use crate::error::{Error, Result};
 use crate::open::{Commands, End, OpenEnded, Reset};
