@@ -26,7 +26,9 @@ use crate::error::{Error, Result};
 use crate::metrics;
 use crate::record::schema;
 
+use super::rows::{OWN_ONLY_COLUMNS, outcome_text};
 pub use super::timeline::{NS_PER_STEP, NS_PER_TRIAL, Timeline};
+use super::traces::{retrace_with_progress, write_traces};
 
 /// What `cgrail export` should do.
 #[derive(Debug, Clone)]
@@ -66,7 +68,7 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
     let mut wanted = plan.trajectories.clone();
     wanted.sort_unstable();
     wanted.dedup();
-    let traces = super::retrace_with_progress(&rec, &wanted, progress)?;
+    let traces = retrace_with_progress(&rec, &wanted, progress)?;
     let path = &plan.output;
     let err = |e: mcap::McapError| Error::Format {
         path: path.clone(),
@@ -134,10 +136,10 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
             // An outside agent's: without what only C-GRAIL's agent decides.
             let mut v = serde_json::to_value(r).expect("a record serialises");
             if let Value::Object(m) = &mut v {
-                for k in super::OWN_ONLY_COLUMNS {
+                for k in OWN_ONLY_COLUMNS {
                     m.remove(k);
                 }
-                if super::outcome_text(&rec.header, r) == "abandoned" {
+                if outcome_text(&rec.header, r) == "abandoned" {
                     m.insert("abandoned".into(), Value::Bool(true));
                 }
             }
@@ -155,7 +157,7 @@ pub fn export_with_progress(plan: &ExportPlan, progress: &mut dyn FnMut(u64, u64
             w.flush().map_err(err)?;
         }
     }
-    super::write_traces(&mut w, &rec, &traces, &timeline)?;
+    write_traces(&mut w, &rec, &traces, &timeline)?;
     w.finish().map_err(err)?;
     Ok(rec.trials())
 }
