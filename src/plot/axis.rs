@@ -4,8 +4,8 @@
 
 use std::fmt::Write as _;
 
+use super::palette::{FRAME, GRID, MINOR_GRID};
 use super::svg::{Stroke, Svg, n, text_width, thousands};
-use super::{FRAME, GRID, MINOR_GRID};
 
 /// One axis: data `lo..hi` onto pixels `p0..p1` (linear or log10).
 #[derive(Clone, Copy, Debug)]

@@ -4,8 +4,10 @@
 use std::fmt::Write as _;
 
 use super::axis::*;
+use super::figure::*;
+use super::palette::*;
 use super::svg::*;
-use super::*;
+use crate::metrics::SPHERES;
 
 pub(super) struct LegendRow {
     entries: Vec<(LegendSymbol, String)>,

@@ -4,10 +4,11 @@
 use std::fmt::Write as _;
 
 use super::axis::*;
+use super::figure::*;
+use super::palette::*;
 use super::svg::*;
-use super::*;
 use crate::experiment::TrialRecord;
-use crate::metrics::{LOCAL_SETTINGS, Performance};
+use crate::metrics::{LOCAL_SETTINGS, Performance, SPHERES, WINDOW};
 
 /// Colours and markers of the 8 local contexts of Fig. 9, by context
 /// (bit 0: the sphere's left obstacle, bit 1: middle, bit 2: right).

@@ -3,9 +3,11 @@
 use std::fmt::Write as _;
 
 use super::axis::*;
+use super::figure::*;
+use super::palette::*;
 use super::svg::*;
-use super::*;
 use crate::metrics::LOCAL_SETTINGS;
+use crate::metrics::SPHERES;
 use crate::percept::N_CONTEXTS;
 
 /// The viridis colour map at `v` in 0..1 (11 stops, linear in between).

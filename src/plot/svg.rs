@@ -4,7 +4,7 @@
 
 use std::fmt::Write as _;
 
-use super::TEXT;
+use super::palette::TEXT;
 
 /// A number as SVG coordinates are written: one decimal.
 pub(super) fn n(v: f64) -> String {

@@ -1,11 +1,13 @@
 //! Tests of the plots: what a figure must show, checked in the SVG text.
 
 use super::axis::*;
+use super::figure::*;
 use super::heatmap::viridis;
+use super::palette::*;
 use super::svg::*;
 use super::*;
 use crate::experiment::{Transfer, TrialRecord};
-use crate::metrics::curve;
+use crate::metrics::{CurvePoint, curve};
 
 /// A synthetic run: goal 0 is the left sphere and gets better over time.
 fn synthetic(seed: u64) -> Vec<TrialRecord> {
