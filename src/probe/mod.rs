@@ -70,10 +70,16 @@
 //!
 //! This module runs the measurement ([`probe`]); [`trace`] holds one
 //! rollout and how it ends in each context, [`report`] what is reported,
-//! the verdicts on P1-P4 and the text form.
+//! the verdicts on P1-P4 and the text form, and `options.rs` what to
+//! measure ([`ProbeOptions`]) and the verdicts' bounds. They use each other
+//! one way (`tests/modules.rs` checks it): `options.rs` and [`trace`] at
+//! the bottom, [`report`] on `options.rs`, this file on all three.
 
+mod options;
 pub mod report;
 pub mod trace;
+
+pub use options::{EASY, EASY_SETTINGS, ONE_REACH_BOUND, OTHER_PLATES_BOUND, ProbeOptions};
 
 use report::judge;
 pub use report::{
@@ -85,7 +91,6 @@ pub use trace::{End, Ends, Trace, local_setting, rollout};
 use std::sync::atomic::{AtomicU64, Ordering};
 
 use rayon::prelude::*;
-use serde::Serialize;
 
 use crate::agent::AgentConfig;
 use crate::agent::expert::JOINTS;
@@ -96,53 +101,12 @@ use crate::sim::{Arm, ContextDraw, N_CONTEXTS, N_SPHERES, World, WorldConfig};
 
 /// The format tag of the JSON output.
 pub const FORMAT: &str = "cgrail-probe/1";
-/// P2: a setting is easy when some reach succeeds at least this often.
-pub const EASY: f64 = 0.9;
-/// P2: easy settings needed out of [`LOCAL_SETTINGS`], per sphere.
-pub const EASY_SETTINGS: usize = 7;
-/// P3: the best single reach may succeed at most this often.
-pub const ONE_REACH_BOUND: f64 = 0.6;
-/// P4: the largest share of plate touches on other spheres' plates.
-pub const OTHER_PLATES_BOUND: f64 = 0.25;
 /// Names of the spheres, in index order.
 pub use crate::metrics::SPHERE_NAMES;
 /// Names of a sphere's plates, by `k`.
 pub const PLATE_NAMES: [&str; 3] = ["left", "middle", "right"];
 
-const NEVER: u32 = u32::MAX;
 const EXPLORE_CHUNK: u32 = 100;
-
-/// What to measure and how precisely.
-#[derive(Clone, Debug, PartialEq, Serialize)]
-pub struct ProbeOptions {
-    /// Exploration rollouts per arm (default: `2000`).
-    pub explore_rollouts: u32,
-    /// Grid values per joint for the constant commands, `grid^4` per arm (default: `7`).
-    pub grid: u32,
-    /// Noisy rollouts per (arm, command) (default: `8`).
-    pub reach_rollouts: u32,
-    /// Noise sd of the reaches: `noise_sd (1 - d)` of an expert whose noise
-    /// has come down by `d` (default: `1.0`, i.e. `d = 0.5` at the
-    /// appendix's 2.0).
-    pub reach_sd: f64,
-    /// Rollouts per level of the expert at the detector's threshold (default: `64`).
-    pub early_rollouts: u32,
-    /// Seed of the probe's noise (default: `0`).
-    pub seed: u64,
-}
-
-impl Default for ProbeOptions {
-    fn default() -> Self {
-        ProbeOptions {
-            explore_rollouts: 2000,
-            grid: 7,
-            reach_rollouts: 8,
-            reach_sd: 1.0,
-            early_rollouts: 64,
-            seed: 0,
-        }
-    }
-}
 
 impl ProbeOptions {
     /// Check the options; the error names the first bad one.

@@ -4,8 +4,8 @@
 
 use serde::Serialize;
 
+use super::options::{EASY, EASY_SETTINGS, ONE_REACH_BOUND, OTHER_PLATES_BOUND, ProbeOptions};
 use super::trace::Ends;
-use super::{EASY, EASY_SETTINGS, ONE_REACH_BOUND, OTHER_PLATES_BOUND, ProbeOptions};
 use crate::agent::expert::JOINTS;
 use crate::metrics::LOCAL_SETTINGS;
 

@@ -5,10 +5,12 @@
 
 use serde::Serialize;
 
-use super::NEVER;
 use crate::agent::expert::{JOINTS, Noise, to_delta};
 use crate::rng::Stream;
 use crate::sim::{Arm, N_CONTEXTS, N_OBSTACLES, N_SPHERES, World};
+
+/// A touch that never happened (the step of the first touch, when none).
+const NEVER: u32 = u32::MAX;
 
 /// One rollout with every obstacle absent.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
