@@ -16,7 +16,9 @@
 use std::collections::VecDeque;
 use std::path::Path;
 
-use super::{Divergence, EarlierVersion, ReplayPlan, ReplayReport};
+use super::report::{
+    Divergence, EarlierVersion, ReplayPlan, ReplayReport, missing_of, range_of, verdict,
+};
 use crate::compare::{CONTEXT_TRIALS, first_difference};
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
@@ -102,7 +104,7 @@ pub fn replay_open(
     progress: &mut dyn FnMut(u64, u64),
 ) -> Result<ReplayReport> {
     let total = index.header.spec.trials;
-    let (from, to) = super::range_of(plan, &plan.path, total)?;
+    let (from, to) = range_of(plan, &plan.path, total)?;
     let mut v = Verify {
         env: OpenEnded::new(&index.header.spec.config, index.header.spec.seed)?,
         from,
@@ -130,10 +132,10 @@ pub fn replay_open(
             }
         }
     }
-    let missing = super::missing_of(from, to, &v.verified, v.divergence.is_some());
+    let missing = missing_of(from, to, &v.verified, v.divergence.is_some());
     let damage = index.damage.clone();
     let checked_some = v.checked > 0 || from == to;
-    let status = super::verdict(
+    let status = verdict(
         &damage,
         &missing,
         v.divergence.is_some(),
