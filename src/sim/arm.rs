@@ -23,7 +23,26 @@
 
 use nalgebra::{Matrix4, Point3, Vector3};
 
-use super::Arm;
+use serde::{Deserialize, Serialize};
+
+/// One of the two arms.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+pub enum Arm {
+    /// The robot's left arm (at `y > 0`).
+    Left = 0,
+    /// The robot's right arm (at `y < 0`).
+    Right = 1,
+}
+
+impl Arm {
+    /// Both arms, in index order.
+    pub const ALL: [Arm; 2] = [Arm::Left, Arm::Right];
+
+    /// 0 for the left arm, 1 for the right.
+    pub const fn index(self) -> usize {
+        self as usize
+    }
+}
 
 /// One standard Denavit–Hartenberg link: lengths in metres, angles in radians.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -30,7 +30,11 @@
 
 use nalgebra::{Point3, Vector3};
 
-use super::{N_OBSTACLES, N_SPHERES, WorldConfig, arm::ArmPose, scene::Scene};
+use super::arm::ArmPose;
+use super::config::{N_SPHERES, WorldConfig};
+use super::context::obstacle_present;
+use super::scene::Scene;
+use crate::percept::N_OBSTACLES;
 
 use crate::percept::WORDS;
 pub use crate::percept::{ChangeMap, HEIGHT, PIXELS, WIDTH};
@@ -339,7 +343,7 @@ impl Camera {
             draw(self.sphere_rects[i], code, &|d| ray_ball(&eye, d, c, r));
         }
         for (i, o) in scene.obstacles.iter().enumerate() {
-            if !super::scene::obstacle_present(context, i) {
+            if !obstacle_present(context, i) {
                 continue;
             }
             let (lo, hi) = (o.centre - o.half, o.centre + o.half);

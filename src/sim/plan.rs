@@ -18,7 +18,9 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use super::{Arm, Touch, World};
+use super::arm::Arm;
+use super::scene::Touch;
+use super::world::World;
 
 /// Planner settings.
 #[derive(Clone, Copy, Debug, PartialEq)]

@@ -7,8 +7,14 @@ use std::fmt::Write;
 
 use nalgebra::Point3;
 
+use super::arm::Arm;
+use super::camera::Frame;
 use super::camera::{HEIGHT, PixelClass, WIDTH};
-use super::{Arm, Frame, N_OBSTACLES, World, obstacle_present};
+use super::config::WorldConfig;
+use super::context::obstacle_present;
+use super::plan::{PlanOptions, plan_reach};
+use super::world::World;
+use crate::percept::N_OBSTACLES;
 
 const ARM: &str = "#1f5fbf";
 const SPHERE: &str = "#d62728";
@@ -280,7 +286,7 @@ fn draw_view(s: &mut String, world: &World, view: &View, depth_axis: usize, path
 #[derive(Clone, Debug)]
 pub struct ScenePlan {
     /// The world's geometry.
-    pub world: super::WorldConfig,
+    pub world: WorldConfig,
     /// The context to show.
     pub context: u16,
     /// Whether to plan and draw a reach of every sphere.
@@ -310,10 +316,10 @@ pub fn write_scene(plan: &ScenePlan) -> crate::Result<()> {
     world.reset(plan.context);
     let mut paths = Vec::new();
     if plan.paths {
-        let opts = super::plan::PlanOptions::default();
+        let opts = PlanOptions::default();
         for (target, arms) in REACHING_ARMS.iter().enumerate() {
             for &arm in arms.iter() {
-                if let Some(p) = super::plan::plan_reach(&world, arm, target, plan.context, &opts) {
+                if let Some(p) = plan_reach(&world, arm, target, plan.context, &opts) {
                     let mut w = world.clone();
                     let mut points = vec![w.scoop_centre(arm)];
                     for d in &p.deltas {
