@@ -1,6 +1,7 @@
 //! The summary for people (text) and machines (CSV, JSON).
 
-use super::{Aggregate, Interval, RunSummary, SPHERE_NAMES, Spread, Summary};
+use super::model::{Aggregate, CSV_HEADER, Interval, RunSummary, Spread, Summary};
+use crate::metrics::SPHERE_NAMES;
 use crate::record::reader::ranges_text;
 
 fn opt(x: Option<u64>) -> String {
@@ -155,7 +156,7 @@ fn aggregate_text(a: &Aggregate) -> String {
 
 /// The summary as CSV (see the module docs for the columns).
 pub fn to_csv(s: &Summary) -> String {
-    let mut o = format!("{}\n", super::CSV_HEADER);
+    let mut o = format!("{}\n", CSV_HEADER);
     for r in &s.runs {
         let file = csv_field(&r.file.display().to_string());
         let group = csv_field(&s.groups[r.group].label);
