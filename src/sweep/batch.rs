@@ -14,7 +14,8 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 
-use super::{Job, run_parallel};
+use super::jobs::Job;
+use super::pool::run_parallel;
 use crate::error::{Error, Result};
 use crate::record::{self, RecordPlan, RecordReport, ResumePlan};
 
@@ -205,7 +206,7 @@ mod tests {
     }
 
     fn jobs(n: u64) -> Vec<Job> {
-        super::super::jobs(&[System::Bandit], 0..n, None)
+        crate::sweep::jobs::jobs(&[System::Bandit], 0..n, None)
     }
 
     fn plan_in(dir: &Path, trials: u64) -> impl Fn(&Job) -> RecordPlan + Sync {
@@ -217,7 +218,7 @@ mod tests {
                 trials,
                 config: Default::default(),
             },
-            output: super::super::job_path(&dir, job),
+            output: crate::sweep::jobs::job_path(&dir, job),
             force: false,
             checkpoints: CheckpointPolicy::default(),
         }
