@@ -1,6 +1,8 @@
 //! The shape of `src/`: no cycles among the library's top-level modules,
-//! the files of `record/` layered one way, the agent knows no simulator,
-//! and no file is too long to see whole.
+//! none among the files of any module folder (its parent file, `mod.rs`
+//! or `x.rs` for `x/`, is the driver on top: no child uses it), the files
+//! of `record/` layered one way, the agent knows no simulator, and no file
+//! is too long to see whole.
 //!
 //! What went wrong before: `config` imported the agent's and the
 //! world's configs while both took their range checks from `config`;
@@ -16,6 +18,13 @@
 //! to the crate root. A folder (`src/agent/`) is one module. The binary
 //! (`src/main.rs`, `src/cli/`) is left out: it reaches the library only as
 //! `cgrail::`, from above.
+//!
+//! Inside a module folder the same is asked of its files
+//! ([`folder_graph`]), `src/cli/` included: issue #31 found children that
+//! took their types from the parent that calls them
+//! (`record/assemble/*.rs` used `super::Assembly`, `record/scan/parse.rs`
+//! `super::{DATA_END_LEN, Guess, ...}`), so no file could be read first;
+//! what they share now lies in a leaf file that both import.
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -372,62 +381,362 @@ fn module_graph(src: &Path) -> Graph {
     graph
 }
 
-/// The graph of the files and sub-folders of the folder module
-/// `src/<folder>/` (each one node, like the top-level modules): the
-/// references [`references_under`] finds, a name re-exported by the
-/// folder's `mod.rs` resolved to the module it comes from.
-fn folder_graph(src: &Path, folder: &str) -> Graph {
-    let dir = src.join(folder);
-    let root = std::fs::read_to_string(dir.join("mod.rs")).unwrap();
-    let reexports = root_reexports(&root);
-    let mut nodes = BTreeSet::new();
-    for e in std::fs::read_dir(&dir).unwrap() {
-        let p = e.unwrap().path();
-        let name = p.file_stem().unwrap().to_string_lossy().to_string();
-        if name != "mod" && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
-            nodes.insert(name);
+/// Every module folder below `src` (`src/record/`, `src/record/scan/`,
+/// `src/cli/`, ...), as its module path (`["record", "scan"]`), sorted.
+fn module_folders(src: &Path) -> Vec<Vec<String>> {
+    let mut out = Vec::new();
+    let mut stack = vec![Vec::<String>::new()];
+    while let Some(path) = stack.pop() {
+        let dir = path.iter().fold(src.to_path_buf(), |d, s| d.join(s));
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                let mut sub = path.clone();
+                sub.push(p.file_name().unwrap().to_string_lossy().to_string());
+                out.push(sub.clone());
+                stack.push(sub);
+            }
         }
     }
-    let mut graph = Graph::new();
-    for path in rust_files(&dir) {
-        let rel = path.strip_prefix(&dir).unwrap();
-        if rel == Path::new("mod.rs") {
+    out.sort();
+    out
+}
+
+/// The file that declares the folder module `dir`: `dir/mod.rs`, or
+/// `dir.rs` beside it.
+fn parent_file(dir: &Path) -> PathBuf {
+    let inside = dir.join("mod.rs");
+    if inside.exists() {
+        inside
+    } else {
+        dir.with_extension("rs")
+    }
+}
+
+/// The node of a folder graph that stands for the folder's parent file:
+/// `mod.rs`, or `scan.rs` for `src/record/scan.rs` (the children's nodes
+/// are their names, without `.rs`, so none is the same).
+fn parent_node(dir: &Path) -> String {
+    parent_file(dir)
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .to_string()
+}
+
+/// The names that a file at module depth `depth` below a folder re-exports
+/// from the folder's own children (`pub use super::damage::{Damage, X}` in
+/// `src/record/reader.rs`, `pub use reader::{..}` in `src/record/mod.rs`,
+/// at depth 0), each with the child it comes from; a re-export from
+/// anywhere else maps to `None`.
+fn child_reexports(
+    text: &str,
+    depth: usize,
+    under: &[String],
+    children: &BTreeSet<String>,
+) -> BTreeMap<String, Option<String>> {
+    let crate_path: String = std::iter::once("crate".to_string())
+        .chain(under.iter().cloned())
+        .map(|s| s + "::")
+        .collect();
+    let ups = "super::".repeat(depth);
+    reexport_sources(text)
+        .into_iter()
+        .map(|(name, from)| {
+            let rest = if let Some(r) = from.strip_prefix(crate_path.as_str()) {
+                Some(r)
+            } else if depth > 0 {
+                from.strip_prefix(ups.as_str())
+            } else {
+                Some(from.strip_prefix("self::").unwrap_or(&from))
+            };
+            let head = rest.and_then(|r| r.split("::").next()).map(str::to_string);
+            (name, head.filter(|h| children.contains(h)))
+        })
+        .collect()
+}
+
+/// Each name a `pub use` (or `pub(super)`, `pub(crate)`) statement of
+/// `text` brings in, with the path before it: `pub use super::damage::{A,
+/// B as C};` gives `A` and `C`, both from `super::damage`.
+fn reexport_sources(text: &str) -> Vec<(String, String)> {
+    let mut out = Vec::new();
+    for statement in code_only(text).split(';') {
+        let Some(at) = ["pub use ", "pub(super) use ", "pub(crate) use "]
+            .iter()
+            .filter_map(|p| statement.rfind(p).map(|i| i + p.len()))
+            .max()
+        else {
+            continue;
+        };
+        let rest: String = statement[at..]
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        let (prefix, items) = match rest.find('{') {
+            Some(b) => (
+                rest[..b].to_string(),
+                rest[b + 1..].trim_end_matches('}').to_string(),
+            ),
+            None => match rest.rfind("::") {
+                Some(c) => (rest[..c + 2].to_string(), rest[c + 2..].to_string()),
+                None => continue,
+            },
+        };
+        for item in items.split(',') {
+            let item = item.trim();
+            let name = item.split(" as ").last().unwrap().trim();
+            let name = name.rsplit("::").next().unwrap().trim();
+            let path = item.split(" as ").next().unwrap().trim();
+            let inner = path.rsplit_once("::").map_or("", |(p, _)| p);
+            if !name.is_empty() && name != "self" {
+                let from = if inner.is_empty() {
+                    prefix.clone()
+                } else {
+                    format!("{prefix}{inner}::")
+                };
+                out.push((name.to_string(), from));
+            }
+        }
+    }
+    out
+}
+
+/// The children that the parent file of a folder names as a relative
+/// path (`parse::open_chunk`, `use walk::Walk`, `self::flip::X`, `use
+/// self::{a, b::C}`), with the line of each.
+fn relative_child_references(text: &str, children: &BTreeSet<String>) -> Vec<(String, usize)> {
+    let s = code_only(text);
+    let b = s.as_bytes();
+    let line_of = |i: usize| s[..i].bytes().filter(|&c| c == b'\n').count() + 1;
+    let mut refs = Vec::new();
+    let mut i = 0;
+    while i < b.len() {
+        if !is_ident(b[i]) || (i > 0 && (is_ident(b[i - 1]) || b[i - 1] == b'$')) {
+            i += 1;
             continue;
         }
+        let id = ident_at(&s, i);
+        let after = skip_ws(&s, i + id.len());
+        let before = s[..i].trim_end();
+        let qualified = before.ends_with("::") || before.ends_with('.');
+        if !qualified && s[after..].starts_with("::") {
+            if id == "self" {
+                let j = skip_ws(&s, after + 2);
+                let heads = if b.get(j) == Some(&b'{') {
+                    group_heads(&s, j + 1)
+                } else {
+                    vec![ident_at(&s, j).to_string()]
+                };
+                for h in heads.into_iter().filter(|h| children.contains(h)) {
+                    refs.push((h, line_of(i)));
+                }
+            } else if children.contains(id) {
+                refs.push((id.to_string(), line_of(i)));
+            }
+        }
+        i += id.len();
+    }
+    refs
+}
+
+/// The children that `text` declares (`mod x;`, `pub mod x;`), with the
+/// line of each.
+fn declared_children(text: &str, children: &BTreeSet<String>) -> Vec<(String, usize)> {
+    let s = code_only(text);
+    let mut out = Vec::new();
+    for (n, line) in s.lines().enumerate() {
+        let words: Vec<&str> = line
+            .trim()
+            .trim_end_matches(';')
+            .split_whitespace()
+            .collect();
+        if line.trim().ends_with(';')
+            && words.len() >= 2
+            && words[words.len() - 2] == "mod"
+            && children.contains(words[words.len() - 1])
+        {
+            out.push((words[words.len() - 1].to_string(), n + 1));
+        }
+    }
+    out
+}
+
+/// A folder module of `src/`, read for its [`folder_graph`].
+struct Folder {
+    /// Its module path below the crate root (`["record", "scan"]`).
+    under: Vec<String>,
+    dir: PathBuf,
+    /// Its parent file's node ([`parent_node`]), path and text.
+    parent: String,
+    parent_rel: String,
+    parent_text: String,
+    /// Its children's nodes: `x` for `x.rs` and for `x/`.
+    children: BTreeSet<String>,
+    /// What the parent re-exports from its children ([`child_reexports`]).
+    parent_reexports: BTreeMap<String, Option<String>>,
+}
+
+impl Folder {
+    fn read(src: &Path, under: &[&str]) -> Folder {
+        let under: Vec<String> = under.iter().map(|s| s.to_string()).collect();
+        let dir = under.iter().fold(src.to_path_buf(), |d, s| d.join(s));
+        let mut children = BTreeSet::new();
+        for e in std::fs::read_dir(&dir).unwrap() {
+            let p = e.unwrap().path();
+            let name = p.file_stem().unwrap().to_string_lossy().to_string();
+            if name != "mod" && (p.is_dir() || p.extension().is_some_and(|x| x == "rs")) {
+                children.insert(name);
+            }
+        }
+        let parent_text = std::fs::read_to_string(parent_file(&dir)).unwrap();
+        let parent_reexports = child_reexports(&parent_text, 0, &under, &children);
+        Folder {
+            parent: parent_node(&dir),
+            parent_rel: from_root(src, &parent_file(&dir)),
+            parent_text,
+            parent_reexports,
+            children,
+            under,
+            dir,
+        }
+    }
+
+    fn under(&self) -> Vec<&str> {
+        self.under.iter().map(String::as_str).collect()
+    }
+
+    /// The text of child `c` (`c.rs`, or `c/mod.rs`).
+    fn child_text(&self, c: &str) -> String {
+        let file = self.dir.join(format!("{c}.rs"));
+        let file = if file.exists() {
+            file
+        } else {
+            self.dir.join(c).join("mod.rs")
+        };
+        std::fs::read_to_string(file).unwrap_or_default()
+    }
+
+    /// The child a name re-exported by the parent comes from: the child
+    /// the parent takes it from, and that child's own re-export from a
+    /// sibling, and so on; `None` when it is not a re-export of a child.
+    fn origin(&self, name: &str) -> Option<String> {
+        let mut at = self.parent_reexports.get(name)?.clone()?;
+        for _ in 0..self.children.len() {
+            match child_reexports(&self.child_text(&at), 1, &self.under, &self.children).get(name) {
+                Some(Some(next)) if *next != at => at = next.clone(),
+                _ => break,
+            }
+        }
+        Some(at)
+    }
+
+    /// The parent's edges: the children it names, and every child it
+    /// declares but `tests`. The parent drives every child it declares,
+    /// also where it only calls the methods that a child's `impl` block
+    /// adds to the parent's types (which no path names): so a child never
+    /// uses its parent. Its tests do.
+    fn parent_edges(&self, graph: &mut Graph) {
+        graph.entry(self.parent.clone()).or_default();
+        let named = relative_child_references(&self.parent_text, &self.children)
+            .into_iter()
+            .chain(references_under(&self.parent_text, 0, &self.under()))
+            .map(|(name, line)| (name, format!("{}:{line}", self.parent_rel)));
+        let declared = declared_children(&self.parent_text, &self.children)
+            .into_iter()
+            .filter(|(name, _)| name != "tests")
+            .map(|(name, line)| {
+                let at = format!("{}:{line} (mod {name})", self.parent_rel);
+                (name, at)
+            });
+        for (name, at) in named.chain(declared) {
+            if self.children.contains(&name) {
+                add_edge(graph, &self.parent, name, at);
+            }
+        }
+    }
+
+    /// The edges of the child file at `path` (below [`Folder::dir`]).
+    fn child_edges(&self, src: &Path, graph: &mut Graph, path: &Path) {
+        let rel = path.strip_prefix(&self.dir).unwrap();
         let node = rel
             .components()
             .next()
             .unwrap()
             .as_os_str()
-            .to_string_lossy()
-            .trim_end_matches(".rs")
-            .to_string();
+            .to_string_lossy();
+        let node = node.trim_end_matches(".rs").to_string();
         graph.entry(node.clone()).or_default();
-        let text = std::fs::read_to_string(&path).unwrap();
-        for (name, line) in references_under(&text, file_depth(rel), &[folder]) {
-            let target = if nodes.contains(&name) {
+        let text = std::fs::read_to_string(path).unwrap();
+        for (name, line) in references_under(&text, file_depth(rel), &self.under()) {
+            let target = if self.children.contains(&name) {
                 name.clone()
-            } else if let Some(m) = reexports.get(&name) {
-                m.clone()
-            } else if name == "self" {
-                continue;
             } else {
-                panic!(
-                    "src/{folder}/{}:{line}: `{name}` in {folder}/ is neither a file of it nor \
-                     a re-export of its mod.rs; teach tests/modules.rs what it is",
-                    rel.display()
-                );
+                self.origin(&name).unwrap_or_else(|| self.parent.clone())
             };
-            if target != node {
-                graph
-                    .entry(node.clone())
-                    .or_default()
-                    .entry(target)
-                    .or_insert_with(|| format!("src/{folder}/{}:{line}", rel.display()));
-            }
+            add_edge(
+                graph,
+                &node,
+                target,
+                format!("{}:{line}", from_root(src, path)),
+            );
+        }
+    }
+}
+
+/// `path` (below `src`) as the repository names it: `src/record/scan.rs`.
+fn from_root(src: &Path, path: &Path) -> String {
+    path.strip_prefix(src.parent().unwrap())
+        .unwrap()
+        .display()
+        .to_string()
+}
+
+/// The edge `from -> to` first seen `at`, unless it is a loop.
+fn add_edge(graph: &mut Graph, from: &str, to: String, at: String) {
+    if to != from {
+        graph
+            .entry(from.to_string())
+            .or_default()
+            .entry(to)
+            .or_insert(at);
+    }
+}
+
+/// The graph of the files of the folder module `src/<under...>/`: one
+/// node for its parent file (`mod.rs`, or `scan.rs` for `src/record/scan/`:
+/// see [`parent_node`]) and one for each child file or sub-folder (a
+/// child `x.rs` and its folder `x/` are one node, `x`). A child references
+/// what [`references_under`] finds, a name re-exported by the parent
+/// resolved to the child it comes from ([`Folder::origin`]), anything else
+/// the parent holds or imports (and `super::*`) to the parent; the parent
+/// references the children it names ([`relative_child_references`], and
+/// `crate::` paths into the folder) and every child it declares but
+/// `tests` ([`declared_children`]).
+fn folder_graph(src: &Path, under: &[&str]) -> Graph {
+    let folder = Folder::read(src, under);
+    let mut graph = Graph::new();
+    folder.parent_edges(&mut graph);
+    for path in rust_files(&folder.dir) {
+        if path != parent_file(&folder.dir) {
+            folder.child_edges(src, &mut graph, &path);
         }
     }
     graph
+}
+
+/// The file (or folder) of `src/<under...>/` that a node of its
+/// [`folder_graph`] stands for.
+fn node_file(src: &Path, under: &[String], node: &str) -> String {
+    let dir = under.iter().fold(src.to_path_buf(), |d, s| d.join(s));
+    let path = if node.ends_with(".rs") {
+        parent_file(&dir)
+    } else if dir.join(format!("{node}.rs")).exists() {
+        dir.join(format!("{node}.rs"))
+    } else {
+        dir.join(node).join("")
+    };
+    from_root(src, &path)
 }
 
 /// A cycle of `graph` (its modules in order, the first repeated at the
@@ -649,7 +958,7 @@ const RECORD_LAYERS: [&str; 13] = [
 
 #[test]
 fn the_files_of_record_are_layered_one_way() {
-    let graph = folder_graph(&src(), "record");
+    let graph = folder_graph(&src(), &["record"]);
     // The scanner sees the real folder: edges that must exist do.
     for (from, to) in [
         ("reader", "assemble"),
@@ -670,7 +979,8 @@ fn the_files_of_record_are_layered_one_way() {
         );
     }
     let layer = |m: &str| RECORD_LAYERS.iter().position(|x| *x == m);
-    for (m, uses) in &graph {
+    // `mod.rs` is the driver on top (it re-exports); no file uses it.
+    for (m, uses) in graph.iter().filter(|(m, _)| *m != "mod.rs") {
         let Some(i) = layer(m) else {
             panic!("src/record/{m} is in no layer: place it in RECORD_LAYERS");
         };
@@ -681,6 +991,68 @@ fn the_files_of_record_are_layered_one_way() {
             );
         }
     }
+}
+
+#[test]
+fn no_module_folder_has_files_that_use_each_other_in_a_circle() {
+    let src = src();
+    let folders = module_folders(&src);
+    // The walk sees the real tree, and the scanner its real edges: a
+    // parent's relative path to a child, a child's `super::` to a sibling
+    // and to the parent, a name the parent re-exports resolved to its
+    // child, and a sub-folder as one node.
+    for f in [
+        &["record"][..],
+        &["record", "scan"],
+        &["cli"],
+        &["agent", "expert"],
+    ] {
+        assert!(
+            folders.iter().any(|x| x == f),
+            "{f:?} not found: the walk is broken"
+        );
+    }
+    for (under, from, to) in [
+        (&["record", "scan"][..], "scan.rs", "parse"),
+        (&["record", "scan"], "walk", "parse"),
+        (&["record", "scan"], "tests", "scan.rs"),
+        (&["record"], "mod.rs", "reader"),
+        (&["record"], "reader", "assemble"),
+        (&["agent"], "mod.rs", "trial"),
+        (&["agent"], "trial", "expert"),
+        (&["agent"], "tests", "mod.rs"),
+    ] {
+        let graph = folder_graph(&src, under);
+        assert!(
+            graph.get(from).is_some_and(|e| e.contains_key(to)),
+            "{under:?}: {from} -> {to} not found: the scanner is broken ({graph:?})"
+        );
+    }
+    let mut circles = Vec::new();
+    for under in &folders {
+        let refs: Vec<&str> = under.iter().map(String::as_str).collect();
+        let graph = folder_graph(&src, &refs);
+        if let Some(cycle) = find_cycle(&graph) {
+            let steps: Vec<String> = cycle
+                .windows(2)
+                .map(|w| {
+                    format!(
+                        "  {} -> {} ({})",
+                        node_file(&src, under, &w[0]),
+                        node_file(&src, under, &w[1]),
+                        graph[&w[0]][&w[1]]
+                    )
+                })
+                .collect();
+            circles.push(format!("src/{}/:\n{}", under.join("/"), steps.join("\n")));
+        }
+    }
+    assert!(
+        circles.is_empty(),
+        "files of one module folder use each other in a circle (move what they share \
+         into a leaf file that both import; the parent file is the driver on top):\n{}",
+        circles.join("\n")
+    );
 }
 
 #[test]
