@@ -26,7 +26,6 @@ pub mod claims;
 pub mod compare;
 pub mod config;
 pub mod diff;
-pub mod doctor;
 pub mod error;
 pub mod eval;
 pub mod experiment;

@@ -49,7 +49,9 @@ pub use crate::compare::{CONTEXT_TRIALS, describe};
 mod outside;
 mod report;
 
-pub use report::{CHECKPOINT_FOUND, Divergence, EarlierVersion, ReplayPlan, ReplayReport, Status};
+pub use crate::record::restore::CHECKPOINT_FOUND;
+use crate::record::restore::{plain, restore_checkpoint};
+pub use report::{Divergence, EarlierVersion, ReplayPlan, ReplayReport, Status};
 use report::{missing_of, range_of, verdict};
 
 /// Replay `plan`; `progress(done, total)` is called after every trial.
@@ -255,43 +257,6 @@ fn checkpoint_differs(rec: &Recording, c: &Checkpoint, exp: &Experiment) -> Opti
             c.trials
         ),
     })
-}
-
-/// An error's message without the file name (the caller names the file).
-fn plain(e: Error) -> String {
-    match e {
-        Error::Format { message, .. } => message,
-        other => other.to_string(),
-    }
-}
-
-/// Restore checkpoint `c` of `rec`: the experiment, or why it is not
-/// usable although its CRC matched: it does not decompress or decode, it
-/// restores another trial, or its state digest is not the one the intact
-/// record of its last trial holds.
-pub fn restore_checkpoint(rec: &Recording, c: &Checkpoint) -> Result<Experiment, String> {
-    let exp = rec
-        .checkpoint_state(c)
-        .and_then(|st| Experiment::restore(&rec.header.spec, &st))
-        .map_err(|e| format!("{CHECKPOINT_FOUND} it does not restore: {}", plain(e)))?;
-    if exp.next_trial_index() != c.trials {
-        return Err(format!(
-            "{CHECKPOINT_FOUND} it restores trial {}",
-            exp.next_trial_index()
-        ));
-    }
-    if let Some(r) = c.trials.checked_sub(1).and_then(|t| rec.record(t))
-        && r.state_digest != exp.state_digest()
-    {
-        return Err(format!(
-            "{CHECKPOINT_FOUND} its state digest {:016x} is not the one trial {} recorded \
-             ({:016x}): the checkpoint was altered",
-            exp.state_digest(),
-            r.trial,
-            r.state_digest
-        ));
-    }
-    Ok(exp)
 }
 
 /// An experiment positioned at the latest usable checkpoint at or before

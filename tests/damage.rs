@@ -285,7 +285,7 @@ fn one_flipped_bit_anywhere_loses_nothing_intact_is_never_verified_and_repairs_e
             replays += 1;
         }
         // Doctor names the damaged part: a damage entry holds the offset.
-        let d = cgrail::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
+        let d = cgrail::record::doctor::doctor_bytes(Path::new("damaged.mcap"), &b);
         assert!(!d.intact, "{what}: doctor says intact");
         let named = d.damage.iter().find(|x| {
             x.part != record::PartName::DataSection
@@ -361,7 +361,7 @@ fn a_cut_at_every_record_boundary_and_mid_record_keeps_every_whole_record() {
         )
         .unwrap();
         assert_eq!(rep.status, Status::Incomplete, "{what}");
-        let d = cgrail::doctor::doctor_bytes(Path::new("cut.mcap"), b);
+        let d = cgrail::record::doctor::doctor_bytes(Path::new("cut.mcap"), b);
         assert!(!d.intact, "{what}");
         // Repair completes it into the original bytes.
         // (A cut inside the metadata loses the provenance record: repair refuses.)
@@ -464,7 +464,7 @@ proptest::proptest! {
             let lost: u64 = r.lost.iter().map(|l| l.to - l.from).sum();
             proptest::prop_assert_eq!(lost + r.trials(), r.expected);
         }
-        let _ = cgrail::doctor::doctor_bytes(Path::new("fuzzed.mcap"), &b);
+        let _ = cgrail::record::doctor::doctor_bytes(Path::new("fuzzed.mcap"), &b);
     }
 }
 
@@ -832,7 +832,7 @@ fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_cont
     b[at + 9] ^= 0b11;
     let name = format!("chunk (trials {}..{})", holds.start, holds.end);
 
-    let d = cgrail::doctor::doctor_bytes(Path::new("bad.mcap"), &b);
+    let d = cgrail::record::doctor::doctor_bytes(Path::new("bad.mcap"), &b);
     let regions: Vec<&str> = d
         .regions
         .iter()
@@ -842,7 +842,7 @@ fn issue_31_a_chunk_with_a_damaged_start_time_has_one_name_from_its_checked_cont
     assert_eq!(regions, [name.as_str()], "the regions table");
     let damage: Vec<String> = d.damage.iter().map(|x| x.part.to_string()).collect();
     assert_eq!(damage, [name.as_str()], "the damage list");
-    let text = cgrail::doctor::to_text(&d);
+    let text = cgrail::record::doctor::to_text(&d);
     assert_eq!(text.matches(&name).count(), 2, "{text}");
     let flipped = holds.start ^ 0b11;
     assert!(
@@ -949,7 +949,7 @@ fn issue_31_a_summary_or_header_that_does_not_describe_the_data_is_damage() {
             "its profile is ''",
         ),
     ] {
-        let d = cgrail::doctor::doctor_bytes(Path::new("bad.mcap"), b);
+        let d = cgrail::record::doctor::doctor_bytes(Path::new("bad.mcap"), b);
         assert!(!d.intact, "{what}: doctor says intact");
         let named: Vec<String> = d.damage.iter().map(|x| x.part.to_string()).collect();
         assert_eq!(named, parts, "{what}");

@@ -940,7 +940,7 @@ fn the_agent_knows_no_simulator() {
 /// before it (the reading order of the folder). Issue #31: they imported
 /// each other in circles (reader <-> index, reader <-> checkpoint, and
 /// scan -> caps -> writer -> reader -> scan), so none could be read alone.
-const RECORD_LAYERS: [&str; 13] = [
+const RECORD_LAYERS: [&str; 15] = [
     "open_trial", // an outside agent's trial record
     "schema",     // names, versions, the record schemas, the header
     "caps",       // what the writer can write, derived from the schema
@@ -950,6 +950,8 @@ const RECORD_LAYERS: [&str; 13] = [
     "assemble",   // the reading rules
     "index",      // a recording read for streaming
     "reader",     // a recording read whole
+    "restore",    // a checkpoint restored, checked
+    "doctor",     // `doctor`: what is intact and what is damaged
     "writer",     // the MCAP writer
     "outside",    // recording an outside agent
     "recorder",   // `record`, `record --resume`
@@ -966,6 +968,8 @@ fn the_files_of_record_are_layered_one_way() {
         ("damage", "scan"),
         ("scan", "caps"),
         ("repair", "writer"),
+        ("doctor", "restore"),
+        ("restore", "reader"),
     ] {
         assert!(
             graph.get(from).is_some_and(|e| e.contains_key(to)),

@@ -1,4 +1,4 @@
-//! `cgrail doctor`: arguments -> [`cgrail::doctor::DoctorReport`].
+//! `cgrail doctor`: arguments -> [`cgrail::record::doctor::DoctorReport`].
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -29,11 +29,11 @@ pub struct DoctorArgs {
 
 /// Run `cgrail doctor`.
 pub fn run(args: DoctorArgs) -> anyhow::Result<ExitCode> {
-    let report = cgrail::doctor::doctor(&args.file)?;
+    let report = cgrail::record::doctor::doctor(&args.file)?;
     if args.json || args.format == super::policy::ReportFormat::Json {
-        println!("{}", cgrail::doctor::to_json(&report));
+        println!("{}", cgrail::record::doctor::to_json(&report));
     } else {
-        print!("{}", cgrail::doctor::to_text(&report));
+        print!("{}", cgrail::record::doctor::to_text(&report));
     }
     Ok(if report.intact {
         ExitCode::SUCCESS

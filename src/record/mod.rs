@@ -1,5 +1,6 @@
 //! Recordings: the versioned record schema, the MCAP writer and reader,
-//! checkpoints, and the `record` / `record --resume` runs.
+//! checkpoints, the `record` / `record --resume` runs, and what can be done
+//! with a damaged recording ([`doctor`], [`repair()`]).
 //!
 //! # The file
 //!
@@ -42,10 +43,11 @@
 //! record by record, checking every CRC and finding its way past damage,
 //! [`reader`] keeps every intact trial and checkpoint and lists what is
 //! lost ([`damage`], which also names every region of the file), by rules
-//! it shares with [`index`] (`record/assemble.rs`, a short driver over
+//! it shares with [`index`] (`record/assemble/`, a short driver over
 //! named stages), [`index`] reads the same trials back one chunk at a
-//! time (for streaming them), and [`repair()`] rebuilds the original bytes
-//! by re-execution.
+//! time (for streaming them), [`doctor`] reports what is intact and what
+//! is damaged (with every checkpoint restored, checked, by [`restore`]),
+//! and [`repair()`] rebuilds the original bytes by re-execution.
 //!
 //! Postcard is not an MCAP encoding that viewers know, so `cgrail export`
 //! ([`crate::export::foxglove`]) writes a JSON copy for Foxglove and other
@@ -57,7 +59,9 @@
 //! only those before it; `tests/modules.rs` checks it): `open_trial` (an
 //! outside agent's trial record), [`schema`], [`caps`], [`scan`],
 //! [`damage`], [`checkpoint`], `assemble` (the reading rules), [`index`],
-//! [`reader`], [`writer`], [`outside`], [`recorder`], [`repair()`].
+//! [`reader`], [`restore`] (a checkpoint restored, checked), [`doctor`],
+//! [`writer`], [`outside`], [`recorder`], [`repair()`]. This file only
+//! declares and re-exports them.
 //!
 //! # Design
 //!
@@ -70,12 +74,14 @@ mod assemble;
 pub mod caps;
 pub mod checkpoint;
 pub mod damage;
+pub mod doctor;
 pub mod index;
 mod open_trial;
 pub mod outside;
 pub mod reader;
 pub mod recorder;
 pub mod repair;
+pub mod restore;
 pub mod scan;
 pub mod schema;
 pub mod writer;

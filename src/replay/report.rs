@@ -11,6 +11,7 @@ use crate::compare::FieldDifference;
 use crate::error::{Error, Result};
 use crate::experiment::TrialRecord;
 use crate::record::reader::ranges_text;
+use crate::record::restore::CHECKPOINT_FOUND;
 use crate::record::{Damage, TrialRange};
 
 /// What `cgrail replay` should do.
@@ -163,10 +164,6 @@ impl ReplayReport {
         )
     }
 }
-
-/// How the message of a checkpoint found damaged by re-execution (its CRC
-/// matched) starts.
-pub const CHECKPOINT_FOUND: &str = "its CRC matches but";
 
 /// The trial range `from..to` that `plan` asks of a recording of `total`
 /// trials at `path`, checked.

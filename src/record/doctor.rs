@@ -246,7 +246,7 @@ impl DoctorReport {
     fn check_checkpoints(&mut self, rec: &Recording) -> Vec<Damage> {
         let mut unusable = Vec::new();
         for c in &rec.checkpoints {
-            match crate::replay::restore_checkpoint(rec, c) {
+            match crate::record::restore::restore_checkpoint(rec, c) {
                 Ok(_) => self.usable_checkpoints.push(c.trials),
                 Err(why) => {
                     self.unusable_checkpoints
