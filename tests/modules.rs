@@ -915,6 +915,69 @@ fn the_library_modules_form_no_cycle() {
     }
 }
 
+/// The modules that `lib`'s doc lists, in order, with the line of each:
+/// the `` [`x`] `` that starts each of its `//! - ` items.
+fn documented_modules(lib: &str) -> Vec<(String, usize)> {
+    lib.lines()
+        .enumerate()
+        .filter_map(|(n, line)| {
+            let rest = line.strip_prefix("//! - [`")?;
+            let name = &rest[..rest.find("`]")?];
+            Some((name.to_string(), n + 1))
+        })
+        .collect()
+}
+
+/// The modules that `lib` declares `pub mod`.
+fn public_modules(lib: &str) -> BTreeSet<String> {
+    code_only(lib)
+        .lines()
+        .filter_map(|l| l.trim().strip_prefix("pub mod ")?.strip_suffix(';'))
+        .map(|m| m.trim().to_string())
+        .collect()
+}
+
+#[test]
+fn the_crate_doc_names_every_module_lowest_first() {
+    let lib = std::fs::read_to_string(src().join("lib.rs")).unwrap();
+    let listed = documented_modules(&lib);
+    let public = public_modules(&lib);
+    assert!(
+        public.contains("record") && public.contains("agent"),
+        "{public:?}"
+    );
+    let names: BTreeSet<String> = listed.iter().map(|(m, _)| m.clone()).collect();
+    let missing: Vec<&String> = public.difference(&names).collect();
+    let unknown: Vec<&String> = names.difference(&public).collect();
+    assert!(
+        missing.is_empty() && unknown.is_empty() && names.len() == listed.len(),
+        "src/lib.rs's doc must list every `pub mod` once, one `//! - [`x`]: ...` item each \
+         (missing: {missing:?}; not a module: {unknown:?}; listed: {listed:?})"
+    );
+    let at = |m: &str| {
+        listed
+            .iter()
+            .find(|(x, _)| x == m)
+            .map(|(_, l)| *l)
+            .unwrap()
+    };
+    let graph = module_graph(&src());
+    for (m, uses) in &graph {
+        if !public.contains(m) {
+            continue;
+        }
+        for (u, here) in uses {
+            assert!(
+                at(u) < at(m),
+                "src/lib.rs's doc lists `{m}` (line {}) before `{u}` (line {}), which it uses \
+                 ({here}): list the modules lowest layer first",
+                at(m),
+                at(u)
+            );
+        }
+    }
+}
+
 #[test]
 fn the_agent_knows_no_simulator() {
     let graph = module_graph(&src());
