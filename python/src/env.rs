@@ -587,7 +587,10 @@ impl Worlds {
     #[pyo3(signature = (n, goal=None, arm="left", context=None, config_file=None,
                         config_json=None, change_map=false, timeout_truncates=false,
                         threads=Some(1), time_limit=None, config_toml=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one parameter per argument of its Python signature (`#[pyo3(signature)]` above)"
+    )]
     fn new(
         py: Python<'_>,
         n: usize,

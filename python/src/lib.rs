@@ -217,7 +217,10 @@ fn check_output(out: &Path, force: bool) -> PyResult<()> {
 #[pyfunction]
 #[pyo3(signature = (system, seed, trials, out=None, config_file=None, config_json=None,
                     force=false, checkpoint_every=None, checkpoint_budget_mb=None, progress=None))]
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one parameter per argument of its Python signature (`#[pyo3(signature)]` above)"
+)]
 fn run(
     py: Python<'_>,
     system: &str,
@@ -383,7 +386,10 @@ fn diff(py: Python<'_>, a: PathBuf, b: PathBuf) -> PyResult<(String, Vec<String>
 /// warning of a partial evaluation.
 #[pyfunction]
 #[pyo3(signature = (path, at=None, checkpoints=false, episodes=None, noise="agent", partial=false, threads=0))]
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one parameter per argument of its Python signature (`#[pyo3(signature)]` above)"
+)]
 fn eval(
     py: Python<'_>,
     path: PathBuf,

@@ -23,6 +23,27 @@ type ResetOut<'py> = (
     u64,
 );
 
+/// What [`OpenWorld::step`] returns: joints, lit spheres, reward, ended,
+/// timeout, arm, sphere, obstacle, steps, the packed change map (or
+/// `None`), digest.
+type StepOut<'py> = (
+    Bound<'py, PyArray2<f64>>,
+    Bound<'py, PyArray1<i8>>,
+    f64,
+    bool,
+    bool,
+    i8,
+    i8,
+    i8,
+    u32,
+    Option<Bound<'py, PyArray2<u8>>>,
+    u64,
+);
+
+/// One episode of [`open_reference`]: context, steps, reward of the last
+/// step, arm, sphere, obstacle, digest.
+type ReferenceEpisode = (u16, u32, f64, i8, i8, i8, u64);
+
 /// One open-ended world (see the module doc), recording its episodes
 /// when asked ([`OpenWorld::record_to`]).
 #[pyclass(module = "cgrail._cgrail")]
@@ -282,24 +303,11 @@ impl OpenWorld {
     /// nothing was touched; `change` is the camera's change map, packed
     /// (uint8 (60, 10), `crate::image`), on the step that lights a sphere.
     /// A step after the episode ended is a `RuntimeError`.
-    #[allow(clippy::type_complexity)]
     fn step<'py>(
         &mut self,
         py: Python<'py>,
         commands: PyReadonlyArray2<'py, f32>,
-    ) -> PyResult<(
-        Bound<'py, PyArray2<f64>>,
-        Bound<'py, PyArray1<i8>>,
-        f64,
-        bool,
-        bool,
-        i8,
-        i8,
-        i8,
-        u32,
-        Option<Bound<'py, PyArray2<u8>>>,
-        u64,
-    )> {
+    ) -> PyResult<StepOut<'py>> {
         let a = commands.as_array();
         if a.shape() != [2, 4] {
             return Err(PyValueError::new_err(format!(
@@ -367,13 +375,12 @@ fn reference_commands(e: u32, k: u32) -> [[f32; 4]; 2] {
 /// sphere, obstacle, digest)`.
 #[pyfunction]
 #[pyo3(signature = (seed, episodes, config_file=None, config_json=None))]
-#[allow(clippy::type_complexity)]
 pub fn open_reference(
     seed: u64,
     episodes: u32,
     config_file: Option<std::path::PathBuf>,
     config_json: Option<String>,
-) -> PyResult<Vec<(u16, u32, f64, i8, i8, i8, u64)>> {
+) -> PyResult<Vec<ReferenceEpisode>> {
     let config = crate::config(config_file, config_json).map_err(crate::py_err)?;
     let mut env = OpenEnded::new(&config, seed).map_err(crate::py_err)?;
     let mut out = Vec::new();
@@ -419,7 +426,10 @@ pub fn open_reference(
 /// the type and shape); the `cgrail-eval/1` document as JSON text.
 #[pyfunction]
 #[pyo3(signature = (policy, episodes, batch, trials, name, config_file=None, config_json=None))]
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "one parameter per argument of its Python signature (`#[pyo3(signature)]` above)"
+)]
 pub fn evaluate_policy(
     py: Python<'_>,
     policy: Bound<'_, PyAny>,

@@ -335,7 +335,10 @@ impl OpenWorlds {
     #[new]
     #[pyo3(signature = (n, config_file=None, config_json=None, goal=None, change_map=false,
                         timeout_truncates=false, threads=Some(1), time_limit=None))]
-    #[allow(clippy::too_many_arguments)]
+    #[allow(
+        clippy::too_many_arguments,
+        reason = "one parameter per argument of its Python signature (`#[pyo3(signature)]` above)"
+    )]
     fn new(
         n: usize,
         config_file: Option<std::path::PathBuf>,
