@@ -16,7 +16,7 @@ pub struct ClaimsPlan {
     /// Judge the first this many trials of each (`None`: all the recordings
     /// hold, which must then be the same for all).
     pub trials: Option<u64>,
-    /// Trials between two curve points ([`DEFAULT_EVERY`]).
+    /// Trials between two curve points ([`DEFAULT_EVERY`](super::DEFAULT_EVERY)).
     pub every: u64,
     /// Worker threads (0: one per core).
     pub threads: usize,

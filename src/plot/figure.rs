@@ -32,7 +32,7 @@ pub struct PlotOptions {
     pub log_trials: bool,
 }
 
-/// One panel of [`learning_curves_svg`]: a group of runs with the same
+/// One panel of [`learning_curves_svg`](super::learning_curves_svg): a group of runs with the same
 /// system and settings.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Panel {

@@ -36,7 +36,7 @@ pub struct GoalSummary {
     /// Performance after the last trial.
     pub final_performance: f64,
     /// Trials until performance reached 0.5 and held it for 1,000 trials
-    /// ([`metrics::trials_to_reach`]; `None`: never).
+    /// ([`crate::metrics::trials_to_reach`]; `None`: never).
     pub trials_to_0_5: Option<u64>,
     /// Trials until performance reached 0.9 and held it for 1,000 trials
     /// (`None`: never).
