@@ -3,7 +3,8 @@
 
 use std::path::{Path, PathBuf};
 
-use super::{RunSummary, Table, seeds_text, summarise, table};
+use super::run::{RunSummary, summarise};
+use super::table::{Table, seeds_text, table};
 use crate::agent::System;
 use crate::error::{Error, Result};
 
@@ -15,7 +16,7 @@ pub struct ClaimsPlan {
     /// Judge the first this many trials of each (`None`: all the recordings
     /// hold, which must then be the same for all).
     pub trials: Option<u64>,
-    /// Trials between two curve points ([`DEFAULT_EVERY`]).
+    /// Trials between two curve points ([`DEFAULT_EVERY`](super::DEFAULT_EVERY)).
     pub every: u64,
     /// Worker threads (0: one per core).
     pub threads: usize,
