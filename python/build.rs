@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-#[allow(dead_code)] // its `main` is the root package's build script
+#[allow(dead_code, reason = "its `main` is the root package's build script")]
 #[path = "../build.rs"]
 mod root;
 

@@ -152,7 +152,11 @@ pub fn evaluate_with_progress(
 
 /// Run the episodes of goal `g` in context `x`; also says whether the
 /// goal-context is unseen.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "what every pair shares (agent, world, steps, blank expert, options) and the \
+              pair itself (goal, context, its stream), passed as the parallel loop has them"
+)]
 fn run_pair(
     agent: &Agent<ChangeMap>,
     world: &World,

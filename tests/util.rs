@@ -3,7 +3,10 @@
 //! recordings (`record`), temporary folders, and the one way a test skips
 //! when a tool it needs is missing ([`Tool`]).
 
-#![allow(dead_code)]
+#![allow(
+    dead_code,
+    reason = "each test module uses some of the helpers, none uses all"
+)]
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

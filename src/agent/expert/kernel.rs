@@ -322,7 +322,11 @@ pub fn dots(w: [&[f64; UNITS]; ROWS], y: &[f64; UNITS]) -> [f64; ROWS] {
 
 /// Critic `+= gc y`, actor output `j` `+= ga_j y`; with `yn`, the five
 /// updated dot products at `yn` go to `dots` (critic first), at `level`.
-#[allow(clippy::too_many_arguments)]
+#[allow(
+    clippy::too_many_arguments,
+    reason = "each level's kernel borrows the critic and actor rows, their gradients and \
+              both activations apart; a struct would only carry them into one call"
+)]
 pub fn update_at(
     level: Level,
     critic: &mut [f64],
