@@ -11,6 +11,12 @@
 //! one whose damage stops the request ([`Error::Damaged`]), a parameter out of
 //! range ([`Error::Parameter`]).
 //!
+//! The kinds carry their numbers as fields, as the `mcap` crate's errors do
+//! (mcap 0.26, `McapError`: `#[error("Chunk CRC failed (expected
+//! {saved:08X}, got {calculated:08X})")] BadChunkCrc { saved: u32,
+//! calculated: u32 }`): [`Error::OtherVersion`] holds the file's format
+//! version and the range this build reads, and words its advice from them.
+//!
 //! A message never names an option of the call that failed: the library
 //! does not know whether it was a flag, a keyword or a field. It names the
 //! parameter as the library does (`episodes`) or says what to ask for

@@ -257,10 +257,11 @@ pub fn probe(
 /// [`probe`], calling `progress(done, total)` as its jobs (exploration
 /// chunks, reaches, threshold-expert levels) finish, from worker threads.
 ///
-/// The stages, in order: (a) untrained exploration per arm
-/// ([`Probe::explore`]), (b) the constant-command reaches, graded in every
-/// local setting ([`Probe::reaches`]), then per sphere what those give
-/// ([`Probe::sphere`]: b(c), B, the threshold expert), and the verdicts.
+/// The stages, in order (each a method of the private `Probe`): (a)
+/// untrained exploration per arm (`Probe::explore`), (b) the
+/// constant-command reaches, graded in every local setting
+/// (`Probe::reaches`), then per sphere what those give (`Probe::sphere`:
+/// b(c), B, the threshold expert), and the verdicts.
 pub fn probe_with_progress(
     world_cfg: &WorldConfig,
     agent: &AgentConfig,

@@ -34,7 +34,7 @@ impl Checkpoint {
 
     /// The postcard state, ready for [`crate::experiment::Experiment::restore`],
     /// of a checkpoint cgrail just wrote. One read from a file goes through
-    /// [`Recording::checkpoint_state`], which caps its size.
+    /// [`crate::record::Recording::checkpoint_state`], which caps its size.
     pub fn state(&self, path: &Path) -> Result<Vec<u8>> {
         self.state_within(path, 1 << 30)
     }

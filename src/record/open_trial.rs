@@ -142,10 +142,10 @@ pub struct OpenTrial {
     /// without one).
     pub reward: f64,
     /// Both arms' commands at every step, exactly as given to
-    /// [`OpenEnded::step`] (`[left, right]`, each pitch, roll, yaw, elbow).
+    /// [`crate::open::OpenEnded::step`] (`[left, right]`, each pitch, roll, yaw, elbow).
     pub commands: CommandLog,
     /// The chained world-state digest after its last step
-    /// ([`OpenEnded::digest`]).
+    /// ([`crate::open::OpenEnded::digest`]).
     pub digest: u64,
     /// The agent's own fields, opaque to cgrail (at most
     /// [`MAX_FIELDS_BYTES`]).
