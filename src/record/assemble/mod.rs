@@ -22,6 +22,13 @@
 //! [`Assembly`] itself lies in `state.rs`, below this driver and below
 //! the stages of `damage.rs` and `summary.rs`; `trials.rs` reads a chunk's
 //! trials. None of them uses this file.
+//!
+//! The shape is ripgrep's searcher core (`crates/searcher/src/searcher/core.rs`):
+//! one struct holds the loop's state in fields (`pub struct Core<'s, M: 's,
+//! S> { config, matcher, searcher, sink, binary, pos, absolute_byte_offset,
+//! ... }`), and each step is a short method on it (`match_by_line`, `roll`,
+//! `detect_binary`). The stages in files of their own under the type's
+//! folder follow rapier's `physics_pipeline`.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
