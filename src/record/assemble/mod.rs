@@ -27,8 +27,10 @@
 //! one struct holds the loop's state in fields (`pub struct Core<'s, M: 's,
 //! S> { config, matcher, searcher, sink, binary, pos, absolute_byte_offset,
 //! ... }`), and each step is a short method on it (`match_by_line`, `roll`,
-//! `detect_binary`). The stages in files of their own under the type's
-//! folder follow rapier's `physics_pipeline`.
+//! `detect_binary`). Stages in files of their own under the type's folder,
+//! adding their methods to it, follow rapier's physics pipeline, whose step
+//! calls stages such as `pub(super) fn
+//! build_islands_and_solve_velocity_constraints(&mut self, ...)`.
 
 use std::collections::BTreeMap;
 use std::ops::Range;
