@@ -453,3 +453,162 @@ fn what_needs_the_agent_is_refused_or_skipped_saying_why() {
     assert!(stderr.contains("no eval curve"), "{stderr}");
     assert!(std::fs::read_to_string(&plot).unwrap().contains("sweep"));
 }
+
+/// A recorder's file is written by a thread of its own (`Recorder::create`)
+/// or on the agent's (`Recorder::on`): the same bytes either way, also when
+/// several files are closed at once (`begin_finish`, then `finish`); the
+/// thread keeps at most `WRITE_QUEUE_TRIALS` trials waiting.
+#[test]
+fn the_writer_thread_writes_the_bytes_the_agents_thread_writes() {
+    use cgrail::open::OpenEnded;
+    use cgrail::record::outside::{WRITE_QUEUE_TRIALS, header};
+    let d = TempDir::new("outside-writer-thread");
+    let cfg = Config::default();
+    let episodes = 3 * WRITE_QUEUE_TRIALS as u64;
+    let drive = |r: &mut Recorder<_>| {
+        for k in 0..episodes {
+            r.reset(Reset {
+                context: None,
+                goal: Some((k % 3) as u8),
+            })
+            .unwrap();
+            for s in 0..(20 + k) {
+                let a = s as f64 / 50.0 - 0.5;
+                if r.step(&[[a, 0.1, -a, 0.3], [0.2, a, 0.0, -0.1]])
+                    .unwrap()
+                    .end
+                    .is_some()
+                {
+                    break;
+                }
+            }
+        }
+    };
+    // On the agent's thread.
+    let here_path = d.path("here.mcap");
+    let mut here = Recorder::on(
+        std::io::BufWriter::new(std::fs::File::create(&here_path).unwrap()),
+        &here_path,
+        header("writer", &cfg, 4).unwrap(),
+        OpenEnded::new(&cfg, 4).unwrap(),
+    )
+    .unwrap();
+    drive(&mut here);
+    assert_eq!(here.finish().unwrap(), episodes);
+    // Two files on writer threads, closed side by side.
+    let paths = [d.path("a.mcap"), d.path("b.mcap")];
+    let mut rs: Vec<Recorder> = paths
+        .iter()
+        .map(|p| Recorder::create(p, "writer", &cfg, 4, false).unwrap())
+        .collect();
+    for r in &mut rs {
+        drive(r);
+        assert_eq!(
+            r.trials_written(),
+            episodes - 1,
+            "the episode under way is not yet written"
+        );
+    }
+    for r in &mut rs {
+        r.begin_finish().unwrap();
+    }
+    for r in &mut rs {
+        assert_eq!(r.finish().unwrap(), episodes);
+        assert!(!r.is_open());
+    }
+    drop(rs);
+    let a = std::fs::read(&paths[0]).unwrap();
+    assert_eq!(a, std::fs::read(&paths[1]).unwrap());
+    drop(here);
+    assert_eq!(
+        a,
+        std::fs::read(&here_path).unwrap(),
+        "a writer thread changed the bytes"
+    );
+    let (code, stdout, stderr) = out(cgrail().arg("replay").arg(&paths[0]));
+    assert_eq!(code, 0, "{stdout}{stderr}");
+}
+
+/// Writes into memory, and fails once it holds `room` bytes (a full disk).
+struct Full {
+    bytes: std::io::Cursor<Vec<u8>>,
+    room: usize,
+}
+
+impl std::io::Write for Full {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if self.bytes.get_ref().len() + b.len() > self.room {
+            return Err(std::io::Error::new(
+                std::io::ErrorKind::StorageFull,
+                "No space left on device",
+            ));
+        }
+        self.bytes.write(b)
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for Full {
+    fn seek(&mut self, to: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.bytes.seek(to)
+    }
+}
+
+/// A write that fails on the writer thread (the disk full after the first
+/// chunk) comes back as the error of a later `reset` or of `finish`,
+/// naming the file; nothing hangs or panics.
+#[test]
+fn a_failed_write_on_the_writer_thread_is_the_callers_error() {
+    use cgrail::open::OpenEnded;
+    use cgrail::record::outside::header;
+    let cfg = Config::default();
+    let w = Full {
+        bytes: std::io::Cursor::new(Vec::new()),
+        room: 16 << 10,
+    };
+    let p = Path::new("full.mcap");
+    let mut r = Recorder::on_thread(
+        w,
+        p,
+        header("writer", &cfg, 1).unwrap(),
+        OpenEnded::new(&cfg, 1).unwrap(),
+    )
+    .unwrap();
+    let mut failed = None;
+    // 400 steps of float64 commands a trial: the first chunk closes at
+    // 1 MiB, after about 40 trials, and its write fails.
+    for k in 0..400u64 {
+        if let Err(e) = r.reset(Reset::default()) {
+            failed = Some((k, e));
+            break;
+        }
+        for s in 0..400u32 {
+            let a = f64::from(s) / 1000.0 + 0.1234567;
+            if r.step(&[[a, -0.3, 0.2, 0.9], [0.1; 4]])
+                .unwrap()
+                .end
+                .is_some()
+            {
+                break;
+            }
+        }
+    }
+    let (k, e) = failed.expect("a reset reports the failed write");
+    assert!(
+        k > 10,
+        "it failed when the first chunk was written, not before: {k}"
+    );
+    let text = e.to_string();
+    assert!(
+        text.contains("full.mcap") && text.contains("No space left"),
+        "{text}"
+    );
+    assert!(!r.is_open());
+    assert!(
+        r.finish().is_err() || !r.is_open(),
+        "a second finish neither hangs nor panics"
+    );
+    drop(r);
+}

@@ -163,14 +163,13 @@ class RecordVectorTrials(gym.vector.VectorWrapper):
         """Write every world's episode under way and close every recording; then close the env."""
         if not self._closed:
             self._closed = True
-            self._written = [int(self._worlds.finish_recording(i) or 0) for i in range(len(self.paths))]
+            self._written = [int(n or 0) for n in self._worlds.finish_recordings()]
         super().close(**kwargs)
 
     def __del__(self) -> None:
         try:
             if not getattr(self, "_closed", True):
                 self._closed = True
-                for i in range(len(self.paths)):
-                    self._worlds.finish_recording(i)
+                self._worlds.finish_recordings()
         except Exception:
             pass

@@ -481,6 +481,41 @@ impl OpenWorlds {
         }
     }
 
+    /// Close every world's recording at once (each episode under way
+    /// written; the files' ends written by their writer threads side by
+    /// side); the trials each wrote, None for a world not recording.
+    fn finish_recordings(&mut self, py: Python<'_>) -> PyResult<Vec<Option<u64>>> {
+        for slot in &mut self.slots {
+            slot.pending = None;
+        }
+        py.detach(|| {
+            let mut first_error = None;
+            for slot in &mut self.slots {
+                if let Some(Driver::Recording(r)) = &mut slot.env
+                    && let Err(e) = r.begin_finish()
+                {
+                    first_error.get_or_insert(e);
+                }
+            }
+            let mut written = Vec::with_capacity(self.slots.len());
+            for slot in &mut self.slots {
+                match slot.env.as_mut().map(Driver::finish) {
+                    Some(Ok(n)) => written.push(n),
+                    Some(Err(e)) => {
+                        first_error.get_or_insert(e);
+                        written.push(None);
+                    }
+                    None => written.push(None),
+                }
+            }
+            match first_error {
+                Some(e) => Err(e),
+                None => Ok(written),
+            }
+        })
+        .map_err(crate::py_err)
+    }
+
     /// Steps after which an episode ends without a touch.
     #[getter]
     fn max_steps(&self) -> u32 {

@@ -39,7 +39,9 @@
 //!   The writer also closes such a chunk once its records take
 //!   [`OPEN_FLUSH_BYTES`] (1 MiB), so a chunk holds at most that, one
 //!   largest record more, and the framing of 1,024 messages:
-//!   [`max_chunk_bytes_of`] (about 1.7 MB, in memory per recorded world).
+//!   [`max_chunk_bytes_of`] (about 1.7 MB, in memory per recorded world,
+//!   with at most [`super::outside::WRITE_QUEUE_TRIALS`] finished trials
+//!   queued for its writer thread: 2.6 MB more at the longest episodes).
 //!   An agent's commands can be as compressible as it likes (a policy that
 //!   outputs zeros), so no ratio holds for them: such a chunk is capped by
 //!   that size alone, and decompressing a file of outside trials costs at

@@ -60,15 +60,70 @@ pub fn header(agent: &str, config: &Config, seed: u64) -> Result<RecordingHeader
     Ok(h)
 }
 
+/// How many finished trials may wait for a recorder's writer thread
+/// before the agent's next reset waits for it (at most this many trials'
+/// commands, 640 kB each at the longest, are in the queue).
+pub const WRITE_QUEUE_TRIALS: usize = 4;
+
+/// Where a recorder's trials are encoded, compressed and written.
+enum Writing<W: Write + Seek> {
+    /// On the agent's thread ([`Recorder::on`]). In a mutex only so that a
+    /// recorder can be shared between threads (its compressors are `Send`,
+    /// not `Sync`): every use is through `&mut self`, which needs no lock.
+    Here(std::sync::Mutex<Option<Box<RecordingWriter<W>>>>),
+    /// On a thread of the recorder's own ([`Recorder::create`]): the agent's
+    /// next steps overlap the writing of the trials before them. The file's
+    /// bytes are the same: one writer writes the same trials in order.
+    Thread(Option<WriterThread<W>>),
+}
+
+/// A writer thread: the queue of trials to it, and the writer it returns
+/// (or the error that stopped it).
+struct WriterThread<W: Write + Seek> {
+    /// `None` once closed: the thread then writes the summary and footer.
+    queue: Option<std::sync::mpsc::SyncSender<OpenTrial>>,
+    /// The trials written and the output, or what stopped the thread.
+    thread: std::thread::JoinHandle<Result<(u64, W)>>,
+}
+
+impl<W: Write + Seek + Send + 'static> WriterThread<W> {
+    fn start(w: RecordingWriter<W>) -> Result<Self> {
+        let (queue, trials) = std::sync::mpsc::sync_channel::<OpenTrial>(WRITE_QUEUE_TRIALS);
+        let thread = std::thread::Builder::new()
+            .name("cgrail-record".into())
+            .spawn(move || {
+                let mut w = w;
+                for t in trials {
+                    w.write_open_trial(&t)?;
+                }
+                let n = w.trials_written();
+                Ok((n, w.finish()?))
+            })
+            .map_err(|e| Error::Invalid(format!("cannot start the recording's writer: {e}")))?;
+        Ok(WriterThread {
+            queue: Some(queue),
+            thread,
+        })
+    }
+}
+
+impl<W: Write + Seek> WriterThread<W> {
+    /// Every trial queued written and the file closed: the trials written
+    /// and the output, or what stopped the thread.
+    fn join(mut self) -> Result<(u64, W)> {
+        self.queue = None;
+        self.thread
+            .join()
+            .unwrap_or_else(|_| Err(Error::Invalid("the recording's writer panicked".into())))
+    }
+}
+
 /// Records an outside agent: drives an [`OpenEnded`] (use it as you would
 /// the world itself) and writes every episode as one trial.
 pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
     env: OpenEnded,
-    /// In a mutex only so that a recorder can be shared between threads
-    /// (its compressors are `Send`, not `Sync`): every use is through
-    /// `&mut self`, which needs no lock.
-    writer: std::sync::Mutex<Option<RecordingWriter<W>>>,
-    /// Trials written so far.
+    writer: Writing<W>,
+    /// Trials recorded so far (written, or queued to the writer thread).
     written: u64,
     /// Has [`Recorder::finish`] closed the file?
     finished: bool,
@@ -104,7 +159,24 @@ impl Recorder {
             },
             _ => Error::io(path, e),
         })?;
-        Recorder::on(BufWriter::new(file), path, h, env)
+        Recorder::on_thread(BufWriter::new(file), path, h, env)
+    }
+}
+
+impl<W: Write + Seek + Send + 'static> Recorder<W> {
+    /// [`Recorder::on`], the trials written by a thread of the recorder's
+    /// own (as [`Recorder::create`] does): the agent's next steps overlap
+    /// the encoding and compressing of the trials before them, and the file
+    /// is the same byte for byte. A write that fails there is the error of
+    /// a later [`Recorder::reset`] or of [`Recorder::finish`].
+    pub fn on_thread(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
+        let mut r = Recorder::on(w, path, h, env)?;
+        if let Writing::Here(w) = std::mem::replace(&mut r.writer, Writing::Thread(None))
+            && let Some(w) = w.into_inner().unwrap_or_else(|p| p.into_inner())
+        {
+            r.writer = Writing::Thread(Some(WriterThread::start(*w)?));
+        }
+        Ok(r)
     }
 }
 
@@ -113,7 +185,9 @@ impl<W: Write + Seek> Recorder<W> {
     /// [`header`]) in `env`, a fresh [`OpenEnded`] of the same config and seed.
     pub fn on(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
         Ok(Recorder {
-            writer: std::sync::Mutex::new(Some(RecordingWriter::new(w, path, &h)?)),
+            writer: Writing::Here(std::sync::Mutex::new(Some(Box::new(RecordingWriter::new(
+                w, path, &h,
+            )?)))),
             written: 0,
             finished: false,
             env,
@@ -187,7 +261,9 @@ impl<W: Write + Seek> Recorder<W> {
         Ok(())
     }
 
-    /// Trials written so far.
+    /// Trials recorded so far: written, or queued to the writer thread of
+    /// a recorder from [`Recorder::create`] ([`Recorder::finish`] writes
+    /// every one).
     pub fn trials_written(&self) -> u64 {
         self.written
     }
@@ -202,41 +278,69 @@ impl<W: Write + Seek> Recorder<W> {
         t.fields = std::mem::take(&mut self.fields);
         t.commands = CommandLog::of_slice(&self.log);
         self.log.clear();
-        match self
-            .writer
-            .get_mut()
-            .unwrap_or_else(|p| p.into_inner())
-            .as_mut()
-        {
-            Some(w) => {
-                w.write_open_trial(&t)?;
-                self.written += 1;
-                Ok(())
-            }
-            None => Err(Error::Invalid(format!(
+        let finished = || {
+            Error::Invalid(format!(
                 "{}: the recording is finished",
                 self.path.display()
-            ))),
+            ))
+        };
+        match &mut self.writer {
+            Writing::Here(w) => match w.get_mut().unwrap_or_else(|p| p.into_inner()).as_mut() {
+                Some(w) => w.write_open_trial(&t)?,
+                None => return Err(finished()),
+            },
+            Writing::Thread(slot) => {
+                let Some(queue) = slot.as_ref().and_then(|th| th.queue.as_ref()) else {
+                    return Err(finished());
+                };
+                if queue.send(t).is_err() {
+                    // The thread stopped on an error: that is the answer.
+                    let th = slot.take().expect("checked above");
+                    self.finished = true;
+                    return Err(th.join().err().unwrap_or_else(finished));
+                }
+            }
         }
+        self.written += 1;
+        Ok(())
     }
 
-    /// Write the episode under way (if any) and close the file: summary,
-    /// indexes, footer. Returns the trials written.
+    /// Write the episode under way (ended or not) and close the file
+    /// (summary and footer). Returns the trials written.
     pub fn finish(&mut self) -> Result<u64> {
-        self.write_current()?;
-        let Some(w) = self
-            .writer
-            .get_mut()
-            .unwrap_or_else(|p| p.into_inner())
-            .take()
-        else {
-            return Ok(0);
+        let pending = self.write_current();
+        let done = match &mut self.writer {
+            Writing::Here(w) => match w.get_mut().unwrap_or_else(|p| p.into_inner()).take() {
+                Some(w) => {
+                    let n = w.trials_written();
+                    Some(w.finish().map(|out| (n, out)))
+                }
+                None => None,
+            },
+            Writing::Thread(slot) => slot.take().map(WriterThread::join),
+        };
+        let Some(done) = done else {
+            return pending.map(|()| 0);
         };
         self.finished = true;
-        let n = w.trials_written();
-        let mut out = w.finish()?;
+        let (n, mut out) = done?;
+        pending?;
         out.flush().map_err(|e| Error::io(&self.path, e))?;
         Ok(n)
+    }
+
+    /// Start closing the file without waiting: the episode under way is
+    /// written and, for a recorder from [`Recorder::create`], its writer
+    /// thread writes the summary and footer while the caller goes on (to
+    /// close other recorders: a vector env closes all its worlds' files at
+    /// once). [`Recorder::finish`] then waits for it; no trial can be
+    /// added in between.
+    pub fn begin_finish(&mut self) -> Result<()> {
+        let written = self.write_current();
+        if let Writing::Thread(Some(th)) = &mut self.writer {
+            th.queue = None;
+        }
+        written
     }
 
     /// Is the file still open for trials?
