@@ -137,7 +137,9 @@ pub struct Recorder<W: Write + Seek = BufWriter<std::fs::File>> {
 
 impl Recorder {
     /// Create `path` (refused when it exists, unless `force`) and record
-    /// agent `agent` in the world of `config`, contexts from `seed`.
+    /// agent `agent` in the world of `config`, contexts from `seed`; the
+    /// file is written by a thread of its own ([`Recorder::on_thread`])
+    /// when this process may use more than one core.
     pub fn create(
         path: &Path,
         agent: &str,
@@ -159,7 +161,15 @@ impl Recorder {
             },
             _ => Error::io(path, e),
         })?;
-        Recorder::on_thread(BufWriter::new(file), path, h, env)
+        let w = BufWriter::new(file);
+        // A writer thread helps only when it has a core of its own: on one
+        // (as `taskset -c 0` or a one-CPU container allows) it would only
+        // add switches between the two. The bytes are the same either way.
+        if std::thread::available_parallelism().map_or(1, usize::from) > 1 {
+            Recorder::on_thread(w, path, h, env)
+        } else {
+            Recorder::on(w, path, h, env)
+        }
     }
 }
 
