@@ -29,11 +29,11 @@ the process is killed outright, the file is cut: every trial before its last
 second or so is intact, ``cgrail replay --partial`` verifies them and
 ``cgrail repair`` closes it.
 
-Each recording is written by a thread of its own (the file's bytes are
-what writing it in the stepping thread would give), so with a core to
-spare your agent's steps do not wait for the compression: recording costs
-about 5% of the single env's step and 9-19% of the vector env's in long
-runs (docs/performance.md). A failed write (a full disk) is raised by a
+Each recording is written by a thread of its own when the process may use
+more than one core (the file's bytes are what writing it in the stepping
+thread would give), so your agent's steps do not wait for the
+compression: recording costs about 5% of the single env's step and 9-15%
+of the vector env's in runs of 40,000 steps a world (docs/performance.md). A failed write (a full disk) is raised by a
 later ``reset`` or by ``close()``.
 """
 
