@@ -66,7 +66,7 @@ pub enum Error {
     /// it. `cut` says it is the temporary file of a recording that was cut
     /// off, which resuming it continues. The caller words how to ask for
     /// the replacement (the CLI: `--force`; Python: `force=True`).
-    #[error("{path} exists{}: replace it on purpose, or choose another path", if *.cut { " (a cut recording, which resuming it continues)" } else { "" })]
+    #[error("{path} exists{}: replace it on purpose (`force`), or choose another path", if *.cut { " (a cut recording, which resuming it continues)" } else { "" })]
     Exists {
         /// The file.
         path: PathBuf,
@@ -111,7 +111,7 @@ pub enum Error {
     /// `partial` says the request goes on with the intact trials alone when
     /// asked to (the CLI's `--partial`, `partial` in the library's plans
     /// and in Python); the caller words how to ask.
-    #[error("{path}: {message}{}", if *.partial { "; asked for its intact trials alone, it goes on with them" } else { "" })]
+    #[error("{path}: {message}{}", if *.partial { "; asked for its intact trials alone (`partial`), it goes on with them" } else { "" })]
     Damaged {
         /// The file.
         path: PathBuf,
@@ -263,7 +263,7 @@ mod tests {
         };
         assert_eq!(
             exists.to_string(),
-            "out.mcap exists: replace it on purpose, or choose another path"
+            "out.mcap exists: replace it on purpose (`force`), or choose another path"
         );
         let cut = Error::Exists {
             path: "out.mcap.tmp".into(),
@@ -281,7 +281,7 @@ mod tests {
         assert!(d.to_string().ends_with("it goes on with them"), "{d}");
         assert_eq!(
             d.detail(),
-            "trials 480..1000 are lost; asked for its intact trials alone, it goes on with them"
+            "trials 480..1000 are lost; asked for its intact trials alone (`partial`), it goes on with them"
         );
         for e in [&exists, &cut, &p, &d] {
             assert!(!e.to_string().contains("--"), "{e}");
