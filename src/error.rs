@@ -219,10 +219,7 @@ impl Error {
     /// names the file already).
     pub fn detail(&self) -> String {
         let text = self.to_string();
-        match self
-            .path()
-            .filter(|_| !matches!(self, Error::Exists { .. }))
-        {
+        match self.path() {
             Some(p) => {
                 let head = format!("{}: ", p.display());
                 text.strip_prefix(&head)

@@ -326,9 +326,10 @@ pub fn run_with_progress(
             "{}; eval re-executes the run up to the evaluated trial and checks every \
              trial on the way against the file, so only states its intact trials ({}) check \
              can be evaluated",
-            what.strip_prefix(&format!("{}: ", plan.path.display()))
-                .unwrap_or(what)
-                .replacen("; using its ", "; it holds ", 1),
+            crate::record::damage::as_refusal(
+                what.strip_prefix(&format!("{}: ", plan.path.display()))
+                    .unwrap_or(what)
+            ),
             crate::record::reader::ranges_text(&rec.intact())
         ),
         partial: true,

@@ -178,7 +178,7 @@ fn read(py: Python<'_>, path: PathBuf, partial: bool) -> PyResult<table::Table> 
             // The CLI's warning says what it goes on with ("using its N
             // intact trials"); here nothing is used: the read is refused.
             let w = index.warning().unwrap_or_default();
-            let w = w.replacen("; using its ", "; it holds ", 1);
+            let w = record::damage::as_refusal(&w);
             return Err(ReadError::Damaged(format!(
                 "{w}; cgrail.read(..., partial=True) reads its intact trials"
             )));

@@ -229,6 +229,16 @@ pub(super) fn is_cut(damage: &[Damage]) -> bool {
     damage.iter().any(|d| d.part == PartName::EndOfFile)
 }
 
+/// How a reading's warning ([`super::Recording::warning`], which says
+/// what it goes on with: "using its N intact trials") reads in a refusal
+/// that uses none of them ("it holds N intact trials").
+pub fn as_refusal(warning: &str) -> String {
+    warning.replacen(USING, "; it holds ", 1)
+}
+
+/// How a damaged reading's warning says what it goes on with.
+const USING: &str = "; using its ";
+
 /// [`super::Recording::warning`] of a reading: its damage, lost and intact trial
 /// ranges, `n` intact trials of `requested`.
 pub(super) fn warning(
@@ -262,7 +272,7 @@ pub(super) fn warning(
             format!("`cgrail repair {p} -o FIXED.mcap` rebuilds the lost trials by re-execution")
         };
         return Some(format!(
-            "{p}: {what} ({}); using its {n} intact trials ({}), lost: {}; \
+            "{p}: {what} ({}){USING}{n} intact trials ({}), lost: {}; \
              `cgrail doctor {p}` shows every part, {next}",
             parts.join(", "),
             ranges_text(intact),

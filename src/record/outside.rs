@@ -180,13 +180,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     /// is the same byte for byte. A write that fails there is the error of
     /// a later [`Recorder::reset`] or of [`Recorder::finish`].
     pub fn on_thread(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
-        let mut r = Recorder::on(w, path, h, env)?;
-        if let Writing::Here(w) = std::mem::replace(&mut r.writer, Writing::Thread(None))
-            && let Some(w) = w.into_inner().unwrap_or_else(|p| p.into_inner())
-        {
-            r.writer = Writing::Thread(Some(WriterThread::start(*w)?));
-        }
-        Ok(r)
+        let w = WriterThread::start(RecordingWriter::new(w, path, &h)?)?;
+        Ok(Recorder::writing(Writing::Thread(Some(w)), path, env))
     }
 }
 
@@ -194,10 +189,18 @@ impl<W: Write + Seek> Recorder<W> {
     /// Record on `w` (named `path` in errors) with header `h` (from
     /// [`header`]) in `env`, a fresh [`OpenEnded`] of the same config and seed.
     pub fn on(w: W, path: &Path, h: RecordingHeader, env: OpenEnded) -> Result<Self> {
-        Ok(Recorder {
-            writer: Writing::Here(std::sync::Mutex::new(Some(Box::new(RecordingWriter::new(
-                w, path, &h,
-            )?)))),
+        let w = Box::new(RecordingWriter::new(w, path, &h)?);
+        Ok(Recorder::writing(
+            Writing::Here(std::sync::Mutex::new(Some(w))),
+            path,
+            env,
+        ))
+    }
+
+    /// A recorder of `env` whose trials go to `writer`, none yet.
+    fn writing(writer: Writing<W>, path: &Path, env: OpenEnded) -> Self {
+        Recorder {
+            writer,
             written: 0,
             finished: false,
             env,
@@ -206,7 +209,7 @@ impl<W: Write + Seek> Recorder<W> {
             log: Vec::new(),
             fields: Vec::new(),
             declared: [false; N_SPHERES],
-        })
+        }
     }
 
     /// The world being recorded.
